@@ -148,8 +148,9 @@ class MuscleBatch:
                 self.ustate[ku, kern.X_FENV] = self._f_env_now(ku, act[m], stim[m], bp.recruitment_mode)
         self.ustate[:, kern.X_YIELD] = 1.0
         self.tstate[:, kern.Y_YIELD] = 1.0
-        for m in range(p.n_muscles):
-            kern.prime_muscle(m, p.mpar, p.tpar, p.tstart, self.mstate, self.tstate)
+        kern.prime_batch(
+            p.mpar, p.tpar, p.upar, p.utype, p.tstart, p.ustart, self.mstate, self.ustate, self.tstate
+        )
         self.time_s = _as_float("time_s", time_s)
         self._ready = True
 

@@ -405,6 +405,12 @@ def _sdirk2_steps(m, n, h_total, f_a, f_b, l_l0, v, p0, p1_m, mpar, tpar, tstate
 
 # ----------------------------------------------------------------------------------------------------
 # Scheme "ros2": exponential motor-unit update + linearly implicit (Rosenbrock) mechanics.
+#
+# Layout for speed: one compiled function (_ros2_step) advances the whole batch by one step, and every
+# helper it calls takes and returns scalars only. In numba, an array passed to a helper (even an inlined
+# one) costs an atomic reference-count increment and decrement per call unless the compiler can prune
+# them; with array-taking helpers in the unit loop these atomics were 42 % of the step time (perf: the
+# samples sat in NRT_incref/NRT_decref).
 
 
 @jit_inline
@@ -415,6 +421,14 @@ def _softplus_logistic(x):
         return x + math.log1p(e), 1.0 / (1.0 + e)
     e = math.exp(x)
     return math.log1p(e), e / (1.0 + e)
+
+
+@jit_inline
+def _softplus(x):
+    """softplus(x) = ln(1 + e^x), as elements.softplus (same operations)."""
+    if x > 0.0:
+        return x + math.log1p(math.exp(-x))
+    return math.log1p(math.exp(x))
 
 
 @jit_inline
@@ -447,15 +461,15 @@ def _cascade(x1, x2, fa, fb, h, inv_h, tf):
 
 
 @jit_inline
-def _tf_branch(rising, l_l0, f_env, af_value, tpar, ti):
+def _tf_branch(rising, l_l0, f_env, af_value, tf1, tf2, tf3, tf4):
     """Rise/fall time constant Tf (s) of the chosen branch (spec 1.1 item 10)."""
     if rising:
-        return tpar[ti, T_TF1] * l_l0 * l_l0 + tpar[ti, T_TF2] * f_env
-    return (tpar[ti, T_TF3] + tpar[ti, T_TF4] * af_value) / l_l0
+        return tf1 * l_l0 * l_l0 + tf2 * f_env
+    return (tf3 + tf4 * af_value) / l_l0
 
 
 @jit_inline
-def _cascade_piece(ta, tb, inv_hp, fa, fb, fint, feff, l0, lslope, af_mid, tpar, ti):
+def _cascade_piece(ta, tb, inv_hp, fa, fb, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4):
     """Advance (f_int, f_eff) over [ta, tb] (inv_hp = 1/(tb - ta)) with f_env linear from fa to fb. The
     branch is selected at the start; if f_int - f_eff changes sign over the piece, the crossing time is
     located by linear interpolation and the rest of the piece is integrated with the other branch."""
@@ -466,7 +480,7 @@ def _cascade_piece(ta, tb, inv_hp, fa, fb, fint, feff, l0, lslope, af_mid, tpar,
         return fint, feff  # unit at rest
     rising = fint >= feff
     lm = l0 + lslope * (0.5 * (ta + tb))
-    tf = _tf_branch(rising, lm, 0.5 * (fa + fb), af_mid, tpar, ti)
+    tf = _tf_branch(rising, lm, 0.5 * (fa + fb), af_mid, tf1, tf2, tf3, tf4)
     x1, x2 = _cascade(fint, feff, fa, fb, hp, inv_hp, tf)
     if (x1 >= x2) == rising:
         return x1, x2
@@ -481,23 +495,23 @@ def _cascade_piece(ta, tb, inv_hp, fa, fb, fint, feff, l0, lslope, af_mid, tpar,
     fc = fa + frac * (fb - fa)
     if tc > ta:
         lm = l0 + lslope * (0.5 * (ta + tc))
-        tf = _tf_branch(rising, lm, 0.5 * (fa + fc), af_mid, tpar, ti)
+        tf = _tf_branch(rising, lm, 0.5 * (fa + fc), af_mid, tf1, tf2, tf3, tf4)
         fint, feff = _cascade(fint, feff, fa, fc, tc - ta, 1.0 / (tc - ta), tf)
     if tb > tc:
         lm = l0 + lslope * (0.5 * (tc + tb))
-        tf = _tf_branch(not rising, lm, 0.5 * (fc + fb), af_mid, tpar, ti)
+        tf = _tf_branch(not rising, lm, 0.5 * (fc + fb), af_mid, tf1, tf2, tf3, tf4)
         fint, feff = _cascade(fint, feff, fc, fb, tb - tc, 1.0 / (tb - tc), tf)
     return fint, feff
 
 
 @jit_inline
-def _f_on(mode, u, stim_pps, threshold, fslope, tpar, ti):
+def _f_on(mode, u, stim_pps, threshold, fslope, fmin, fhalf):
     """f_env of a recruited unit (no threshold test): natural envelope, FES stimulus, or direct."""
     if mode == MODE_DIRECT:
         return u
     if mode == MODE_FES:
-        return stim_pps / tpar[ti, T_FHALF]
-    return tpar[ti, T_FMIN] + fslope * (u - threshold)
+        return stim_pps / fhalf
+    return fmin + fslope * (u - threshold)
 
 
 @jit_inline
@@ -514,54 +528,35 @@ def _advance_leff(h, l0, lslope, leff, inv_tau):
 
 
 @jit_inline
-def _af_power_fast(f_eff_f05, l_eff_l0, yield_, sag, tpar, ti):
-    """z = (Y S f_eff/(af nf))^nf, nf = nf0 + nf1 (1/L_eff - 1) floored at NF_FLOOR (spec 1.1 item 6):
-    as :func:`elements.af_power`, with a single division."""
+def _af_value(f_eff_f05, l_eff_l0, yield_, sag, af, nf0, nf1):
+    """Af = 1 - exp(-z), z = (Y S f_eff/(af nf))^nf, nf = nf0 + nf1 (1/L_eff - 1) floored at NF_FLOOR
+    (spec 1.1 item 6): as :func:`elements.af_power`, with a single division; z capped at 700."""
     y = yield_ * sag * f_eff_f05
     if y <= 0.0:
         return 0.0
-    nf1 = tpar[ti, T_NF1]
-    num = (tpar[ti, T_NF0] - nf1) * l_eff_l0 + nf1  # nf = num / L_eff
-    inv = 1.0 / (l_eff_l0 * num * tpar[ti, T_AF])
-    nf = num * num * inv * tpar[ti, T_AF]
+    num = (nf0 - nf1) * l_eff_l0 + nf1  # nf = num / L_eff
+    inv = 1.0 / (l_eff_l0 * num * af)
+    nf = num * num * inv * af
     if nf < NF_FLOOR:
         nf = NF_FLOOR
-        base = y / (tpar[ti, T_AF] * nf)
+        base = y / (af * nf)
     else:
         base = y * l_eff_l0 * l_eff_l0 * inv  # y / (af nf)
     z = math.exp(nf * math.log(base))
     if z > 700.0:
-        return 700.0
-    return z
+        z = 700.0
+    return 1.0 - math.exp(-z)
 
 
 @jit_inline
 def _advance_unit_exp(
-    h,
-    inv_h,
-    mode,
-    u0,
-    u1,
-    s0,
-    s1,
-    threshold,
-    fslope,
-    f_start,
-    l0,
-    lslope,
-    tpar,
-    ti,
-    use_leff,
-    fint,
-    feff,
-    leff,
-    sag,
-    af_n,
-    af_prev,
-    esag,
-):
-    """One step of a unit's (f_int, f_eff, L_eff, S), see the module docstring. f_start is f_env at the
-    step start. Returns the new (f_int, f_eff, L_eff, S, f_env at the step end)."""
+    h, inv_h, mode, u0, u1, s0, s1, threshold, fslope, l0, lslope, use_leff,
+    fint, feff, leff, sag, af_n, af_prev, esag,
+    tf1, tf2, tf3, tf4, fmin, fhalf, tl, as1, as2, ts, sag_on,
+):  # fmt: skip
+    """One step of a unit's (f_int, f_eff, L_eff, S), see the module docstring; scalars only (the unit's
+    threshold and envelope slope, its type's coefficients). Returns the new (f_int, f_eff, L_eff, S,
+    f_env at the step end)."""
     # Af at mid-step, extrapolated from the last two steps; it freezes Tf (fall) and tau of L_eff
     af_mid = af_n + 0.5 * (af_n - af_prev)
     if af_mid < 0.0:
@@ -572,128 +567,91 @@ def _advance_unit_exp(
         om = 1.0 - af_mid
         if om < 1e-300:
             om = 1e-300
-        leff = _advance_leff(h, l0, lslope, leff, 1.0 / (tpar[ti, T_TL] * om))
+        leff = _advance_leff(h, l0, lslope, leff, 1.0 / (tl * om))
     # f_env over the step: linear while recruited, 0 otherwise; one switch at most (u, stim linear)
     feff0 = feff
     if mode == MODE_DIRECT:
         fb = u0
-        fint, feff = _cascade_piece(0.0, h, inv_h, u0, u0, fint, feff, l0, lslope, af_mid, tpar, ti)
+        fint, feff = _cascade_piece(0.0, h, inv_h, u0, u0, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4)
     else:
         on = threshold
         if mode != MODE_FES and on < 0.001:
             on = 0.001
         on_a = u0 >= on
         on_b = u1 >= on
-        fa = _f_on(mode, u0, s0, threshold, fslope, tpar, ti) if on_a else 0.0
-        fb = _f_on(mode, u1, s1, threshold, fslope, tpar, ti) if on_b else 0.0
+        fa = _f_on(mode, u0, s0, threshold, fslope, fmin, fhalf) if on_a else 0.0
+        fb = _f_on(mode, u1, s1, threshold, fslope, fmin, fhalf) if on_b else 0.0
         if on_a == on_b:
-            fint, feff = _cascade_piece(0.0, h, inv_h, fa, fb, fint, feff, l0, lslope, af_mid, tpar, ti)
+            fint, feff = _cascade_piece(
+                0.0, h, inv_h, fa, fb, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4
+            )
         else:
-            ts = h * (on - u0) / (u1 - u0)
-            if ts < 0.0:
-                ts = 0.0
-            elif ts > h:
-                ts = h
-            fs = _f_on(mode, on, s0 + (s1 - s0) * (ts * inv_h), threshold, fslope, tpar, ti)
-            inv_a = 1.0 / ts if ts > 0.0 else 0.0
-            inv_b = 1.0 / (h - ts) if ts < h else 0.0
-            if on_a:
-                fint, feff = _cascade_piece(0.0, ts, inv_a, fa, fs, fint, feff, l0, lslope, af_mid, tpar, ti)
-                fint, feff = _cascade_piece(ts, h, inv_b, 0.0, 0.0, fint, feff, l0, lslope, af_mid, tpar, ti)
-            else:
-                fint, feff = _cascade_piece(
-                    0.0, ts, inv_a, 0.0, 0.0, fint, feff, l0, lslope, af_mid, tpar, ti
-                )
-                fint, feff = _cascade_piece(ts, h, inv_b, fs, fb, fint, feff, l0, lslope, af_mid, tpar, ti)
+            ts_on = h * (on - u0) / (u1 - u0)
+            if ts_on < 0.0:
+                ts_on = 0.0
+            elif ts_on > h:
+                ts_on = h
+            fs = _f_on(mode, on, s0 + (s1 - s0) * (ts_on * inv_h), threshold, fslope, fmin, fhalf)
+            inv_a = 1.0 / ts_on if ts_on > 0.0 else 0.0
+            inv_b = 1.0 / (h - ts_on) if ts_on < h else 0.0
+            f1a, f1b, f2a, f2b = (fa, fs, 0.0, 0.0) if on_a else (0.0, 0.0, fs, fb)
+            fint, feff = _cascade_piece(
+                0.0, ts_on, inv_a, f1a, f1b, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4
+            )
+            fint, feff = _cascade_piece(
+                ts_on, h, inv_b, f2a, f2b, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4
+            )
     # sag (spec 1.1 item 8): exact exponential; a switch of a_S inside the step is located linearly
-    if tpar[ti, T_SAG_ON] != 0.0:
+    if sag_on != 0.0:
         low0 = feff0 < 0.1
         low1 = feff < 0.1
-        tgt0 = tpar[ti, T_AS1] if low0 else tpar[ti, T_AS2]
+        tgt0 = as1 if low0 else as2
         if low0 == low1:
             sag = tgt0 + (sag - tgt0) * esag
         else:
             tc = h * (0.1 - feff0) / (feff - feff0)
-            tgt1 = tpar[ti, T_AS1] if low1 else tpar[ti, T_AS2]
-            sag = tgt0 + (sag - tgt0) * math.exp(-tc / tpar[ti, T_TS])
-            sag = tgt1 + (sag - tgt1) * math.exp(-(h - tc) / tpar[ti, T_TS])
+            tgt1 = as1 if low1 else as2
+            sag = tgt0 + (sag - tgt0) * math.exp(-tc / ts)
+            sag = tgt1 + (sag - tgt1) * math.exp(-(h - tc) / ts)
     return fint, feff, leff, sag, fb
 
 
 @jit_inline
-def _mech_full(m, l_l0, v_l0_per_s, path_m, mpar, tpar, mstate, tstate, t_lo, t_hi):
-    """G = FSE - FCE (F0) and dG/dL, dG/dV, dG/dP (per m of path) at A_t = tstate[t, Y_A]; stores
-    dFCE/dA_t = FL FV + FPE2 in tstate[t, Y_GA] (0 where F_CE is clipped). Returns (G, G_L, G_V, G_P,
-    FSE, FCE). Also caches FPE1 (elastic part) with dFPE1/dL, d2FPE1/dL2 in mstate and FL, dFL/dL in
-    tstate for :func:`_mech_force_taylor`."""
-    l0 = mpar[m, M_L0]
-    l0t = mpar[m, M_L0T]
-    lt = (path_m - l_l0 * l0) / l0t
-    ct = mpar[m, M_CT]
-    kt = mpar[m, M_KT]
-    sp, lg = _softplus_logistic((lt - mpar[m, M_LRT]) / kt)
-    f_se = ct * kt * sp
-    f_se_lt = ct * lg
-    lmax = mpar[m, M_LMAX]
-    c1 = mpar[m, M_C1]
-    k1 = mpar[m, M_K1]
-    sp1, lg1 = _softplus_logistic((l_l0 / lmax - mpar[m, M_LR1]) / k1)
-    raw = c1 * k1 * sp1
-    raw_l = c1 * lg1 / lmax
-    mstate[m, S_P1] = raw
-    mstate[m, S_P1L] = raw_l
-    mstate[m, S_P1LL] = raw_l * (1.0 - lg1) / (k1 * lmax)
-    raw += mpar[m, M_ETA] * v_l0_per_s
-    raw_v = mpar[m, M_ETA]
-    c2 = mpar[m, M_C2]
-    k2 = mpar[m, M_K2]
-    e2 = math.exp(k2 * (l_l0 - mpar[m, M_LR2]))
-    p2 = c2 * (e2 - 1.0)
-    p2_l = c2 * k2 * e2
-    if not p2 < 0.0:
-        p2 = 0.0
-        p2_l = 0.0
-    for ti in range(t_lo, t_hi):
-        beta = tpar[ti, T_BETA]
-        omega = tpar[ti, T_OMEGA]
-        lb = l_l0**beta
-        x = (lb - 1.0) / omega
-        ax = abs(x)
-        rho = tpar[ti, T_RHO]
-        if ax > 0.0:
-            axr = ax**rho
-            f_l = math.exp(-axr)
-            sign = 1.0 if x > 0.0 else -1.0
-            f_l_l = -f_l * rho * (axr / ax) * sign * beta * (lb / l_l0) / omega
-        else:
-            f_l = 1.0
-            f_l_l = 0.0
-        f_v, f_v_v, f_v_l = fv_slopes(
-            v_l0_per_s,
-            l_l0,
-            tpar[ti, T_VMAX],
-            tpar[ti, T_CV0],
-            tpar[ti, T_CV1],
-            tpar[ti, T_AV0],
-            tpar[ti, T_AV1],
-            tpar[ti, T_AV2],
-            tpar[ti, T_BV],
-        )
-        ga = f_l * f_v + p2
-        tstate[ti, Y_GA] = ga
-        tstate[ti, Y_FL] = f_l
-        tstate[ti, Y_FLL] = f_l_l
-        a = tstate[ti, Y_A]
-        raw += a * ga
-        raw_l += a * (f_l_l * f_v + f_l * f_v_l + p2_l)
-        raw_v += a * f_l * f_v_v
-    if raw < 0.0:  # F_CE = max(0, ...) (spec 1.2)
-        raw = 0.0
-        raw_l = 0.0
-        raw_v = 0.0
-        for ti in range(t_lo, t_hi):
-            tstate[ti, Y_GA] = 0.0
-    return f_se - raw, -f_se_lt * l0 / l0t - raw_l, -raw_v, f_se_lt / l0t, f_se, raw
+def _fpe2_pair(l_l0, c2, k2, lr2):
+    """(FPE2, dFPE2/dL) = min(0, c2 (exp(k2 (L - Lr2)) - 1)) (spec 1.1 item 3) without the exp where
+    the clip applies (c2 (e^x - 1) < 0 needs c2 and x of opposite signs)."""
+    x = k2 * (l_l0 - lr2)
+    if (c2 < 0.0 and x > 0.0) or (c2 > 0.0 and x < 0.0):
+        e = math.exp(x)
+        return c2 * (e - 1.0), c2 * k2 * e
+    return 0.0, 0.0
+
+
+@jit_inline
+def _fl_pair(l_l0, log_l, omega, beta, rho):
+    """(FL, dFL/dL) of spec 1.1 item 4 with L^beta = exp(beta ln L) and |x|^rho = exp(rho ln |x|)
+    (ln L shared by the fibre types of a muscle)."""
+    lb = math.exp(beta * log_l)
+    x = (lb - 1.0) / omega
+    if x == 0.0:
+        return 1.0, 0.0
+    axr = math.exp(rho * math.log(abs(x)))
+    f_l = math.exp(-axr)
+    return f_l, -f_l * rho * axr / x * beta * lb / (l_l0 * omega)
+
+
+@jit_inline
+def _fv_slopes(v, l_l0, vmax, cv0, cv1, av0, av1, av2, bv):
+    """(FV, dFV/dV, dFV/dL) of spec 1.1 item 5, as elements.fv_slopes with one division."""
+    if v <= 0.0:
+        num = vmax - v
+        c = cv0 + cv1 * l_l0
+        inv = 1.0 / (vmax + c * v)
+        f_v = num * inv
+        return f_v, (-1.0 - f_v * c) * inv, -f_v * cv1 * v * inv
+    a = av0 + av1 * l_l0 + av2 * l_l0 * l_l0
+    inv = 1.0 / (bv + v)
+    return (bv - a * v) * inv, -bv * (a + 1.0) * inv * inv, -(av1 + 2.0 * av2 * l_l0) * v * inv
 
 
 @jit_inline
@@ -711,247 +669,261 @@ def _fv_branch(lengthening, v, l_l0, vmax, cv0, cv1, av0, av1, av2, bv):
 
 
 @jit_inline
-def _mech_force_taylor(m, l_l0, v_l0_per_s, lengthening, path_m, mpar, tpar, mstate, tstate, t_lo, t_hi):
-    """G = FSE - FCE (F0) at A_t = tstate[t, Y_ANEW] for the ROS2 second stage, with FV on the given
-    branch (see :func:`_fv_branch`). FSE, FPE2 and FV are exact; the smooth, weakly curved FL (linear)
-    and FPE1 (quadratic) are Taylor-expanded about the cached step-start length (the stage is only
-    |dL| ~ |V| dt away; error O(dL^2) resp. O(dL^3), below the scheme's own O(dt^3) local error)."""
-    lt = (path_m - l_l0 * mpar[m, M_L0]) / mpar[m, M_L0T]
-    f_se = fse(lt, mpar[m, M_CT], mpar[m, M_KT], mpar[m, M_LRT])
-    dl = l_l0 - mstate[m, S_L]
-    raw = (
-        mstate[m, S_P1] + dl * (mstate[m, S_P1L] + 0.5 * dl * mstate[m, S_P1LL]) + mpar[m, M_ETA] * v_l0_per_s
-    )
-    p2 = fpe2(l_l0, mpar[m, M_C2], mpar[m, M_K2], mpar[m, M_LR2])
-    for ti in range(t_lo, t_hi):
-        a = tstate[ti, Y_ANEW]
-        if a == 0.0:
-            continue
-        f_l = tstate[ti, Y_FL] + tstate[ti, Y_FLL] * dl
-        f_v = _fv_branch(
-            lengthening,
-            v_l0_per_s,
-            l_l0,
-            tpar[ti, T_VMAX],
-            tpar[ti, T_CV0],
-            tpar[ti, T_CV1],
-            tpar[ti, T_AV0],
-            tpar[ti, T_AV1],
-            tpar[ti, T_AV2],
-            tpar[ti, T_BV],
-        )
-        raw += a * (f_l * f_v + p2)
-    if raw < 0.0:
-        raw = 0.0
-    return f_se - raw
+def _ueff_rk4(ueff, u0, u1, dt):
+    """Natural-continuous activation filter U_eff (spec 6) over one step, classical RK4 with the
+    activation linear from u0 to u1; rising/falling time constants TAU_UEFF_RISE_S / _FALL_S."""
+    half = 0.5 * dt
+    um = 0.5 * (u0 + u1)
+    k1 = (u0 - ueff) / (TAU_UEFF_RISE_S if u0 >= ueff else TAU_UEFF_FALL_S)
+    y2 = ueff + half * k1
+    k2 = (um - y2) / (TAU_UEFF_RISE_S if um >= y2 else TAU_UEFF_FALL_S)
+    y3 = ueff + half * k2
+    k3 = (um - y3) / (TAU_UEFF_RISE_S if um >= y3 else TAU_UEFF_FALL_S)
+    y4 = ueff + dt * k3
+    k4 = (u1 - y4) / (TAU_UEFF_RISE_S if u1 >= y4 else TAU_UEFF_FALL_S)
+    return ueff + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
 @jit
-def prime_muscle(m, mpar, tpar, tstart, mstate, tstate):
-    """Fill the ROS2 cache (G and partials at the current state, path and A_t) after a reset."""
-    t_lo = tstart[m]
-    t_hi = tstart[m + 1]
-    g, g_l, g_v, g_p, _f_se, _f_ce = _mech_full(
-        m, mstate[m, S_L], mstate[m, S_V], mstate[m, S_PPREV], mpar, tpar, mstate, tstate, t_lo, t_hi
-    )
-    mstate[m, S_G] = g
-    mstate[m, S_GL] = g_l
-    mstate[m, S_GV] = g_v
-    mstate[m, S_GP] = g_p
-
-
-@jit_inline
-def _ros2_stages(
-    m, dt, gh, l_n, v_n, k_g_n, ft, jl, jv, lengthening, p1_m, mpar, tpar, mstate, tstate, t_lo, t_hi
+def _ros2_step(
+    n, dt, act, path, stim, prime, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
 ):
-    """The two ROS2 stages for y = (L, V), f = (V, K G): W = I - gamma dt J with J = [[0, 1], [jl, jv]]
-    (jl = K dG/dL, jv = K dG/dV), f(t_n, y_n) = (v_n, k_g_n), ft = d(K G)/dt; the second stage is
-    evaluated at the END of the step (path p1_m, A_t = Y_ANEW) with the FV branch ``lengthening``
-    (the one J belongs to). Returns (L, V) at t_n + dt."""
-    inv_det = 1.0 / (1.0 - gh * jv - gh * gh * jl)
-    r_l = v_n
-    r_v = k_g_n + gh * ft
-    k1v = (r_v + gh * jl * r_l) * inv_det
-    k1l = r_l + gh * k1v
-    l2 = l_n + dt * k1l
-    v2 = v_n + dt * k1v
-    g2 = _mech_force_taylor(m, l2, v2, lengthening, p1_m, mpar, tpar, mstate, tstate, t_lo, t_hi)
-    r_l = v2 - 2.0 * k1l
-    r_v = mpar[m, M_K] * g2 - 2.0 * k1v - gh * ft
-    k2v = (r_v + gh * jl * r_l) * inv_det
-    k2l = r_l + gh * k2v
-    return l_n + dt * (1.5 * k1l + 0.5 * k2l), v_n + dt * (1.5 * k1v + 0.5 * k2v)
+    """Scheme "ros2" (see the module docstring): advance every muscle by dt to the end-of-step inputs in
+    row n of the [time, muscle] arrays act, path (m) and stim (pulses/s).
 
-
-@jit_inline
-def _step_muscle_ros2(
-    m, dt, u1, p1_m, s1_pps, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
-):
-    """Scheme "ros2" (see the module docstring)."""
-    l_n = mstate[m, S_L]
-    v_n = mstate[m, S_V]
-    u0 = mstate[m, S_UPREV]
-    p0 = mstate[m, S_PPREV]
-    s0 = mstate[m, S_STIMPREV]
-    mode = int(mpar[m, M_MODE])
-    use_leff = mode in (MODE_NATURAL, MODE_FES)
+    With ``prime`` set, nothing is advanced: the mechanics caches (G and its partials, the Taylor data of
+    FPE1 and FL) are filled for the current state, path S_PPREV and A_t = Y_A (after a reset)."""
     inv_dt = 1.0 / dt
-    du = (u1 - u0) * inv_dt
-    t_lo = tstart[m]
-    t_hi = tstart[m + 1]
-    for ti in range(t_lo, t_hi):
-        if abs(tstate[ti, Y_DT] - dt) > 1e-9 * dt:  # per-type decay factors, recomputed when dt changes
-            # (by more than the rounding jitter of a time grid; a 1e-9 relative dt error is 1e-11 in Y, S)
-            tstate[ti, Y_DT] = dt
-            tstate[ti, Y_EHALF] = math.exp(-0.5 * dt / tpar[ti, T_TY]) if tpar[ti, T_YIELD_ON] != 0.0 else 1.0
-            tstate[ti, Y_ESAG] = math.exp(-dt / tpar[ti, T_TS]) if tpar[ti, T_SAG_ON] != 0.0 else 1.0
-        if tpar[ti, T_YIELD_ON] != 0.0:
-            tstate[ti, Y_TARGET] = yield_target(v_n, tpar[ti, T_CY], tpar[ti, T_VY])
-        else:
-            tstate[ti, Y_TARGET] = 1.0
-        tstate[ti, Y_ANEW] = 0.0
-    ueff = mstate[m, S_UEFF]
-    if mode == MODE_CONTINUOUS:
-        half = 0.5 * dt
-        um = u0 + du * half
-        k1 = (u0 - ueff) / (TAU_UEFF_RISE_S if u0 >= ueff else TAU_UEFF_FALL_S)
-        y2 = ueff + half * k1
-        k2 = (um - y2) / (TAU_UEFF_RISE_S if um >= y2 else TAU_UEFF_FALL_S)
-        y3 = ueff + half * k2
-        k3 = (um - y3) / (TAU_UEFF_RISE_S if um >= y3 else TAU_UEFF_FALL_S)
-        y4 = ueff + dt * k3
-        k4 = (u1 - y4) / (TAU_UEFF_RISE_S if u1 >= y4 else TAU_UEFF_FALL_S)
-        ueff = ueff + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        mstate[m, S_UEFF] = ueff
-    l_end = l_n + v_n * dt
-    weight_sum = 0.0
-    for ku in range(ustart[m], ustart[m + 1]):
-        ti = utype[ku]
-        threshold = upar[ku, U_THRESHOLD]
-        af_n = ustate[ku, X_AF]
-        fint, feff, leff, sag, f_end = _advance_unit_exp(
-            dt,
-            inv_dt,
-            mode,
-            u0,
-            u1,
-            s0,
-            s1_pps,
-            threshold,
-            upar[ku, U_FSLOPE],
-            ustate[ku, X_FENV],
-            l_n,
-            v_n,
-            tpar,
-            ti,
-            use_leff,
-            ustate[ku, X_FINT],
-            ustate[ku, X_FEFF],
-            ustate[ku, X_LEFF],
-            ustate[ku, X_SAG],
-            af_n,
-            ustate[ku, X_AFPREV],
-            tstate[ti, Y_ESAG],
-        )
-        eh = tstate[ti, Y_EHALF]
-        y_end = tstate[ti, Y_TARGET] + (tstate[ti, Y_YIELD] - tstate[ti, Y_TARGET]) * (eh * eh)
-        if not use_leff:
-            leff = l_end
-        z = _af_power_fast(feff, leff, y_end, sag, tpar, ti)
-        af_value = 1.0 - math.exp(-z) if z > 0.0 else 0.0
-        ustate[ku, X_FINT] = fint
-        ustate[ku, X_FEFF] = feff
-        ustate[ku, X_LEFF] = leff
-        ustate[ku, X_SAG] = sag
-        ustate[ku, X_AFPREV] = af_n
-        ustate[ku, X_AF] = af_value
-        ustate[ku, X_FENV] = f_end
-        ustate[ku, X_YIELD] = y_end
-        if mode == MODE_CONTINUOUS:
-            excess = ueff - threshold
-            if excess > 0.0:
-                weight_sum += excess
-        else:
-            tstate[ti, Y_ANEW] += upar[ku, U_PCSA] * af_value
-    if mode == MODE_CONTINUOUS:
-        denominator = weight_sum if weight_sum > 0.0 else 1.0
-        for ku in range(ustart[m], ustart[m + 1]):
-            excess = ueff - upar[ku, U_THRESHOLD]
-            if excess > 0.0:
-                tstate[utype[ku], Y_ANEW] += ueff * excess / denominator * ustate[ku, X_AF]
-    # linearly implicit mechanics: ROS2 on y = (L, V), y' = (V, K G(L, V, P(t), A(t))), with the exact
-    # Jacobian and time derivative at the step start (cached), the second stage at the END of the step
-    k = mpar[m, M_K]
     gh = GAMMA_ROS2 * dt
-    ga_dot = 0.0
-    for ti in range(t_lo, t_hi):
-        eh = tstate[ti, Y_EHALF]
-        tstate[ti, Y_YIELD] = tstate[ti, Y_TARGET] + (tstate[ti, Y_YIELD] - tstate[ti, Y_TARGET]) * (eh * eh)
-        ga_dot += tstate[ti, Y_GA] * (tstate[ti, Y_ANEW] - tstate[ti, Y_A])
-    k_g_n = k * mstate[m, S_G]
-    ft = k * (mstate[m, S_GP] * (p1_m - p0) - ga_dot) * inv_dt  # d(K G)/dt at fixed (L, V)
-    jl = k * mstate[m, S_GL]
-    jv = k * mstate[m, S_GV]
-    # Fallback: an underdamped, unresolved tendon-mass mode (the sub-stepping criterion of "sdirk2", with
-    # the tendon stiffness at the predicted step end if stiffer) gets the sdirk2 mechanics sub-steps
-    # instead of one ROS2 step (whose error constant is large there; it diverges on very short tendons).
-    lt_end = (p1_m - l_end * mpar[m, M_L0]) / mpar[m, M_L0T]
-    jl_pred = -k * fse_slope(lt_end, mpar[m, M_CT], mpar[m, M_KT], mpar[m, M_LRT]) * mpar[m, M_L0]
-    jl_pred /= mpar[m, M_L0T]
-    n_mech = _mech_substeps(dt, jl if jl < jl_pred else jl_pred, jv)
-    if n_mech > 1:
-        l_new, v_new = _sdirk2_steps(
-            m, n_mech, dt, 0.0, 1.0, l_n, v_n, p0, p1_m, mpar, tpar, tstate, t_lo, t_hi
-        )
-    else:
-        l_new, v_new = _ros2_stages(
-            m, dt, gh, l_n, v_n, k_g_n, ft, jl, jv, v_n > 0.0, p1_m, mpar, tpar, mstate, tstate, t_lo, t_hi
-        )
-    for ti in range(t_lo, t_hi):
-        tstate[ti, Y_A] = tstate[ti, Y_ANEW]
-    g, g_l, g_v, g_p, f_se, f_ce = _mech_full(m, l_new, v_new, p1_m, mpar, tpar, mstate, tstate, t_lo, t_hi)
-    if n_mech == 1 and (v_new > 0.0) != (v_n > 0.0):
-        # The FV branch switched inside the step (the FV slope jumps up to ~2x at V = 0). The step is
-        # redone on the end point's branch, with the Jacobian of the tentative end point: ROS2 with
-        # gamma = 1 - 1/sqrt 2 is only stable while J underestimates the stiffness by < 17 % (|R| <= 1
-        # needs (dG/dV)_true / (dG/dV)_J <= 4 gamma), so the step-start J of the other branch must not
-        # be used. Rare: a few steps per path reversal; the local error of such a step is O(dt^2).
-        mstate[m, S_L] = l_new  # the Taylor caches of _mech_full now refer to l_new
-        jl = k * g_l
-        jv = k * g_v
-        l_new, v_new = _ros2_stages(
-            m, dt, gh, l_n, v_n, k_g_n, ft, jl, jv, v_n <= 0.0, p1_m, mpar, tpar, mstate, tstate, t_lo, t_hi
-        )
-        g, g_l, g_v, g_p, f_se, f_ce = _mech_full(
-            m, l_new, v_new, p1_m, mpar, tpar, mstate, tstate, t_lo, t_hi
-        )
-    mstate[m, S_G] = g
-    mstate[m, S_GL] = g_l
-    mstate[m, S_GV] = g_v
-    mstate[m, S_GP] = g_p
-    mstate[m, S_L] = l_new
-    mstate[m, S_V] = v_new
-    mstate[m, S_UPREV] = u1
-    mstate[m, S_PPREV] = p1_m
-    mstate[m, S_STIMPREV] = s1_pps
-    mstate[m, S_FORCE_F0] = f_se
-    mstate[m, S_FCE_F0] = f_ce
+    for m in range(mpar.shape[0]):
+        l_n = mstate[m, S_L]
+        v_n = mstate[m, S_V]
+        u0 = mstate[m, S_UPREV]
+        p0 = mstate[m, S_PPREV]
+        s0 = mstate[m, S_STIMPREV]
+        t_lo = tstart[m]
+        t_hi = tstart[m + 1]
+        k = mpar[m, M_K]
+        l0 = mpar[m, M_L0]
+        l0t = mpar[m, M_L0T]
+        ct = mpar[m, M_CT]
+        kt = mpar[m, M_KT]
+        lrt = mpar[m, M_LRT]
+        if prime:
+            u1 = u0
+            p1_m = p0
+            s1_pps = s0
+            for ti in range(t_lo, t_hi):
+                tstate[ti, Y_ANEW] = tstate[ti, Y_A]
+            n_mech = 0
+        else:
+            u1 = act[n, m]
+            p1_m = path[n, m]
+            s1_pps = stim[n, m]
+            mode = int(mpar[m, M_MODE])
+            use_leff = mode in (MODE_NATURAL, MODE_FES)
+            for ti in range(t_lo, t_hi):
+                # per-type decay factors, recomputed when dt changes by more than the rounding jitter of
+                # a time grid (a 1e-9 relative dt error is 1e-11 in Y and S)
+                if abs(tstate[ti, Y_DT] - dt) > 1e-9 * dt:
+                    tstate[ti, Y_DT] = dt
+                    on_y = tpar[ti, T_YIELD_ON] != 0.0
+                    tstate[ti, Y_EHALF] = math.exp(-0.5 * dt / tpar[ti, T_TY]) if on_y else 1.0
+                    on_s = tpar[ti, T_SAG_ON] != 0.0
+                    tstate[ti, Y_ESAG] = math.exp(-dt / tpar[ti, T_TS]) if on_s else 1.0
+                if tpar[ti, T_YIELD_ON] != 0.0:
+                    tstate[ti, Y_TARGET] = yield_target(v_n, tpar[ti, T_CY], tpar[ti, T_VY])
+                else:
+                    tstate[ti, Y_TARGET] = 1.0
+                tstate[ti, Y_ANEW] = 0.0
+            ueff = mstate[m, S_UEFF]
+            if mode == MODE_CONTINUOUS:
+                ueff = _ueff_rk4(ueff, u0, u1, dt)
+                mstate[m, S_UEFF] = ueff
+            l_end = l_n + v_n * dt
+            weight_sum = 0.0
+            for ku in range(ustart[m], ustart[m + 1]):
+                ti = utype[ku]
+                threshold = upar[ku, U_THRESHOLD]
+                af_n = ustate[ku, X_AF]
+                fint, feff, leff, sag, f_end = _advance_unit_exp(
+                    dt, inv_dt, mode, u0, u1, s0, s1_pps, threshold, upar[ku, U_FSLOPE], l_n, v_n, use_leff,
+                    ustate[ku, X_FINT], ustate[ku, X_FEFF], ustate[ku, X_LEFF], ustate[ku, X_SAG],
+                    af_n, ustate[ku, X_AFPREV], tstate[ti, Y_ESAG],
+                    tpar[ti, T_TF1], tpar[ti, T_TF2], tpar[ti, T_TF3], tpar[ti, T_TF4], tpar[ti, T_FMIN],
+                    tpar[ti, T_FHALF], tpar[ti, T_TL], tpar[ti, T_AS1], tpar[ti, T_AS2], tpar[ti, T_TS],
+                    tpar[ti, T_SAG_ON],
+                )  # fmt: skip
+                eh = tstate[ti, Y_EHALF]
+                y_end = tstate[ti, Y_TARGET] + (tstate[ti, Y_YIELD] - tstate[ti, Y_TARGET]) * (eh * eh)
+                if not use_leff:
+                    leff = l_end  # VM 4.0 modes: nf uses the predicted end-of-step fascicle length (spec 6)
+                af_value = _af_value(feff, leff, y_end, sag, tpar[ti, T_AF], tpar[ti, T_NF0], tpar[ti, T_NF1])
+                ustate[ku, X_FINT] = fint
+                ustate[ku, X_FEFF] = feff
+                ustate[ku, X_LEFF] = leff
+                ustate[ku, X_SAG] = sag
+                ustate[ku, X_AFPREV] = af_n
+                ustate[ku, X_AF] = af_value
+                ustate[ku, X_FENV] = f_end
+                ustate[ku, X_YIELD] = y_end
+                if mode == MODE_CONTINUOUS:
+                    excess = ueff - threshold
+                    if excess > 0.0:
+                        weight_sum += excess
+                else:
+                    tstate[ti, Y_ANEW] += upar[ku, U_PCSA] * af_value
+            if mode == MODE_CONTINUOUS:
+                # A_t = U_eff * w_t * Af_t, w_t = (U_eff - theta_t)+ / sum_s (U_eff - theta_s)+ (spec 6)
+                denominator = weight_sum if weight_sum > 0.0 else 1.0
+                for ku in range(ustart[m], ustart[m + 1]):
+                    excess = ueff - upar[ku, U_THRESHOLD]
+                    if excess > 0.0:
+                        tstate[utype[ku], Y_ANEW] += ueff * excess / denominator * ustate[ku, X_AF]
+            # Fallback: an underdamped, unresolved tendon-mass mode (the sub-stepping criterion of
+            # "sdirk2", with the tendon stiffness at the predicted step end if stiffer) gets the sdirk2
+            # mechanics sub-steps instead of one ROS2 step (whose error constant is large there).
+            jl_pred = -k * fse_slope((p1_m - l_end * l0) / l0t, ct, kt, lrt) * l0
+            jl_pred /= l0t
+            jl_prev = k * mstate[m, S_GL]
+            n_mech = _mech_substeps(dt, jl_prev if jl_prev < jl_pred else jl_pred, k * mstate[m, S_GV])
+        # mechanics: ROS2 on y = (L, V), y' = (V, K G(L, V, P(t), A(t))), with the exact Jacobian and time
+        # derivative at the step start (cached), the second stage at the END of the step
+        ga_dot = 0.0
+        for ti in range(t_lo, t_hi):
+            if not prime:
+                eh = tstate[ti, Y_EHALF]
+                y_t = tstate[ti, Y_TARGET]
+                tstate[ti, Y_YIELD] = y_t + (tstate[ti, Y_YIELD] - y_t) * (eh * eh)
+            ga_dot += tstate[ti, Y_GA] * (tstate[ti, Y_ANEW] - tstate[ti, Y_A])
+        k_g_n = k * mstate[m, S_G]
+        ft = k * (mstate[m, S_GP] * (p1_m - p0) - ga_dot) * inv_dt  # d(K G)/dt at fixed (L, V)
+        jl = k * mstate[m, S_GL]
+        jv = k * mstate[m, S_GV]
+        eta = mpar[m, M_ETA]
+        lmax = mpar[m, M_LMAX]
+        c1 = mpar[m, M_C1]
+        k1 = mpar[m, M_K1]
+        lr1 = mpar[m, M_LR1]
+        c2 = mpar[m, M_C2]
+        k2 = mpar[m, M_K2]
+        lr2 = mpar[m, M_LR2]
+        lengthening = v_n > 0.0
+        l_new = l_n
+        v_new = v_n
+        if n_mech > 1:
+            l_new, v_new = _sdirk2_steps(
+                m, n_mech, dt, 0.0, 1.0, l_n, v_n, p0, p1_m, mpar, tpar, tstate, t_lo, t_hi
+            )
+        g = 0.0
+        g_l = 0.0
+        g_v = 0.0
+        f_se = 0.0
+        raw = 0.0
+        for attempt in range(2):
+            if n_mech == 1:
+                # the two ROS2 stages, W = I - gamma dt J, J = [[0, 1], [jl, jv]]
+                inv_det = 1.0 / (1.0 - gh * jv - gh * gh * jl)
+                k1v = (k_g_n + gh * ft + gh * jl * v_n) * inv_det
+                k1l = v_n + gh * k1v
+                l2 = l_n + dt * k1l
+                v2 = v_n + dt * k1v
+                # G at the second stage (END of the step: path p1_m, A_t = Y_ANEW) with FV on the branch
+                # ``lengthening``; FSE, FPE2, FV exact, FL (linear) and FPE1 (quadratic) Taylor-expanded
+                # about the cached length S_L (|dL| ~ |V| dt; error below the scheme's O(dt^3))
+                f_se2 = ct * kt * _softplus(((p1_m - l2 * l0) / l0t - lrt) / kt)
+                dl = l2 - mstate[m, S_L]
+                raw2 = mstate[m, S_P1] + dl * (mstate[m, S_P1L] + 0.5 * dl * mstate[m, S_P1LL]) + eta * v2
+                p2s, _p2s_l = _fpe2_pair(l2, c2, k2, lr2)
+                for ti in range(t_lo, t_hi):
+                    a = tstate[ti, Y_ANEW]
+                    if a == 0.0:
+                        continue
+                    f_v = _fv_branch(
+                        lengthening, v2, l2, tpar[ti, T_VMAX], tpar[ti, T_CV0], tpar[ti, T_CV1],
+                        tpar[ti, T_AV0], tpar[ti, T_AV1], tpar[ti, T_AV2], tpar[ti, T_BV],
+                    )  # fmt: skip
+                    raw2 += a * ((tstate[ti, Y_FL] + tstate[ti, Y_FLL] * dl) * f_v + p2s)
+                if raw2 < 0.0:
+                    raw2 = 0.0
+                r_l = v2 - 2.0 * k1l
+                k2v = (k * (f_se2 - raw2) - 2.0 * k1v - gh * ft + gh * jl * r_l) * inv_det
+                k2l = r_l + gh * k2v
+                l_new = l_n + dt * (1.5 * k1l + 0.5 * k2l)
+                v_new = v_n + dt * (1.5 * k1v + 0.5 * k2v)
+            # G = FSE - FCE and its partials at the new state (path p1_m, A_t = Y_ANEW); caches the Taylor
+            # data of FPE1 (elastic part) and FL, and dFCE/dA_t = FL FV + FPE2 (0 where FCE is clipped)
+            sp, lg = _softplus_logistic(((p1_m - l_new * l0) / l0t - lrt) / kt)
+            f_se = ct * kt * sp
+            f_se_lt = ct * lg
+            sp1, lg1 = _softplus_logistic((l_new / lmax - lr1) / k1)
+            raw = c1 * k1 * sp1
+            raw_l = c1 * lg1 / lmax
+            mstate[m, S_P1] = raw
+            mstate[m, S_P1L] = raw_l
+            mstate[m, S_P1LL] = raw_l * (1.0 - lg1) / (k1 * lmax)
+            mstate[m, S_L] = l_new  # the Taylor data refer to this length
+            raw += eta * v_new
+            raw_v = eta
+            p2, p2_l = _fpe2_pair(l_new, c2, k2, lr2)
+            log_l = math.log(l_new)
+            for ti in range(t_lo, t_hi):
+                f_l, f_l_l = _fl_pair(l_new, log_l, tpar[ti, T_OMEGA], tpar[ti, T_BETA], tpar[ti, T_RHO])
+                f_v, f_v_v, f_v_l = _fv_slopes(
+                    v_new, l_new, tpar[ti, T_VMAX], tpar[ti, T_CV0], tpar[ti, T_CV1], tpar[ti, T_AV0],
+                    tpar[ti, T_AV1], tpar[ti, T_AV2], tpar[ti, T_BV],
+                )  # fmt: skip
+                ga = f_l * f_v + p2
+                tstate[ti, Y_GA] = ga
+                tstate[ti, Y_FL] = f_l
+                tstate[ti, Y_FLL] = f_l_l
+                a = tstate[ti, Y_ANEW]
+                raw += a * ga
+                raw_l += a * (f_l_l * f_v + f_l * f_v_l + p2_l)
+                raw_v += a * f_l * f_v_v
+            if raw < 0.0:  # F_CE = max(0, ...) (spec 1.2)
+                raw = 0.0
+                raw_l = 0.0
+                raw_v = 0.0
+                for ti in range(t_lo, t_hi):
+                    tstate[ti, Y_GA] = 0.0
+            g = f_se - raw
+            g_l = -f_se_lt * l0 / l0t - raw_l
+            g_v = -raw_v
+            mstate[m, S_GP] = f_se_lt / l0t
+            if attempt == 0 and n_mech == 1 and (v_new > 0.0) != lengthening:
+                # The FV branch switched inside the step (the FV slope jumps up to ~2x at V = 0): the step
+                # is redone on the end point's branch with the Jacobian of the tentative end point (the
+                # step-start J of the other branch can underestimate the stiffness beyond what ROS2
+                # tolerates). Rare: a few steps per path reversal; local error O(dt^2) there.
+                jl = k * g_l
+                jv = k * g_v
+                lengthening = not lengthening
+                continue
+            break
+        mstate[m, S_G] = g
+        mstate[m, S_GL] = g_l
+        mstate[m, S_GV] = g_v
+        for ti in range(t_lo, t_hi):
+            tstate[ti, Y_A] = tstate[ti, Y_ANEW]
+        if prime:
+            continue
+        mstate[m, S_L] = l_new
+        mstate[m, S_V] = v_new
+        mstate[m, S_UPREV] = u1
+        mstate[m, S_PPREV] = p1_m
+        mstate[m, S_STIMPREV] = s1_pps
+        mstate[m, S_FORCE_F0] = f_se
+        mstate[m, S_FCE_F0] = raw
 
 
-@jit_inline
-def step_muscle(
-    m, dt, u1, p1_m, s1_pps, scheme, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
-):
-    """Advance muscle m of a batch by dt to the inputs (activation u1, path p1_m, stimulus s1_pps) at
-    the end of the step. See the module docstring for the schemes."""
-    if scheme == SCHEME_ROS2:
-        _step_muscle_ros2(
-            m, dt, u1, p1_m, s1_pps, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
-        )
-    else:
-        _step_muscle_implicit(
-            m, dt, u1, p1_m, s1_pps, scheme, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
-        )
+@jit
+def prime_batch(mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate):
+    """Fill the mechanics caches (G and partials, Taylor data) for the current state after a reset."""
+    dummy = np.zeros((1, mpar.shape[0]))
+    _ros2_step(
+        0, 1.0, dummy, dummy, dummy, True, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
+    )
 
 
 @jit
@@ -984,16 +956,7 @@ def _step_muscle_implicit(
     # natural-continuous activation filter (spec 6), RK4 with the interpolated activation
     ueff = mstate[m, S_UEFF]
     if mode == MODE_CONTINUOUS:
-        half = 0.5 * dt
-        um = u0 + du * half
-        k1 = (u0 - ueff) / (TAU_UEFF_RISE_S if u0 >= ueff else TAU_UEFF_FALL_S)
-        y2 = ueff + half * k1
-        k2 = (um - y2) / (TAU_UEFF_RISE_S if um >= y2 else TAU_UEFF_FALL_S)
-        y3 = ueff + half * k2
-        k3 = (um - y3) / (TAU_UEFF_RISE_S if um >= y3 else TAU_UEFF_FALL_S)
-        y4 = ueff + dt * k3
-        k4 = (u1 - y4) / (TAU_UEFF_RISE_S if u1 >= y4 else TAU_UEFF_FALL_S)
-        ueff = ueff + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        ueff = _ueff_rk4(ueff, u0, u1, dt)
         mstate[m, S_UEFF] = ueff
     l_end = l_n + v_n * dt
     weight_sum = 0.0
@@ -1101,71 +1064,42 @@ def _step_muscle_implicit(
 @jit
 def step_batch(dt, u1, p1_m, s1_pps, scheme, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate):
     """Advance every muscle of the batch by dt (inputs are per-muscle arrays at the end of the step)."""
+    if scheme == SCHEME_ROS2:
+        n_m = mpar.shape[0]
+        _ros2_step(
+            0, dt, u1.reshape((1, n_m)), p1_m.reshape((1, n_m)), s1_pps.reshape((1, n_m)), False,
+            mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
+        )  # fmt: skip
+        return
     for m in range(mpar.shape[0]):
-        step_muscle(
-            m,
-            dt,
-            u1[m],
-            p1_m[m],
-            s1_pps[m],
-            scheme,
-            mpar,
-            tpar,
-            upar,
-            utype,
-            tstart,
-            ustart,
-            mstate,
-            ustate,
+        _step_muscle_implicit(
+            m, dt, u1[m], p1_m[m], s1_pps[m], scheme, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate,
             tstate,
-        )
+        )  # fmt: skip
 
 
 @jit
 def run_batch(
-    times_s,
-    activation,
-    path_m,
-    stimulus_pps,
-    scheme,
-    mpar,
-    tpar,
-    upar,
-    utype,
-    tstart,
-    ustart,
-    mstate,
-    ustate,
-    tstate,
-    out_force_f0,
-    out_length_l0,
-    out_velocity,
-    record_units,
-    out_units,
-):
+    times_s, activation, path_m, stimulus_pps, scheme, mpar, tpar, upar, utype, tstart, ustart,
+    mstate, ustate, tstate, out_force_f0, out_length_l0, out_velocity, record_units, out_units,
+):  # fmt: skip
     """Step through whole input arrays (rows = sample times, columns = muscles). Row 0 of the outputs
     must already hold the initial state; row n holds the state after the step to times_s[n]."""
     n_m = mpar.shape[0]
     for n in range(1, times_s.shape[0]):
         dt = times_s[n] - times_s[n - 1]
+        if scheme == SCHEME_ROS2:
+            _ros2_step(
+                n, dt, activation, path_m, stimulus_pps, False,
+                mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
+            )  # fmt: skip
+        else:
+            for m in range(n_m):
+                _step_muscle_implicit(
+                    m, dt, activation[n, m], path_m[n, m], stimulus_pps[n, m], scheme,
+                    mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
+                )  # fmt: skip
         for m in range(n_m):
-            step_muscle(
-                m,
-                dt,
-                activation[n, m],
-                path_m[n, m],
-                stimulus_pps[n, m],
-                scheme,
-                mpar,
-                tpar,
-                upar,
-                utype,
-                tstart,
-                ustart,
-                mstate,
-                ustate,
-                tstate,
-            )
             out_force_f0[n, m] = mstate[m, S_FORCE_F0]
             out_length_l0[n, m] = mstate[m, S_L]
             out_velocity[n, m] = mstate[m, S_V]
