@@ -41,7 +41,7 @@ def activation(t):
 
 #: Not met yet: a passive ~1 kHz tendon-mass ringing (damping ratio ~0.02, L0T 0.3 cm) that a
 #: 1 ms step cannot follow; measured 0.17 % F0 max (largest in the first ms), 0.09 % after 20 ms;
-#: at dt = 0.25 ms still 0.12 % max. "ros2" (sdirk2 mechanics fallback on that mode): 1.8 % F0 max.
+#: at dt = 0.25 ms still 0.12 % max. "ros2" (ROS2 mechanics sub-steps on that mode): 2.9 % F0 max.
 _KNOWN_FAILURES = {"sdirk2": {"pectoralis_major_clavicular"}, "ros2": {"pectoralis_major_clavicular"}}
 SCHEMES = ("sdirk2", "ros2")
 

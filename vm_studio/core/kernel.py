@@ -21,7 +21,7 @@ One step of length dt advances every muscle of a batch:
    SDIRK2 sub-steps (path and A_t interpolated; motor units still once per step). Only short-tendon
    muscles trigger it (human_arm pectoralis_major_clavicular, L0T 0.3 cm: omega dt ~ 6 at 1 ms).
 
-Scheme ``"ros2"`` (``SCHEME_ROS2``, EXPERIMENTAL, opt-in; about 5x faster than the above):
+Scheme ``"ros2"`` (``SCHEME_ROS2``, opt-in; about 5x faster than the above):
 
 1. **Motor units**, one step: f_env is linear in time while the unit is recruited (a recruitment or
    de-recruitment inside the step splits it at the crossing); with Tf frozen at its mid-step value
@@ -37,14 +37,19 @@ Scheme ``"ros2"`` (``SCHEME_ROS2``, EXPERIMENTAL, opt-in; about 5x faster than t
    at the END of the step (path and A_t at t_n + dt); FL (linear) and FPE1 (quadratic) Taylor-expanded
    in that stage, FV held on the step-start branch; a step whose V changes sign is redone on the end
    branch with the end Jacobian. Two force evaluations per step (one with derivatives).
-   Fallback: a step that meets the "sdirk2" mechanics sub-stepping criterion above (underdamped, omega dt >
-   0.5) takes the SDIRK2 mechanics sub-steps instead of ROS2 (test_accuracy_all_muscles: every shipped
-   muscle within 0.1 % F0 at 1 ms except pectoralis_major_clavicular, 1.8 % F0, as for "sdirk2").
-   Measured on the accuracy-test muscle: 0.029 % F0 at 1 ms, 0.012 % at 0.5 ms vs Radau; but 0.22 % F0 on
-   a passive stretch (the large error constant of gamma = 1 + 1/sqrt 2 on the lightly damped tendon-mass
-   oscillation) and up to 2 % F0 different from "sdirk2" on the stiff feline muscles. gamma = 1 - 1/sqrt 2
-   (also L-stable) is 10x more accurate there but diverges on the feline muscles (it tolerates only a 17 %
-   Jacobian underestimate), which is why this scheme is not the default.
+   Sub-steps: while the tendon-mass mode is underdamped and unresolved (the "sdirk2" criterion above with
+   omega h <= ROS2_OMEGA_H = 0.25), the mechanics take that many equal ROS2 sub-steps (path and A_t
+   linear over the step, a full force evaluation per sub-step; motor units still once per step).
+   test_accuracy_all_muscles at 1 ms: every shipped muscle within 0.1 % F0 (0.015-0.060 %) except
+   pectoralis_major_clavicular, 2.9 % F0 (its passive ~1 kHz ringing with V crossing 0 every half
+   period; "sdirk2" 0.17 %). Accuracy-test muscle: 0.029 % F0 at 1 ms, 0.012 % at 0.5 ms vs Radau.
+   gamma = 1 - 1/sqrt 2 (also L-stable, smaller error constant) diverges on the feline muscles (it
+   tolerates only a 17 % Jacobian underestimate). Not the default: pectoralis_major_clavicular.
+
+   Speed: the whole batch step is one compiled function (:func:`_ros2_step`) whose helpers take scalars
+   only (see the comment above it); 8 muscles x 10 units: 11.2 us per 1 ms step on the benchmark
+   machine (benchmarks/throughput.py), of which ~0.09 us per unit (half of it the log/exp/exp of Af, at
+   libm call latency) and ~0.3 us per muscle for the mechanics.
 
 All arrays are float64 (int64 for indices) and modified in place. The code is compiled with numba
 when available, otherwise it runs as plain Python (same source, same operation order).
@@ -110,7 +115,9 @@ Y_YIELD, Y_A, Y_TARGET, Y_EHALF, Y_ANEW = 0, 1, 2, 3, 4
 Y_ESAG, Y_GA = 5, 6
 # ROS2 cache: FL and dFL/dL at the current state, and the dt the factors Y_EHALF / Y_ESAG belong to
 Y_FL, Y_FLL, Y_DT = 7, 8, 9
-N_TSTATE = 10
+# ROS2: A_t at the end of the current mechanics sub-step
+Y_ASUB = 10
+N_TSTATE = 11
 
 MODE_NATURAL, MODE_NO_LEFF, MODE_CONTINUOUS, MODE_FES, MODE_DIRECT = 0, 1, 2, 3, 4
 MODE_CODES = {"natural": 0, "natural_no_leff": 1, "natural_continuous": 2, "fes": 3}
@@ -124,6 +131,9 @@ TAU_UEFF_RISE_S, TAU_UEFF_FALL_S = 0.03, 0.15
 _MAX_SUBSTEPS = 4096
 #: SDIRK2 mechanics sub-stepping (see :func:`_mech_substeps`): target omega h, damping-ratio limit, cap.
 MECH_OMEGA_H = 0.5
+#: The same criterion for the "ros2" mechanics sub-steps: omega h <= 0.25 (ROS2 has the larger error
+#: constant on the lightly damped oscillation; 0.5 left deltoid_posterior at 0.10 % F0, 0.25 gives 0.06 %).
+ROS2_OMEGA_H = 0.25
 MECH_ZETA_MAX = 1.0
 MECH_MAX_SUBSTEPS = 64
 
@@ -266,17 +276,17 @@ def _substeps(dt, l_a, l_b, leff, af_value, tl):
 
 
 @jit_inline
-def _mech_substeps(dt, jl, jv):
-    """Number of SDIRK2 mechanics sub-steps of a step dt, from the mechanics Jacobian [[0, 1], [jl, jv]]
+def _mech_substeps(dt, jl, jv, omega_h):
+    """Number of mechanics sub-steps of a step dt, from the mechanics Jacobian [[0, 1], [jl, jv]]
     (jl = K dG/dL, jv = K dG/dV, 1/s^2 and 1/s) of the previous step's end state: the tendon-mass
-    oscillation omega = sqrt(-jl) is resolved (omega h <= MECH_OMEGA_H) while it is underdamped
+    oscillation omega = sqrt(-jl) is resolved (omega h <= omega_h) while it is underdamped
     (damping ratio -jv / (2 omega) < MECH_ZETA_MAX); an overdamped fast mode is left to L-stability."""
     if not jl < 0.0:
         return 1
     omega = math.sqrt(-jl)
     if -jv >= 2.0 * MECH_ZETA_MAX * omega:
         return 1
-    x = omega * dt / MECH_OMEGA_H
+    x = omega * dt / omega_h
     if x <= 1.0:
         return 1
     if x >= MECH_MAX_SUBSTEPS:
@@ -694,7 +704,6 @@ def _ros2_step(
     With ``prime`` set, nothing is advanced: the mechanics caches (G and its partials, the Taylor data of
     FPE1 and FL) are filled for the current state, path S_PPREV and A_t = Y_A (after a reset)."""
     inv_dt = 1.0 / dt
-    gh = GAMMA_ROS2 * dt
     for m in range(mpar.shape[0]):
         l_n = mstate[m, S_L]
         v_n = mstate[m, S_V]
@@ -786,20 +795,17 @@ def _ros2_step(
             jl_pred = -k * fse_slope((p1_m - l_end * l0) / l0t, ct, kt, lrt) * l0
             jl_pred /= l0t
             jl_prev = k * mstate[m, S_GL]
-            n_mech = _mech_substeps(dt, jl_prev if jl_prev < jl_pred else jl_pred, k * mstate[m, S_GV])
-        # mechanics: ROS2 on y = (L, V), y' = (V, K G(L, V, P(t), A(t))), with the exact Jacobian and time
-        # derivative at the step start (cached), the second stage at the END of the step
-        ga_dot = 0.0
-        for ti in range(t_lo, t_hi):
-            if not prime:
+            jl_min = jl_prev if jl_prev < jl_pred else jl_pred
+            n_mech = _mech_substeps(dt, jl_min, k * mstate[m, S_GV], ROS2_OMEGA_H)
+        # mechanics: ROS2 on y = (L, V), y' = (V, K G(L, V, P(t), A(t))) in n_sub equal sub-steps (1 unless
+        # the tendon-mass mode is underdamped and unresolved, see above), path and A_t linear over the step;
+        # the exact Jacobian and G at a sub-step start are those of the last full evaluation (cached), the
+        # second stage is at the END of the sub-step
+        if not prime:
+            for ti in range(t_lo, t_hi):
                 eh = tstate[ti, Y_EHALF]
                 y_t = tstate[ti, Y_TARGET]
                 tstate[ti, Y_YIELD] = y_t + (tstate[ti, Y_YIELD] - y_t) * (eh * eh)
-            ga_dot += tstate[ti, Y_GA] * (tstate[ti, Y_ANEW] - tstate[ti, Y_A])
-        k_g_n = k * mstate[m, S_G]
-        ft = k * (mstate[m, S_GP] * (p1_m - p0) - ga_dot) * inv_dt  # d(K G)/dt at fixed (L, V)
-        jl = k * mstate[m, S_GL]
-        jv = k * mstate[m, S_GV]
         eta = mpar[m, M_ETA]
         lmax = mpar[m, M_LMAX]
         c1 = mpar[m, M_C1]
@@ -808,102 +814,111 @@ def _ros2_step(
         c2 = mpar[m, M_C2]
         k2 = mpar[m, M_K2]
         lr2 = mpar[m, M_LR2]
-        lengthening = v_n > 0.0
+        n_sub = n_mech if n_mech > 1 else 1
+        h = dt / n_sub
+        gh = GAMMA_ROS2 * h
         l_new = l_n
         v_new = v_n
-        if n_mech > 1:
-            l_new, v_new = _sdirk2_steps(
-                m, n_mech, dt, 0.0, 1.0, l_n, v_n, p0, p1_m, mpar, tpar, tstate, t_lo, t_hi
-            )
-        g = 0.0
-        g_l = 0.0
-        g_v = 0.0
         f_se = 0.0
         raw = 0.0
-        for attempt in range(2):
-            if n_mech == 1:
-                # the two ROS2 stages, W = I - gamma dt J, J = [[0, 1], [jl, jv]]
-                inv_det = 1.0 / (1.0 - gh * jv - gh * gh * jl)
-                k1v = (k_g_n + gh * ft + gh * jl * v_n) * inv_det
-                k1l = v_n + gh * k1v
-                l2 = l_n + dt * k1l
-                v2 = v_n + dt * k1v
-                # G at the second stage (END of the step: path p1_m, A_t = Y_ANEW) with FV on the branch
-                # ``lengthening``; FSE, FPE2, FV exact, FL (linear) and FPE1 (quadratic) Taylor-expanded
-                # about the cached length S_L (|dL| ~ |V| dt; error below the scheme's O(dt^3))
-                f_se2 = ct * kt * _softplus(((p1_m - l2 * l0) / l0t - lrt) / kt)
-                dl = l2 - mstate[m, S_L]
-                raw2 = mstate[m, S_P1] + dl * (mstate[m, S_P1L] + 0.5 * dl * mstate[m, S_P1LL]) + eta * v2
-                p2s, _p2s_l = _fpe2_pair(l2, c2, k2, lr2)
-                for ti in range(t_lo, t_hi):
-                    a = tstate[ti, Y_ANEW]
-                    if a == 0.0:
-                        continue
-                    f_v = _fv_branch(
-                        lengthening, v2, l2, tpar[ti, T_VMAX], tpar[ti, T_CV0], tpar[ti, T_CV1],
-                        tpar[ti, T_AV0], tpar[ti, T_AV1], tpar[ti, T_AV2], tpar[ti, T_BV],
-                    )  # fmt: skip
-                    raw2 += a * ((tstate[ti, Y_FL] + tstate[ti, Y_FLL] * dl) * f_v + p2s)
-                if raw2 < 0.0:
-                    raw2 = 0.0
-                r_l = v2 - 2.0 * k1l
-                k2v = (k * (f_se2 - raw2) - 2.0 * k1v - gh * ft + gh * jl * r_l) * inv_det
-                k2l = r_l + gh * k2v
-                l_new = l_n + dt * (1.5 * k1l + 0.5 * k2l)
-                v_new = v_n + dt * (1.5 * k1v + 0.5 * k2v)
-            # G = FSE - FCE and its partials at the new state (path p1_m, A_t = Y_ANEW); caches the Taylor
-            # data of FPE1 (elastic part) and FL, and dFCE/dA_t = FL FV + FPE2 (0 where FCE is clipped)
-            sp, lg = _softplus_logistic(((p1_m - l_new * l0) / l0t - lrt) / kt)
-            f_se = ct * kt * sp
-            f_se_lt = ct * lg
-            sp1, lg1 = _softplus_logistic((l_new / lmax - lr1) / k1)
-            raw = c1 * k1 * sp1
-            raw_l = c1 * lg1 / lmax
-            mstate[m, S_P1] = raw
-            mstate[m, S_P1L] = raw_l
-            mstate[m, S_P1LL] = raw_l * (1.0 - lg1) / (k1 * lmax)
-            mstate[m, S_L] = l_new  # the Taylor data refer to this length
-            raw += eta * v_new
-            raw_v = eta
-            p2, p2_l = _fpe2_pair(l_new, c2, k2, lr2)
-            log_l = math.log(l_new)
+        for j in range(n_sub):
+            last = j == n_sub - 1
+            frac = (j + 1.0) / n_sub
+            p_end = p1_m if last else p0 + frac * (p1_m - p0)
+            ga_dot = 0.0
             for ti in range(t_lo, t_hi):
-                f_l, f_l_l = _fl_pair(l_new, log_l, tpar[ti, T_OMEGA], tpar[ti, T_BETA], tpar[ti, T_RHO])
-                f_v, f_v_v, f_v_l = _fv_slopes(
-                    v_new, l_new, tpar[ti, T_VMAX], tpar[ti, T_CV0], tpar[ti, T_CV1], tpar[ti, T_AV0],
-                    tpar[ti, T_AV1], tpar[ti, T_AV2], tpar[ti, T_BV],
-                )  # fmt: skip
-                ga = f_l * f_v + p2
-                tstate[ti, Y_GA] = ga
-                tstate[ti, Y_FL] = f_l
-                tstate[ti, Y_FLL] = f_l_l
-                a = tstate[ti, Y_ANEW]
-                raw += a * ga
-                raw_l += a * (f_l_l * f_v + f_l * f_v_l + p2_l)
-                raw_v += a * f_l * f_v_v
-            if raw < 0.0:  # F_CE = max(0, ...) (spec 1.2)
-                raw = 0.0
-                raw_l = 0.0
-                raw_v = 0.0
+                a_0 = tstate[ti, Y_A]
+                a_1 = tstate[ti, Y_ANEW]
+                tstate[ti, Y_ASUB] = a_1 if last else a_0 + frac * (a_1 - a_0)
+                ga_dot += tstate[ti, Y_GA] * (a_1 - a_0)
+            ft = k * (mstate[m, S_GP] * (p1_m - p0) - ga_dot) * inv_dt  # d(K G)/dt at fixed (L, V)
+            k_g_n = k * mstate[m, S_G]
+            jl = k * mstate[m, S_GL]
+            jv = k * mstate[m, S_GV]
+            l_s = l_new
+            v_s = v_new
+            lengthening = v_s > 0.0
+            for attempt in range(2):
+                if not prime:
+                    # the two ROS2 stages, W = I - gamma h J, J = [[0, 1], [jl, jv]]
+                    inv_det = 1.0 / (1.0 - gh * jv - gh * gh * jl)
+                    k1v = (k_g_n + gh * ft + gh * jl * v_s) * inv_det
+                    k1l = v_s + gh * k1v
+                    l2 = l_s + h * k1l
+                    v2 = v_s + h * k1v
+                    # G at the second stage (END of the sub-step: path p_end, A_t = Y_ASUB) with FV on the
+                    # branch ``lengthening``; FSE, FPE2, FV exact, FL (linear) and FPE1 (quadratic)
+                    # Taylor-expanded about the cached length S_L (|dL| ~ |V| h; error below O(h^3))
+                    f_se2 = ct * kt * _softplus(((p_end - l2 * l0) / l0t - lrt) / kt)
+                    dl = l2 - mstate[m, S_L]
+                    raw2 = mstate[m, S_P1] + dl * (mstate[m, S_P1L] + 0.5 * dl * mstate[m, S_P1LL]) + eta * v2
+                    p2s, _p2s_l = _fpe2_pair(l2, c2, k2, lr2)
+                    for ti in range(t_lo, t_hi):
+                        a = tstate[ti, Y_ASUB]
+                        if a == 0.0:
+                            continue
+                        f_v = _fv_branch(
+                            lengthening, v2, l2, tpar[ti, T_VMAX], tpar[ti, T_CV0], tpar[ti, T_CV1],
+                            tpar[ti, T_AV0], tpar[ti, T_AV1], tpar[ti, T_AV2], tpar[ti, T_BV],
+                        )  # fmt: skip
+                        raw2 += a * ((tstate[ti, Y_FL] + tstate[ti, Y_FLL] * dl) * f_v + p2s)
+                    if raw2 < 0.0:
+                        raw2 = 0.0
+                    r_l = v2 - 2.0 * k1l
+                    k2v = (k * (f_se2 - raw2) - 2.0 * k1v - gh * ft + gh * jl * r_l) * inv_det
+                    k2l = r_l + gh * k2v
+                    l_new = l_s + h * (1.5 * k1l + 0.5 * k2l)
+                    v_new = v_s + h * (1.5 * k1v + 0.5 * k2v)
+                # G = FSE - FCE and its partials at the new state (path p_end, A_t = Y_ASUB); caches the
+                # Taylor data of FPE1 (elastic part) and FL, and dFCE/dA_t = FL FV + FPE2 (0 if FCE clipped)
+                sp, lg = _softplus_logistic(((p_end - l_new * l0) / l0t - lrt) / kt)
+                f_se = ct * kt * sp
+                f_se_lt = ct * lg
+                sp1, lg1 = _softplus_logistic((l_new / lmax - lr1) / k1)
+                raw = c1 * k1 * sp1
+                raw_l = c1 * lg1 / lmax
+                mstate[m, S_P1] = raw
+                mstate[m, S_P1L] = raw_l
+                mstate[m, S_P1LL] = raw_l * (1.0 - lg1) / (k1 * lmax)
+                mstate[m, S_L] = l_new  # the Taylor data refer to this length
+                raw += eta * v_new
+                raw_v = eta
+                p2, p2_l = _fpe2_pair(l_new, c2, k2, lr2)
+                log_l = math.log(l_new)
                 for ti in range(t_lo, t_hi):
-                    tstate[ti, Y_GA] = 0.0
-            g = f_se - raw
-            g_l = -f_se_lt * l0 / l0t - raw_l
-            g_v = -raw_v
-            mstate[m, S_GP] = f_se_lt / l0t
-            if attempt == 0 and n_mech == 1 and (v_new > 0.0) != lengthening:
-                # The FV branch switched inside the step (the FV slope jumps up to ~2x at V = 0): the step
-                # is redone on the end point's branch with the Jacobian of the tentative end point (the
-                # step-start J of the other branch can underestimate the stiffness beyond what ROS2
-                # tolerates). Rare: a few steps per path reversal; local error O(dt^2) there.
-                jl = k * g_l
-                jv = k * g_v
-                lengthening = not lengthening
-                continue
-            break
-        mstate[m, S_G] = g
-        mstate[m, S_GL] = g_l
-        mstate[m, S_GV] = g_v
+                    f_l, f_l_l = _fl_pair(l_new, log_l, tpar[ti, T_OMEGA], tpar[ti, T_BETA], tpar[ti, T_RHO])
+                    f_v, f_v_v, f_v_l = _fv_slopes(
+                        v_new, l_new, tpar[ti, T_VMAX], tpar[ti, T_CV0], tpar[ti, T_CV1], tpar[ti, T_AV0],
+                        tpar[ti, T_AV1], tpar[ti, T_AV2], tpar[ti, T_BV],
+                    )  # fmt: skip
+                    ga = f_l * f_v + p2
+                    tstate[ti, Y_GA] = ga
+                    tstate[ti, Y_FL] = f_l
+                    tstate[ti, Y_FLL] = f_l_l
+                    a = tstate[ti, Y_ASUB]
+                    raw += a * ga
+                    raw_l += a * (f_l_l * f_v + f_l * f_v_l + p2_l)
+                    raw_v += a * f_l * f_v_v
+                if raw < 0.0:  # F_CE = max(0, ...) (spec 1.2)
+                    raw = 0.0
+                    raw_l = 0.0
+                    raw_v = 0.0
+                    for ti in range(t_lo, t_hi):
+                        tstate[ti, Y_GA] = 0.0
+                mstate[m, S_G] = f_se - raw
+                mstate[m, S_GL] = -f_se_lt * l0 / l0t - raw_l
+                mstate[m, S_GV] = -raw_v
+                mstate[m, S_GP] = f_se_lt / l0t
+                if not prime and attempt == 0 and (v_new > 0.0) != lengthening:
+                    # The FV branch switched inside the sub-step (the FV slope jumps up to ~2x at V = 0): it
+                    # is redone on the end point's branch with the Jacobian of the tentative end point (the
+                    # start J of the other branch can underestimate the stiffness beyond what ROS2
+                    # tolerates). Rare: a few steps per path reversal; local error O(h^2) there.
+                    jl = k * mstate[m, S_GL]
+                    jv = k * mstate[m, S_GV]
+                    lengthening = not lengthening
+                    continue
+                break
         for ti in range(t_lo, t_hi):
             tstate[ti, Y_A] = tstate[ti, Y_ANEW]
         if prime:
@@ -1041,7 +1056,7 @@ def _step_muscle_implicit(
         jl = k * mstate[m, S_GL]
         if jl_pred < jl:
             jl = jl_pred
-        n_mech = _mech_substeps(dt, jl, k * mstate[m, S_GV])
+        n_mech = _mech_substeps(dt, jl, k * mstate[m, S_GV], MECH_OMEGA_H)
         l_new, v_new = _sdirk2_steps(
             m, n_mech, dt, 0.0, 1.0, l_n, v_n, p0, p1_m, mpar, tpar, tstate, t_lo, t_hi
         )
