@@ -17,6 +17,8 @@ Measured on the 2-core benchmark machine (10 s; wall times vary ~20 % with machi
 | VM 8x10, ros2 (opt-in)             |  0.128 |      78     |     6,268     |       6.4x / 190x             |
 | VM 8x10, ros2 + stiff fallback, 04:30 | 0.158 |   63     |     5,059     |       5.0x / 148x             |
 | VM 100x10, sdirk2 / ros2           | 8.76 / 1.58 | 1.1 / 6.3 | 1,141 / 6,341 |         -                 |
+| VM 8x10, ros2, one-function batch step (session 2) | 0.114 | 88 | 7,046 |  7.0x / 206x        |
+| VM 100x10, ros2 (session 2)        |  1.41  |      7.1    |     7,117     |             -                 |
 | OpenSim 8 Millard, free-running    |  0.812 |      12     |       -       |             -                 |
 | OpenSim 8 Millard, 1 ms chunks     |  24.2  |      0.41   |       -       |             -                 |
 

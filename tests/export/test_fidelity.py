@@ -145,10 +145,12 @@ def test_python_dash_m_in_fresh_venv(example_databases, fresh_python, tmp_path):
         assert get_block("soleus") is Block
         b = Block()
         b.reset({muscle.path_lmax_cm / 100 * 0.9!r}, activation=0.5)
-        forces = [b.step(0.001, 0.5, {muscle.path_lmax_cm / 100 * 0.9!r}) for _ in range(50)]
+        # the contract: step() with the steps of a time grid reproduces simulate() on that grid bit for bit
+        # (arange * 0.001 has differences 1 ulp off 0.001, which changes the last digits)
+        t = np.arange(51) * 0.001
+        forces = [b.step(t[k] - t[k - 1], 0.5, {muscle.path_lmax_cm / 100 * 0.9!r}) for k in range(1, 51)]
         assert all(np.isfinite(forces)) and forces[-1] > 0
         print(b.force_n, b.force_f0, b.fascicle_length_l0, b.fascicle_velocity_l0_per_s, b.activation)
-        t = np.arange(51) * 0.001
         r = b.simulate(t, np.full_like(t, 0.5), np.full_like(t, {muscle.path_lmax_cm / 100 * 0.9!r}))
         assert r.force_n.shape == (51,) and r.force_n[-1] == forces[-1], (r.force_n[-1], forces[-1])
         """

@@ -66,9 +66,10 @@ class MuscleBatch:
         Maximal step in s used by :meth:`simulate` (default 1 ms) and the default of :meth:`step`.
     scheme : {"ros2", "sdirk2", "backward_euler"}
         Integration scheme (see :mod:`vm_studio.core.kernel`): "sdirk2" (default) / "backward_euler" =
-        RK4 motor units + Newton-iterated implicit mechanics; "ros2" = EXPERIMENTAL exponential
-        motor-unit update + linearly implicit Rosenbrock mechanics (~5x faster; validated only on the
-        accuracy-test muscle, see the kernel docstring).
+        RK4 motor units + Newton-iterated implicit mechanics; "ros2" = opt-in exponential
+        motor-unit update + linearly implicit Rosenbrock mechanics (~5x faster; within 0.1 % F0 of the
+        Radau reference at 1 ms on every shipped muscle but pectoralis_major_clavicular, 2.9 %; see the
+        kernel docstring).
 
     Notes
     -----

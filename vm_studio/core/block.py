@@ -73,7 +73,7 @@ class MuscleBlock:
     dt : float
         Default / maximal step in s (1 ms).
     scheme : {"ros2", "sdirk2", "backward_euler"}
-        Integration scheme (see :class:`~vm_studio.core.batch.MuscleBatch`); "ros2" is experimental.
+        Integration scheme (see :class:`~vm_studio.core.batch.MuscleBatch`); "ros2" is the opt-in fast scheme.
 
     Examples
     --------
