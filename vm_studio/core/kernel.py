@@ -695,6 +695,23 @@ def _ueff_rk4(ueff, u0, u1, dt):
 
 
 @jit
+def _continuous_activations(m, ueff, upar, utype, ustart, ustate, tstate):
+    """Natural-continuous mode (spec 6): adds to Y_ANEW the per-type activations A_t = U_eff sum_u w_u Af_u,
+    w_u = (U_eff - theta_u)+ / sum_s (U_eff - theta_s)+ over the muscle's units (both schemes; a call
+    with arrays, made only in this mode)."""
+    weight_sum = 0.0
+    for ku in range(ustart[m], ustart[m + 1]):
+        excess = ueff - upar[ku, U_THRESHOLD]
+        if excess > 0.0:
+            weight_sum += excess
+    denominator = weight_sum if weight_sum > 0.0 else 1.0
+    for ku in range(ustart[m], ustart[m + 1]):
+        excess = ueff - upar[ku, U_THRESHOLD]
+        if excess > 0.0:
+            tstate[utype[ku], Y_ANEW] += ueff * excess / denominator * ustate[ku, X_AF]
+
+
+@jit
 def _ros2_step(
     n, dt, act, path, stim, prime, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
 ):
@@ -750,7 +767,6 @@ def _ros2_step(
                 ueff = _ueff_rk4(ueff, u0, u1, dt)
                 mstate[m, S_UEFF] = ueff
             l_end = l_n + v_n * dt
-            weight_sum = 0.0
             for ku in range(ustart[m], ustart[m + 1]):
                 ti = utype[ku]
                 threshold = upar[ku, U_THRESHOLD]
@@ -776,22 +792,13 @@ def _ros2_step(
                 ustate[ku, X_AF] = af_value
                 ustate[ku, X_FENV] = f_end
                 ustate[ku, X_YIELD] = y_end
-                if mode == MODE_CONTINUOUS:
-                    excess = ueff - threshold
-                    if excess > 0.0:
-                        weight_sum += excess
-                else:
+                if mode != MODE_CONTINUOUS:
                     tstate[ti, Y_ANEW] += upar[ku, U_PCSA] * af_value
             if mode == MODE_CONTINUOUS:
-                # A_t = U_eff * w_t * Af_t, w_t = (U_eff - theta_t)+ / sum_s (U_eff - theta_s)+ (spec 6)
-                denominator = weight_sum if weight_sum > 0.0 else 1.0
-                for ku in range(ustart[m], ustart[m + 1]):
-                    excess = ueff - upar[ku, U_THRESHOLD]
-                    if excess > 0.0:
-                        tstate[utype[ku], Y_ANEW] += ueff * excess / denominator * ustate[ku, X_AF]
-            # Fallback: an underdamped, unresolved tendon-mass mode (the sub-stepping criterion of
-            # "sdirk2", with the tendon stiffness at the predicted step end if stiffer) gets the sdirk2
-            # mechanics sub-steps instead of one ROS2 step (whose error constant is large there).
+                _continuous_activations(m, ueff, upar, utype, ustart, ustate, tstate)
+            # Sub-steps: an underdamped, unresolved tendon-mass mode (the sub-stepping criterion of
+            # "sdirk2" with omega h <= ROS2_OMEGA_H, and the tendon stiffness at the predicted step end if
+            # stiffer) gets n_mech ROS2 sub-steps instead of one step (whose error constant is large there).
             jl_pred = -k * fse_slope((p1_m - l_end * l0) / l0t, ct, kt, lrt) * l0
             jl_pred /= l0t
             jl_prev = k * mstate[m, S_GL]
@@ -974,7 +981,6 @@ def _step_muscle_implicit(
         ueff = _ueff_rk4(ueff, u0, u1, dt)
         mstate[m, S_UEFF] = ueff
     l_end = l_n + v_n * dt
-    weight_sum = 0.0
     for ku in range(ustart[m], ustart[m + 1]):
         ti = utype[ku]
         fint = ustate[ku, X_FINT]
@@ -1022,19 +1028,10 @@ def _step_muscle_implicit(
         ustate[ku, X_AF] = af_value
         ustate[ku, X_FENV] = _f_env(mode, u1, s1_pps, threshold, tpar, ti)
         ustate[ku, X_YIELD] = y_end
-        if mode == MODE_CONTINUOUS:
-            excess = ueff - threshold
-            if excess > 0.0:
-                weight_sum += excess
-        else:
+        if mode != MODE_CONTINUOUS:
             tstate[ti, Y_ANEW] += upar[ku, U_PCSA] * af_value
     if mode == MODE_CONTINUOUS:
-        # A_t = U_eff * w_t * Af_t, w_t = (U_eff - theta_t)+ / sum_s (U_eff - theta_s)+ (spec 6)
-        denominator = weight_sum if weight_sum > 0.0 else 1.0
-        for ku in range(ustart[m], ustart[m + 1]):
-            excess = ueff - upar[ku, U_THRESHOLD]
-            if excess > 0.0:
-                tstate[utype[ku], Y_ANEW] += ueff * excess / denominator * ustate[ku, X_AF]
+        _continuous_activations(m, ueff, upar, utype, ustart, ustate, tstate)
     for ti in range(t_lo, t_hi):
         eh = tstate[ti, Y_EHALF]
         tstate[ti, Y_YIELD] = tstate[ti, Y_TARGET] + (tstate[ti, Y_YIELD] - tstate[ti, Y_TARGET]) * (eh * eh)
