@@ -1,4 +1,5 @@
-"""Both schemes ("sdirk2", "ros2") at 1 ms vs the Radau reference for every shipped muscle (decisions 8).
+"""The schemes ("sdirk2", "ros2" and the default "auto") at 1 ms vs the Radau reference for every
+shipped muscle (decisions 8).
 
 Every muscle of databases/human_arm.yaml and databases/feline_hindlimb.yaml, natural mode: activation
 0.5 + 0.4 sin(2 pi t), path = 0.98 L0T + L0 (fascicle near 1 L0) plus 0.1 L0 sin(3 pi t), 0.15 s. The
@@ -42,8 +43,14 @@ def activation(t):
 #: Not met yet: a passive ~1 kHz tendon-mass ringing (damping ratio ~0.02, L0T 0.3 cm) that a
 #: 1 ms step cannot follow; measured 0.17 % F0 max (largest in the first ms), 0.09 % after 20 ms;
 #: at dt = 0.25 ms still 0.12 % max. "ros2" (ROS2 mechanics sub-steps on that mode): 2.9 % F0 max.
-_KNOWN_FAILURES = {"sdirk2": {"pectoralis_major_clavicular"}, "ros2": {"pectoralis_major_clavicular"}}
-SCHEMES = ("sdirk2", "ros2")
+#: "auto" (the default) integrates pectoralis_major_clavicular with "sdirk2" (its tendon is ~1336 F0 per
+#: L0 stiff), every other shipped muscle with "ros2".
+_KNOWN_FAILURES = {
+    "sdirk2": {"pectoralis_major_clavicular"},
+    "ros2": {"pectoralis_major_clavicular"},
+    "auto": {"pectoralis_major_clavicular"},
+}
+SCHEMES = ("sdirk2", "ros2", "auto")
 
 
 def _param(db, name, scheme):

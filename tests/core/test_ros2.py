@@ -1,8 +1,9 @@
-"""The opt-in "ros2" scheme (exponential motor-unit update + Rosenbrock mechanics, kernel docstring).
+"""The "ros2" scheme (exponential motor-unit update + Rosenbrock mechanics, kernel docstring) and the
+default "auto", which uses it for every muscle but those with a very stiff tendon.
 
-Same muscle, inputs and Radau reference as test_accuracy.py. The scheme is experimental: these tests pin
-what was measured (accuracy on this case, L-stability of the stability function, exactness of the
-cascade update, selectability), not general robustness.
+Same muscle, inputs and Radau reference as test_accuracy.py: accuracy on this case, L-stability of the
+stability function, exactness of the cascade update, selectability; the per-muscle choice of "auto".
+Accuracy on every shipped muscle: test_accuracy_all_muscles.py.
 """
 
 import math
@@ -80,6 +81,45 @@ def test_ros2_is_selectable_and_batch_equals_single():
     batch = MuscleBatch(params, scheme="ros2").simulate(t, u, np.column_stack([p, p * 0.95]))
     single = MuscleBlock(params[1], scheme="ros2").simulate(t, u, p * 0.95)
     np.testing.assert_array_equal(batch.force_n[:, 1], single.force_n)
-    assert MuscleBlock(params[0]).simulate(t, u, p).force_n[-1] == pytest.approx(
+    assert MuscleBlock(params[0], scheme="sdirk2").simulate(t, u, p).force_n[-1] == pytest.approx(
         batch.force_n[-1, 0], rel=2e-3
     )
+
+
+def test_auto_uses_sdirk2_only_for_a_very_stiff_tendon_and_equals_the_chosen_scheme():
+    from pathlib import Path
+
+    from vm_studio.model.compile import compile_muscle
+    from vm_studio.model.storage import load_muscle_db
+
+    databases = Path(__file__).resolve().parents[2] / "databases"
+    stiff = []
+    for name in ("human_arm.yaml", "feline_hindlimb.yaml"):
+        db = load_muscle_db(databases / name)
+        for muscle in db.muscles:
+            params = compile_muscle(db, muscle.name)
+            stiffness = params.globals["ct"] * params.l0_m / params.l0t_m  # F0 per L0 of fascicle
+            scheme = MuscleBlock(params).muscle_scheme
+            assert scheme == ("sdirk2" if stiffness > kernel.AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0 else "ros2")
+            if scheme == "sdirk2":
+                stiff.append(muscle.name)
+            if muscle.name == "pectoralis_major_clavicular":
+                pectoralis = params
+            if muscle.name == "biceps_long":
+                biceps = params
+    assert stiff == ["pectoralis_major_clavicular"]  # 1336 F0/L0; next stiffest deltoid_posterior, 100
+
+    # a mixed batch: each muscle bit for bit as with its scheme chosen explicitly, step() and simulate()
+    t = np.round(np.arange(0.0, 0.1 + 1e-12, 1e-3), 12)
+    u = activation(t)
+    paths = [bp.l0_m + 0.98 * bp.l0t_m + 0.05 * bp.l0_m * np.sin(3 * np.pi * t) for bp in (pectoralis, biceps)]
+    batch = MuscleBatch([pectoralis, biceps])
+    assert batch.muscle_schemes == ("sdirk2", "ros2")
+    mixed = batch.simulate(t, u, np.column_stack(paths))
+    for m, (bp, scheme) in enumerate(((pectoralis, "sdirk2"), (biceps, "ros2"))):
+        alone = MuscleBlock(bp, scheme=scheme).simulate(t, u, paths[m])
+        np.testing.assert_array_equal(mixed.force_n[:, m], alone.force_n)
+    batch.reset([p[0] for p in paths], u[0])
+    for k in range(1, t.shape[0]):
+        forces = batch.step(t[k] - t[k - 1], u[k], [p[k] for p in paths])
+    np.testing.assert_array_equal(forces, mixed.force_n[-1])

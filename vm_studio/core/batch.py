@@ -20,7 +20,9 @@ __all__ = ["DEFAULT_DT_S", "BatchResult", "MuscleBatch"]
 
 #: Default fixed step, 1 ms (decisions item 8).
 DEFAULT_DT_S = 1e-3
+#: Scheme names; "auto" (the default) picks "ros2" or "sdirk2" per muscle (kernel.auto_scheme_codes).
 _SCHEMES = {
+    "auto": None,
     "ros2": kern.SCHEME_ROS2,
     "sdirk2": kern.SCHEME_SDIRK2,
     "backward_euler": kern.SCHEME_BACKWARD_EULER,
@@ -64,12 +66,13 @@ class MuscleBatch:
         One entry per muscle (any mix of sizes, unit counts and recruitment modes).
     dt : float, optional
         Maximal step in s used by :meth:`simulate` (default 1 ms) and the default of :meth:`step`.
-    scheme : {"ros2", "sdirk2", "backward_euler"}
-        Integration scheme (see :mod:`vm_studio.core.kernel`): "sdirk2" (default) / "backward_euler" =
-        RK4 motor units + Newton-iterated implicit mechanics; "ros2" = opt-in exponential
-        motor-unit update + linearly implicit Rosenbrock mechanics (~5x faster; within 0.1 % F0 of the
-        Radau reference at 1 ms on every shipped muscle but pectoralis_major_clavicular, 2.9 %; see the
-        kernel docstring).
+    scheme : {"auto", "ros2", "sdirk2", "backward_euler"}
+        Integration scheme (see :mod:`vm_studio.core.kernel`): "ros2" = exponential motor-unit update +
+        linearly implicit Rosenbrock mechanics; "sdirk2" / "backward_euler" = RK4 motor units +
+        Newton-iterated implicit mechanics (~5x slower). "auto" (default): "ros2" for each muscle
+        unless its tendon is very stiff relative to its fascicle (c_T L0/L0T above
+        kernel.AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0, only pectoralis_major_clavicular among the
+        shipped muscles), where "sdirk2" is far more accurate; :attr:`muscle_schemes` tells which.
 
     Notes
     -----
@@ -78,7 +81,7 @@ class MuscleBatch:
     stimulus are interpolated linearly from the previous tick inside the step.
     """
 
-    def __init__(self, params_list, dt: float = DEFAULT_DT_S, scheme: str = "sdirk2"):
+    def __init__(self, params_list, dt: float = DEFAULT_DT_S, scheme: str = "auto"):
         self.packed = Packed(list(params_list))
         self.dt = _as_float("dt", dt)
         if self.dt <= 0.0:
@@ -86,8 +89,14 @@ class MuscleBatch:
         if scheme not in _SCHEMES:
             raise ValueError(f"scheme must be one of {tuple(_SCHEMES)}, got {scheme!r}")
         self.scheme = scheme
-        self._scheme_code = _SCHEMES[scheme]
         p = self.packed
+        if scheme == "auto":
+            self._scheme_codes = kern.auto_scheme_codes(p.mpar)
+        else:
+            self._scheme_codes = np.full(p.n_muscles, _SCHEMES[scheme], dtype=np.int64)
+        names = {code: name for name, code in _SCHEMES.items() if code is not None}
+        #: The scheme each muscle is integrated with ("ros2", "sdirk2" or "backward_euler"), batch order.
+        self.muscle_schemes = tuple(names[int(code)] for code in self._scheme_codes)
         self.mstate, self.ustate, self.tstate = kern.empty_state(p.n_muscles, p.n_types, p.n_units)
         self.f0_n = p.mpar[:, kern.M_F0].copy()
         self.time_s = 0.0
@@ -183,7 +192,7 @@ class MuscleBatch:
             self._per_muscle("activation", activation),
             self._per_muscle("path_length_m", path_length_m),
             self._per_muscle("stimulus_pps", stimulus_pps),
-            self._scheme_code,
+            self._scheme_codes,
             p.mpar,
             p.tpar,
             p.upar,
@@ -296,7 +305,7 @@ class MuscleBatch:
             np.ascontiguousarray(fine_act),
             np.ascontiguousarray(fine_path),
             np.ascontiguousarray(fine_stim),
-            self._scheme_code,
+            self._scheme_codes,
             p.mpar,
             p.tpar,
             p.upar,

@@ -72,8 +72,10 @@ class MuscleBlock:
     params : BlockParameters
     dt : float
         Default / maximal step in s (1 ms).
-    scheme : {"ros2", "sdirk2", "backward_euler"}
-        Integration scheme (see :class:`~vm_studio.core.batch.MuscleBatch`); "ros2" is the opt-in fast scheme.
+    scheme : {"auto", "ros2", "sdirk2", "backward_euler"}
+        Integration scheme (see :class:`~vm_studio.core.batch.MuscleBatch`); "auto" (default) is "ros2"
+        unless the tendon is very stiff relative to the fascicle, then "sdirk2"; :attr:`muscle_scheme`
+        tells which.
 
     Examples
     --------
@@ -82,7 +84,7 @@ class MuscleBlock:
     >>> force_n = block.step(1e-3, 0.5, 0.30)            # one 1-kHz coupling tick
     """
 
-    def __init__(self, params: BlockParameters, dt: float = DEFAULT_DT_S, scheme: str = "sdirk2"):
+    def __init__(self, params: BlockParameters, dt: float = DEFAULT_DT_S, scheme: str = "auto"):
         if not isinstance(params, BlockParameters):
             raise TypeError(f"MuscleBlock needs BlockParameters, got {type(params).__name__}")
         self.params = params
@@ -91,6 +93,11 @@ class MuscleBlock:
     @property
     def dt(self) -> float:
         return self._batch.dt
+
+    @property
+    def muscle_scheme(self) -> str:
+        """The scheme this muscle is integrated with ("ros2", "sdirk2" or "backward_euler")."""
+        return self._batch.muscle_schemes[0]
 
     def reset(self, path_length_m: float, activation: float = 0.0, stimulus_pps: float = 0.0) -> None:
         """Initial state at the given path length (m); see :meth:`MuscleBatch.reset`."""

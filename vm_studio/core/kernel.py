@@ -123,6 +123,13 @@ MODE_NATURAL, MODE_NO_LEFF, MODE_CONTINUOUS, MODE_FES, MODE_DIRECT = 0, 1, 2, 3,
 MODE_CODES = {"natural": 0, "natural_no_leff": 1, "natural_continuous": 2, "fes": 3}
 
 SCHEME_BACKWARD_EULER, SCHEME_SDIRK2, SCHEME_ROS2 = 0, 1, 2
+#: Scheme "auto" (the default of MuscleBatch/MuscleBlock): "ros2" for every muscle whose tendon, at high
+#: force, is at most this stiff in F0 per L0 of fascicle length (c_T L0 / L0T; 28 to 100 for every shipped
+#: muscle but one), "sdirk2" for stiffer ones. With a very stiff tendon (pectoralis_major_clavicular,
+#: L0T 0.3 cm for L0 14.4 cm: 1336 F0/L0) the force follows the fascicle at ~1000x its own scale and
+#: ROS2's large error constant (gamma = 1 + 1/sqrt 2) on the tendon-mass mode costs 2.9 % F0 at 1 ms
+#: against 0.17 % for the Newton-iterated SDIRK2 (see test_accuracy_all_muscles).
+AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0 = 300.0
 GAMMA = 1.0 - math.sqrt(0.5)
 #: ROS2 (Verwer et al. 1999) parameter, L-stable choice.
 GAMMA_ROS2 = 1.0 + math.sqrt(0.5)
@@ -542,20 +549,18 @@ def _af_value(f_eff_f05, l_eff_l0, yield_, sag, af, nf0, nf1):
     """Af = 1 - exp(-z), z = (Y S f_eff/(af nf))^nf, nf = nf0 + nf1 (1/L_eff - 1) floored at NF_FLOOR
     (spec 1.1 item 6): as :func:`elements.af_power`, with a single division; z capped at 700."""
     y = yield_ * sag * f_eff_f05
-    if y <= 0.0:
-        return 0.0
+    active = y > 0.0
     num = (nf0 - nf1) * l_eff_l0 + nf1  # nf = num / L_eff
     inv = 1.0 / (l_eff_l0 * num * af)
     nf = num * num * inv * af
-    if nf < NF_FLOOR:
-        nf = NF_FLOOR
-        base = y / (af * nf)
-    else:
-        base = y * l_eff_l0 * l_eff_l0 * inv  # y / (af nf)
-    z = math.exp(nf * math.log(base))
-    if z > 700.0:
-        z = 700.0
-    return 1.0 - math.exp(-z)
+    floored = nf < NF_FLOOR
+    base = y / (af * NF_FLOOR) if floored else y * l_eff_l0 * l_eff_l0 * inv  # y / (af nf)
+    nf = NF_FLOOR if floored else nf
+    # selects, not an early return: a data-dependent exit in the unit loop cost ~13 ns per unit
+    z = math.exp(nf * math.log(base if active else 1.0))
+    z = 700.0 if z > 700.0 else z
+    af_value = 1.0 - math.exp(-z)
+    return af_value if active else 0.0
 
 
 @jit_inline
@@ -713,15 +718,17 @@ def _continuous_activations(m, ueff, upar, utype, ustart, ustate, tstate):
 
 @jit
 def _ros2_step(
-    n, dt, act, path, stim, prime, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
+    n, dt, act, path, stim, prime, schemes, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
 ):
-    """Scheme "ros2" (see the module docstring): advance every muscle by dt to the end-of-step inputs in
-    row n of the [time, muscle] arrays act, path (m) and stim (pulses/s).
+    """Scheme "ros2" (see the module docstring): advance every muscle m with schemes[m] == SCHEME_ROS2 by
+    dt to the end-of-step inputs in row n of the [time, muscle] arrays act, path (m) and stim (pulses/s).
 
     With ``prime`` set, nothing is advanced: the mechanics caches (G and its partials, the Taylor data of
     FPE1 and FL) are filled for the current state, path S_PPREV and A_t = Y_A (after a reset)."""
     inv_dt = 1.0 / dt
     for m in range(mpar.shape[0]):
+        if not prime and schemes[m] != SCHEME_ROS2:
+            continue
         l_n = mstate[m, S_L]
         v_n = mstate[m, S_V]
         u0 = mstate[m, S_UPREV]
@@ -783,15 +790,17 @@ def _ros2_step(
                 y_end = tstate[ti, Y_TARGET] + (tstate[ti, Y_YIELD] - tstate[ti, Y_TARGET]) * (eh * eh)
                 if not use_leff:
                     leff = l_end  # VM 4.0 modes: nf uses the predicted end-of-step fascicle length (spec 6)
-                af_value = _af_value(feff, leff, y_end, sag, tpar[ti, T_AF], tpar[ti, T_NF0], tpar[ti, T_NF1])
                 ustate[ku, X_FINT] = fint
                 ustate[ku, X_FEFF] = feff
                 ustate[ku, X_LEFF] = leff
                 ustate[ku, X_SAG] = sag
                 ustate[ku, X_AFPREV] = af_n
-                ustate[ku, X_AF] = af_value
                 ustate[ku, X_FENV] = f_end
                 ustate[ku, X_YIELD] = y_end
+            for ku in range(ustart[m], ustart[m + 1]):
+                ti = utype[ku]
+                af_value = _af_value(ustate[ku, X_FEFF], ustate[ku, X_LEFF], ustate[ku, X_YIELD], ustate[ku, X_SAG], tpar[ti, T_AF], tpar[ti, T_NF0], tpar[ti, T_NF1])
+                ustate[ku, X_AF] = af_value
                 if mode != MODE_CONTINUOUS:
                     tstate[ti, Y_ANEW] += upar[ku, U_PCSA] * af_value
             if mode == MODE_CONTINUOUS:
@@ -943,9 +952,11 @@ def _ros2_step(
 def prime_batch(mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate):
     """Fill the mechanics caches (G and partials, Taylor data) for the current state after a reset."""
     dummy = np.zeros((1, mpar.shape[0]))
+    schemes = np.full(mpar.shape[0], SCHEME_ROS2, dtype=np.int64)
     _ros2_step(
-        0, 1.0, dummy, dummy, dummy, True, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
-    )
+        0, 1.0, dummy, dummy, dummy, True, schemes, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate,
+        tstate,
+    )  # fmt: skip
 
 
 @jit
@@ -1074,41 +1085,49 @@ def _step_muscle_implicit(
 
 
 @jit
-def step_batch(dt, u1, p1_m, s1_pps, scheme, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate):
-    """Advance every muscle of the batch by dt (inputs are per-muscle arrays at the end of the step)."""
-    if scheme == SCHEME_ROS2:
-        n_m = mpar.shape[0]
+def step_batch(dt, u1, p1_m, s1_pps, schemes, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate):
+    """Advance every muscle of the batch by dt (inputs are per-muscle arrays at the end of the step);
+    muscle m with the scheme code schemes[m]."""
+    n_m = mpar.shape[0]
+    any_ros2 = False
+    for m in range(n_m):
+        any_ros2 = any_ros2 or schemes[m] == SCHEME_ROS2
+    if any_ros2:
         _ros2_step(
-            0, dt, u1.reshape((1, n_m)), p1_m.reshape((1, n_m)), s1_pps.reshape((1, n_m)), False,
+            0, dt, u1.reshape((1, n_m)), p1_m.reshape((1, n_m)), s1_pps.reshape((1, n_m)), False, schemes,
             mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
         )  # fmt: skip
-        return
-    for m in range(mpar.shape[0]):
-        _step_muscle_implicit(
-            m, dt, u1[m], p1_m[m], s1_pps[m], scheme, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate,
-            tstate,
-        )  # fmt: skip
+    for m in range(n_m):
+        if schemes[m] != SCHEME_ROS2:
+            _step_muscle_implicit(
+                m, dt, u1[m], p1_m[m], s1_pps[m], schemes[m], mpar, tpar, upar, utype, tstart, ustart, mstate,
+                ustate, tstate,
+            )  # fmt: skip
 
 
 @jit
 def run_batch(
-    times_s, activation, path_m, stimulus_pps, scheme, mpar, tpar, upar, utype, tstart, ustart,
+    times_s, activation, path_m, stimulus_pps, schemes, mpar, tpar, upar, utype, tstart, ustart,
     mstate, ustate, tstate, out_force_f0, out_length_l0, out_velocity, record_units, out_units,
 ):  # fmt: skip
-    """Step through whole input arrays (rows = sample times, columns = muscles). Row 0 of the outputs
-    must already hold the initial state; row n holds the state after the step to times_s[n]."""
+    """Step through whole input arrays (rows = sample times, columns = muscles), muscle m with the
+    scheme code schemes[m]. Row 0 of the outputs must already hold the initial state; row n holds the
+    state after the step to times_s[n]."""
     n_m = mpar.shape[0]
+    any_ros2 = False
+    for m in range(n_m):
+        any_ros2 = any_ros2 or schemes[m] == SCHEME_ROS2
     for n in range(1, times_s.shape[0]):
         dt = times_s[n] - times_s[n - 1]
-        if scheme == SCHEME_ROS2:
+        if any_ros2:
             _ros2_step(
-                n, dt, activation, path_m, stimulus_pps, False,
+                n, dt, activation, path_m, stimulus_pps, False, schemes,
                 mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
             )  # fmt: skip
-        else:
-            for m in range(n_m):
+        for m in range(n_m):
+            if schemes[m] != SCHEME_ROS2:
                 _step_muscle_implicit(
-                    m, dt, activation[n, m], path_m[n, m], stimulus_pps[n, m], scheme,
+                    m, dt, activation[n, m], path_m[n, m], stimulus_pps[n, m], schemes[m],
                     mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
                 )  # fmt: skip
         for m in range(n_m):
@@ -1204,6 +1223,14 @@ def run_fiber(times_s, f_env, length_l0, velocity, tpar, gpar, lmax_l0, out):
             sag,
         )
         y = ytgt + (y - ytgt) * (ehalf * ehalf)
+
+
+def auto_scheme_codes(mpar):
+    """Per-muscle scheme codes of scheme "auto" (see AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0)."""
+    stiffness = mpar[:, M_CT] * mpar[:, M_L0] / mpar[:, M_L0T]
+    return np.where(stiffness <= AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0, SCHEME_ROS2, SCHEME_SDIRK2).astype(
+        np.int64
+    )
 
 
 def empty_state(n_muscles: int, n_types: int, n_units: int):
