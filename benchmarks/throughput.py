@@ -6,7 +6,7 @@ seconds per wall second (per core: the kernel is single-threaded), and x real ti
 8 OpenSim Millard muscles on the same scenario (prescribed slider coordinates give the path length,
 a PrescribedController the excitation), integrated free-running and in 1 ms chunks.
 
-    python benchmarks/throughput.py [--duration 10] [--schemes sdirk2,ros2]
+    python benchmarks/throughput.py [--duration 10] [--schemes auto,sdirk2]
 
 Measured on the 2-core benchmark machine (10 s; wall times vary ~20 % with machine load):
 
@@ -19,12 +19,15 @@ Measured on the 2-core benchmark machine (10 s; wall times vary ~20 % with machi
 | VM 100x10, sdirk2 / ros2           | 8.76 / 1.58 | 1.1 / 6.3 | 1,141 / 6,341 |         -                 |
 | VM 8x10, ros2, one-function batch step (session 2) | 0.114 | 88 | 7,046 |  7.0x / 206x        |
 | VM 100x10, ros2 (session 2)        |  1.41  |      7.1    |     7,117     |             -                 |
+| VM 8x10, auto (default, session 3; ros2 here) | 0.106 | 94 | 7,553 |     7.7x / 221x            |
+| VM 100x10, auto (session 3)        |  1.32  |      7.6    |     7,551     |             -                 |
 | OpenSim 8 Millard, free-running    |  0.812 |      12     |       -       |             -                 |
 | OpenSim 8 Millard, 1 ms chunks     |  24.2  |      0.41   |       -       |             -                 |
 
 ("before" = the issue's measurement; "after" for sdirk2 = the simulate() grid fix only: a time grid
 like round(arange(0, T, dt), 12) no longer splits ~6 % of its intervals into two steps in a Python
-loop.) Target (issue 3): >= 2e4 MU-s/s for 8x10 at 1 ms, not reached.
+loop; "auto" is the default since session 3 and runs ros2 on these muscles.) Target (issue 3): >= 2e4
+MU-s/s for 8x10 at 1 ms, not reached.
 """
 
 from __future__ import annotations
@@ -74,6 +77,7 @@ def opensim_cases(duration_s: float) -> list[dict]:
     except Exception as exc:  # pragma: no cover - optional dependency
         print(f"OpenSim not available ({exc}); install with 'pip install opensim' (4.6 on PyPI)")
         return []
+    osim.Logger.setLevelString("Warn")  # not an [info] report per 1 ms chunk on stdout
 
     def build():
         model = osim.Model()
@@ -141,7 +145,9 @@ def opensim_cases(duration_s: float) -> list[dict]:
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds (default 10)")
-    parser.add_argument("--schemes", default="sdirk2,ros2", help="comma-separated kernel schemes")
+    parser.add_argument(
+        "--schemes", default="auto,sdirk2", help="comma-separated kernel schemes (auto = the default)"
+    )
     args = parser.parse_args(argv)
     schemes = [s for s in args.schemes.split(",") if s]
     vm_rows = []

@@ -136,7 +136,7 @@ def run_simulate(args) -> int:
         )
     params = compile_muscle(db, args.muscle)
     t, activation, path_m, stimulus = inputs_from_args(args, params.recruitment_mode)
-    result = MuscleBlock(params, dt=args.dt).simulate(t, activation, path_m, stimulus)
+    result = MuscleBlock(params, dt=args.dt, scheme=args.scheme).simulate(t, activation, path_m, stimulus)
     try:
         write_csv_output(result, args.output)
     except OSError as exc:

@@ -100,7 +100,8 @@ def test_auto_uses_sdirk2_only_for_a_very_stiff_tendon_and_equals_the_chosen_sch
             params = compile_muscle(db, muscle.name)
             stiffness = params.globals["ct"] * params.l0_m / params.l0t_m  # F0 per L0 of fascicle
             scheme = MuscleBlock(params).muscle_scheme
-            assert scheme == ("sdirk2" if stiffness > kernel.AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0 else "ros2")
+            limit = kernel.AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0
+            assert scheme == ("sdirk2" if stiffness > limit else "ros2")
             if scheme == "sdirk2":
                 stiff.append(muscle.name)
             if muscle.name == "pectoralis_major_clavicular":
@@ -112,7 +113,9 @@ def test_auto_uses_sdirk2_only_for_a_very_stiff_tendon_and_equals_the_chosen_sch
     # a mixed batch: each muscle bit for bit as with its scheme chosen explicitly, step() and simulate()
     t = np.round(np.arange(0.0, 0.1 + 1e-12, 1e-3), 12)
     u = activation(t)
-    paths = [bp.l0_m + 0.98 * bp.l0t_m + 0.05 * bp.l0_m * np.sin(3 * np.pi * t) for bp in (pectoralis, biceps)]
+    paths = [
+        bp.l0_m + 0.98 * bp.l0t_m + 0.05 * bp.l0_m * np.sin(3 * np.pi * t) for bp in (pectoralis, biceps)
+    ]
     batch = MuscleBatch([pectoralis, biceps])
     assert batch.muscle_schemes == ("sdirk2", "ros2")
     mixed = batch.simulate(t, u, np.column_stack(paths))

@@ -21,7 +21,7 @@ One step of length dt advances every muscle of a batch:
    SDIRK2 sub-steps (path and A_t interpolated; motor units still once per step). Only short-tendon
    muscles trigger it (human_arm pectoralis_major_clavicular, L0T 0.3 cm: omega dt ~ 6 at 1 ms).
 
-Scheme ``"ros2"`` (``SCHEME_ROS2``, opt-in; about 5x faster than the above):
+Scheme ``"ros2"`` (``SCHEME_ROS2``; about 5x faster than the above):
 
 1. **Motor units**, one step: f_env is linear in time while the unit is recruited (a recruitment or
    de-recruitment inside the step splits it at the crossing); with Tf frozen at its mid-step value
@@ -44,12 +44,23 @@ Scheme ``"ros2"`` (``SCHEME_ROS2``, opt-in; about 5x faster than the above):
    pectoralis_major_clavicular, 2.9 % F0 (its passive ~1 kHz ringing with V crossing 0 every half
    period; "sdirk2" 0.17 %). Accuracy-test muscle: 0.029 % F0 at 1 ms, 0.012 % at 0.5 ms vs Radau.
    gamma = 1 - 1/sqrt 2 (also L-stable, smaller error constant) diverges on the feline muscles (it
-   tolerates only a 17 % Jacobian underestimate). Not the default: pectoralis_major_clavicular.
+   tolerates only a 17 % Jacobian underestimate). On pectoralis_major_clavicular the error is not a
+   resolution problem of the ringing: it stays ~3 % F0 down to dt = 0.125 ms, and with the muscle purely
+   passive (the slack tendon snapping taut) it converges at second order but with an error constant
+   ~80x that of "sdirk2" (0.8 % F0 at dt = 0.04 ms against 0.01 %).
+
+Scheme ``"auto"`` (the default of MuscleBatch / MuscleBlock; the kernel gets one code per muscle,
+:func:`auto_scheme_codes`): "ros2" for every muscle whose tendon is at most
+AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0 = 300 F0 per L0 of fascicle stiff at high force (c_T L0/L0T),
+"sdirk2" otherwise. Shipped muscles: 28-100 F0/L0, except pectoralis_major_clavicular (1336).
 
    Speed: the whole batch step is one compiled function (:func:`_ros2_step`) whose helpers take scalars
-   only (see the comment above it); 8 muscles x 10 units: 11.2 us per 1 ms step on the benchmark
-   machine (benchmarks/throughput.py), of which ~0.09 us per unit (half of it the log/exp/exp of Af, at
-   libm call latency) and ~0.3 us per muscle for the mechanics.
+   only (see the comment above it); 8 muscles x 10 units: 10.6 us per 1 ms step on the benchmark
+   machine (benchmarks/throughput.py). perf: about half of it in libm exp/log/log1p (~360 calls per
+   step); by ablation ~54 ns per unit for Af (log, exp, exp), ~45 ns per unit for the rest of the unit
+   update, ~0.4 us per muscle for the mechanics and the per-type setup. Inlined polynomial exp/log
+   (bit-reproducible in plain Python through exact ldexp/frexp) were slower here (12.1 us): with the
+   unit state laid out per unit the Af loop does not vectorise, and scalar they are latency-bound.
 
 All arrays are float64 (int64 for indices) and modified in place. The code is compiled with numba
 when available, otherwise it runs as plain Python (same source, same operation order).
@@ -799,7 +810,10 @@ def _ros2_step(
                 ustate[ku, X_YIELD] = y_end
             for ku in range(ustart[m], ustart[m + 1]):
                 ti = utype[ku]
-                af_value = _af_value(ustate[ku, X_FEFF], ustate[ku, X_LEFF], ustate[ku, X_YIELD], ustate[ku, X_SAG], tpar[ti, T_AF], tpar[ti, T_NF0], tpar[ti, T_NF1])
+                af_value = _af_value(
+                    ustate[ku, X_FEFF], ustate[ku, X_LEFF], ustate[ku, X_YIELD], ustate[ku, X_SAG],
+                    tpar[ti, T_AF], tpar[ti, T_NF0], tpar[ti, T_NF1],
+                )  # fmt: skip
                 ustate[ku, X_AF] = af_value
                 if mode != MODE_CONTINUOUS:
                     tstate[ti, Y_ANEW] += upar[ku, U_PCSA] * af_value
@@ -1085,7 +1099,9 @@ def _step_muscle_implicit(
 
 
 @jit
-def step_batch(dt, u1, p1_m, s1_pps, schemes, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate):
+def step_batch(
+    dt, u1, p1_m, s1_pps, schemes, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
+):
     """Advance every muscle of the batch by dt (inputs are per-muscle arrays at the end of the step);
     muscle m with the scheme code schemes[m]."""
     n_m = mpar.shape[0]

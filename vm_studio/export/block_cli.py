@@ -173,6 +173,13 @@ def add_signal_arguments(parser):
     parser.add_argument(
         "--dt", type=_positive_float, default=1e-3, metavar="S", help="step in s (default 0.001)"
     )
+    parser.add_argument(
+        "--scheme",
+        choices=("auto", "ros2", "sdirk2", "backward_euler"),
+        default="auto",
+        help="integration scheme (default auto: ros2, or sdirk2 for a tendon very stiff relative to the "
+        "fascicle)",
+    )
     parser.add_argument("--output", metavar="FILE.csv", help="output CSV (default: standard output)")
     return parser
 
@@ -207,7 +214,7 @@ def run_block_cli(block_class, argv=None, prog=None):
     )
     add_signal_arguments(parser)
     args = parser.parse_args(argv)
-    block = block_class(dt=args.dt)
+    block = block_class(dt=args.dt, scheme=args.scheme)
     try:
         times, activation, path, stimulus = inputs_from_args(args, block.params.recruitment_mode)
         result = block.simulate(times, activation, path, stimulus)
