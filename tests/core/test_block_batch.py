@@ -125,3 +125,44 @@ def test_bad_parameters_and_inputs_give_clear_errors():
         block.step(1e-3, 0.5, float("nan"))
     with pytest.raises(ValueError, match="increasing"):
         block.simulate([0.0, 0.0], 0.5, 0.3)
+
+
+def test_step_inputs_in_any_form_give_the_same_bits_and_bad_ones_change_nothing():
+    """step()'s fast path for plain numbers (the per-tick case) and the general path for sequences and
+    arrays give identical states; a refused input leaves the state as it was."""
+    params = [mixed_muscle(name="a"), mixed_muscle(name="b", mass_g=40.0)]
+    forms = {
+        "float": lambda x: float(x),
+        "numpy scalar": lambda x: np.float64(x),
+        "list": lambda x: [float(x)] * 2,
+        "array": lambda x: np.full(2, x),
+        "tuple of numpy scalars": lambda x: (np.float64(x), np.float64(x)),
+    }
+    t = np.round(np.arange(0.0, 0.05 + 1e-12, 1e-3), 12)
+    u, path = _inputs(t)
+    results = {}
+    for name, form in forms.items():
+        batch = MuscleBatch(params)
+        batch.reset(path[0], u[0])
+        for k in range(1, len(t)):
+            batch.step(t[k] - t[k - 1], form(u[k]), form(path[k]))
+        results[name] = (batch.mstate.copy(), batch.ustate.copy(), batch.force_n)
+    for name, (mstate, ustate, force) in results.items():
+        np.testing.assert_array_equal(mstate, results["float"][0], err_msg=name)
+        np.testing.assert_array_equal(ustate, results["float"][1], err_msg=name)
+        np.testing.assert_array_equal(force, results["float"][2], err_msg=name)
+    block = MuscleBlock(params[0])
+    block.reset(0.3, 0.5)
+    block.step(1e-3, 0.5, 0.3)
+    before = block._batch.mstate.copy(), block._batch.ustate.copy(), block.time_s
+    for bad in (float("inf"), float("nan"), np.float64("nan")):
+        with pytest.raises(ValueError, match="activation must be finite"):
+            block.step(1e-3, bad, 0.3)
+        with pytest.raises(ValueError, match="path_length_m must be finite"):
+            block.step(1e-3, 0.5, bad)
+    with pytest.raises(ValueError, match="one value per muscle"):
+        block.step(1e-3, [0.5, 0.5], 0.3)
+    np.testing.assert_array_equal(block._batch.mstate, before[0])
+    np.testing.assert_array_equal(block._batch.ustate, before[1])
+    assert block.time_s == before[2]
+    assert block.step(1e-3, 0.5, 0.3) == float(block._batch.force_n[0])

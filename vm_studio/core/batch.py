@@ -6,6 +6,7 @@ of the same muscles run one at a time (each muscle's arithmetic is independent a
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,7 +37,7 @@ def _as_float(name: str, value) -> float:
         out = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not np.isfinite(out):
+    if not math.isfinite(out):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return out
 
@@ -99,6 +100,8 @@ class MuscleBatch:
         self.muscle_schemes = tuple(names[int(code)] for code in self._scheme_codes)
         self.mstate, self.ustate, self.tstate = kern.empty_state(p.n_muscles, p.n_types, p.n_units)
         self.f0_n = p.mpar[:, kern.M_F0].copy()
+        # step()'s input buffers: activation, path (m), stimulus (pps); rows of one C-contiguous array
+        self._step_inputs = tuple(np.zeros((3, p.n_muscles)))
         self.time_s = 0.0
         self._ready = False
 
@@ -112,7 +115,21 @@ class MuscleBatch:
     def n_muscles(self) -> int:
         return self.packed.n_muscles
 
-    def _per_muscle(self, name: str, value) -> np.ndarray:
+    def _per_muscle(self, name: str, value, out: np.ndarray | None = None) -> np.ndarray:
+        """``value`` (a number or one value per muscle) as a float64 array per muscle, checked finite; written
+        into ``out`` if given (the preallocated input buffers of :meth:`step`)."""
+        if isinstance(value, float | int) and not isinstance(value, bool):
+            # a plain number (np.float64 included): the per-tick path of step(), ~0.5 us instead of ~11 us
+            number = float(value)
+            if not math.isfinite(number):
+                raise ValueError(f"{name} must be finite, got {[number] * self.n_muscles}")
+            if out is None:
+                return np.full(self.n_muscles, number)
+            if out.shape[0] == 1:
+                out[0] = number
+            else:
+                out.fill(number)
+            return out
         arr = np.asarray(value, dtype=np.float64)
         if arr.ndim == 0:
             arr = np.full(self.n_muscles, float(arr))
@@ -123,6 +140,9 @@ class MuscleBatch:
             )
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"{name} must be finite, got {arr.tolist()}")
+        if out is not None:
+            out[:] = arr
+            return out
         return np.ascontiguousarray(arr)
 
     # ------------------------------------------------------------------ state
@@ -178,6 +198,11 @@ class MuscleBatch:
         ``activation`` (0..1), ``path_length_m`` (m) and ``stimulus_pps`` (FES only) are numbers or one
         value per muscle. Call :meth:`reset` first.
         """
+        self._advance(dt, activation, path_length_m, stimulus_pps)
+        return self.force_n
+
+    def _advance(self, dt, activation, path_length_m, stimulus_pps) -> None:
+        """:meth:`step` without building the returned array."""
         if not self._ready:
             raise RuntimeError(
                 "call reset(path_length_m) before step(): the initial CE length comes from "
@@ -187,11 +212,12 @@ class MuscleBatch:
         if dt <= 0.0:
             raise ValueError(f"dt must be > 0 s, got {dt!r}")
         p = self.packed
+        buf = self._step_inputs
         kern.step_batch(
             dt,
-            self._per_muscle("activation", activation),
-            self._per_muscle("path_length_m", path_length_m),
-            self._per_muscle("stimulus_pps", stimulus_pps),
+            self._per_muscle("activation", activation, buf[0]),
+            self._per_muscle("path_length_m", path_length_m, buf[1]),
+            self._per_muscle("stimulus_pps", stimulus_pps, buf[2]),
             self._scheme_codes,
             p.mpar,
             p.tpar,
@@ -204,7 +230,6 @@ class MuscleBatch:
             self.tstate,
         )
         self.time_s += dt
-        return self.force_n
 
     # ------------------------------------------------------------------ outputs
     @property

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernel as kern
 from .batch import DEFAULT_DT_S, MuscleBatch
 from .parameters import BlockParameters
 
@@ -105,7 +106,10 @@ class MuscleBlock:
 
     def step(self, dt, activation: float, path_length_m: float, stimulus_pps: float = 0.0) -> float:
         """Advance by ``dt`` s (None = the block's dt) to the end-of-step inputs; returns force in N."""
-        return float(self._batch.step(dt, activation, path_length_m, stimulus_pps)[0])
+        batch = self._batch
+        batch._advance(dt, activation, path_length_m, stimulus_pps)
+        # = float(batch.force_n[0]), the same product, without the per-tick array
+        return float(batch.mstate[0, kern.S_FORCE_F0]) * float(batch.f0_n[0])
 
     @property
     def time_s(self) -> float:
