@@ -40,15 +40,15 @@ def activation(t):
     return 0.5 + 0.4 * np.sin(2 * np.pi * t)
 
 
-#: Not met yet: a passive ~1 kHz tendon-mass ringing (damping ratio ~0.02, L0T 0.3 cm) that a
-#: 1 ms step cannot follow; measured 0.17 % F0 max (largest in the first ms), 0.09 % after 20 ms;
-#: at dt = 0.25 ms still 0.12 % max. "ros2" (ROS2 mechanics sub-steps on that mode): 2.9 % F0 max.
-#: "auto" (the default) integrates pectoralis_major_clavicular with "sdirk2" (its tendon is ~1336 F0 per
+#: pectoralis_major_clavicular (L0T 0.3 cm) has a lightly damped ~1 kHz tendon-mass mode: "sdirk2" resolves
+#: it with mechanics sub-steps of omega h <= 0.2 (kernel.MECH_OMEGA_H), measured 0.082 % F0 max at 7 ms
+#: (0.172 % with omega h <= 0.5). "ros2" does not meet it: 2.9 % F0 max, flat down to dt = 0.125 ms (see the
+#: kernel docstring). "auto" (the default) integrates this muscle with "sdirk2" (its tendon is ~1336 F0 per
 #: L0 stiff), every other shipped muscle with "ros2".
 _KNOWN_FAILURES = {
-    "sdirk2": {"pectoralis_major_clavicular"},
+    "sdirk2": set(),
     "ros2": {"pectoralis_major_clavicular"},
-    "auto": {"pectoralis_major_clavicular"},
+    "auto": set(),
 }
 SCHEMES = ("sdirk2", "ros2", "auto")
 

@@ -16,10 +16,13 @@ One step of length dt advances every muscle of a batch:
    and the per-type activation sums A_t = sum_u p_u Af_u are interpolated between step start and end.
    ``scheme = 0`` selects backward Euler instead (kept for comparison).
    Mechanics sub-stepping: while the tendon-mass oscillation is underdamped (damping ratio < 1) and
-   unresolved (omega dt > 0.5, omega = sqrt(-K dG/dL) from the previous step's end state or from the
-   tendon at the predicted step end, whichever is stiffer), the mechanics take ceil(omega dt / 0.5) equal
-   SDIRK2 sub-steps (path and A_t interpolated; motor units still once per step). Only short-tendon
-   muscles trigger it (human_arm pectoralis_major_clavicular, L0T 0.3 cm: omega dt ~ 6 at 1 ms).
+   unresolved (omega dt > MECH_OMEGA_H = 0.2, omega = sqrt(-K dG/dL) from the previous step's end state or
+   from the tendon at the predicted step end, whichever is stiffer), the mechanics take
+   ceil(omega dt / 0.2) equal SDIRK2 sub-steps (path and A_t interpolated; motor units still once per
+   step). Only short-tendon muscles trigger it often (human_arm pectoralis_major_clavicular, L0T 0.3 cm:
+   omega dt ~ 6 at 1 ms, ~32 sub-steps). Its error vs Radau at 1 ms is 0.082 % F0 with 0.2 (0.172 % with
+   0.5, 0.091 % with 0.25, 0.065 % with 0.1; ~0.05 % is left by the rest of the scheme); the cost is
+   ~51 us per step for that muscle (25 us with 0.5).
 
 Scheme ``"ros2"`` (``SCHEME_ROS2``; about 5x faster than the above):
 
@@ -42,7 +45,7 @@ Scheme ``"ros2"`` (``SCHEME_ROS2``; about 5x faster than the above):
    linear over the step, a full force evaluation per sub-step; motor units still once per step).
    test_accuracy_all_muscles at 1 ms: every shipped muscle within 0.1 % F0 (0.015-0.060 %) except
    pectoralis_major_clavicular, 2.9 % F0 (its passive ~1 kHz ringing with V crossing 0 every half
-   period; "sdirk2" 0.17 %). Accuracy-test muscle: 0.029 % F0 at 1 ms, 0.012 % at 0.5 ms vs Radau.
+   period; "sdirk2" 0.082 %). Accuracy-test muscle: 0.029 % F0 at 1 ms, 0.012 % at 0.5 ms vs Radau.
    gamma = 1 - 1/sqrt 2 (also L-stable, smaller error constant) diverges on the feline muscles (it
    tolerates only a 17 % Jacobian underestimate). On pectoralis_major_clavicular the error is not a
    resolution problem of the ringing: it stays ~3 % F0 down to dt = 0.125 ms, and with the muscle purely
@@ -139,7 +142,7 @@ SCHEME_BACKWARD_EULER, SCHEME_SDIRK2, SCHEME_ROS2 = 0, 1, 2
 #: muscle but one), "sdirk2" for stiffer ones. With a very stiff tendon (pectoralis_major_clavicular,
 #: L0T 0.3 cm for L0 14.4 cm: 1336 F0/L0) the force follows the fascicle at ~1000x its own scale and
 #: ROS2's large error constant (gamma = 1 + 1/sqrt 2) on the tendon-mass mode costs 2.9 % F0 at 1 ms
-#: against 0.17 % for the Newton-iterated SDIRK2 (see test_accuracy_all_muscles).
+#: against 0.082 % for the Newton-iterated SDIRK2 (see test_accuracy_all_muscles).
 AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0 = 300.0
 GAMMA = 1.0 - math.sqrt(0.5)
 #: ROS2 (Verwer et al. 1999) parameter, L-stable choice.
@@ -148,7 +151,8 @@ GAMMA_ROS2 = 1.0 + math.sqrt(0.5)
 TAU_UEFF_RISE_S, TAU_UEFF_FALL_S = 0.03, 0.15
 _MAX_SUBSTEPS = 4096
 #: SDIRK2 mechanics sub-stepping (see :func:`_mech_substeps`): target omega h, damping-ratio limit, cap.
-MECH_OMEGA_H = 0.5
+#: 0.2 brings pectoralis_major_clavicular within 0.1 % F0 at 1 ms (0.082 %; 0.172 % with 0.5).
+MECH_OMEGA_H = 0.2
 #: The same criterion for the "ros2" mechanics sub-steps: omega h <= 0.25 (ROS2 has the larger error
 #: constant on the lightly damped oscillation; 0.5 left deltoid_posterior at 0.10 % F0, 0.25 gives 0.06 %).
 ROS2_OMEGA_H = 0.25
