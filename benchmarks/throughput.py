@@ -13,8 +13,8 @@ Measured on the 2-core benchmark machine (10 s; wall times vary ~20 % with machi
 | case (one run, 03:25)              | wall s | x real time | MU-s / wall s | vs OpenSim free / 1 ms chunks |
 |------------------------------------|--------|-------------|---------------|-------------------------------|
 | VM 8x10, sdirk2, before (issue)    |  0.697 |      14     |     1,147     |             -                 |
-| VM 8x10, sdirk2 (default), after   |  0.577 |      17     |     1,387     |       1.4x / 42x              |
-| VM 8x10, ros2 (opt-in)             |  0.128 |      78     |     6,268     |       6.4x / 190x             |
+| VM 8x10, sdirk2 (then default), after | 0.577 |   17     |     1,387     |       1.4x / 42x              |
+| VM 8x10, ros2 (then opt-in)        |  0.128 |      78     |     6,268     |       6.4x / 190x             |
 | VM 8x10, ros2 + stiff fallback, 04:30 | 0.158 |   63     |     5,059     |       5.0x / 148x             |
 | VM 100x10, sdirk2 / ros2           | 8.76 / 1.58 | 1.1 / 6.3 | 1,141 / 6,341 |         -                 |
 | VM 8x10, ros2, one-function batch step (session 2) | 0.114 | 88 | 7,046 |  7.0x / 206x        |
@@ -23,6 +23,8 @@ Measured on the 2-core benchmark machine (10 s; wall times vary ~20 % with machi
 | VM 100x10, auto (session 3)        |  1.32  |      7.6    |     7,551     |             -                 |
 | OpenSim 8 Millard, free-running    |  0.812 |      12     |       -       |             -                 |
 | OpenSim 8 Millard, 1 ms chunks     |  24.2  |      0.41   |       -       |             -                 |
+
+(Each session's ratios are against the OpenSim times of its own run; session 3: 0.811 s / 23.4 s.)
 
 ("before" = the issue's measurement; "after" for sdirk2 = the simulate() grid fix only: a time grid
 like round(arange(0, T, dt), 12) no longer splits ~6 % of its intervals into two steps in a Python
@@ -50,7 +52,7 @@ def path_m(t):
     return 0.30 + 0.01 * np.sin(3 * np.pi * t)
 
 
-def vm_case(n_muscles: int, n_units: int, duration_s: float, scheme: str = "sdirk2") -> dict:
+def vm_case(n_muscles: int, n_units: int, duration_s: float, scheme: str = "auto") -> dict:
     if n_units == 1:
         composition = (("S", 1.0, 1),)
     else:

@@ -34,23 +34,24 @@ def reference():
     return params, reference_simulate(params, _grid(1e-3), activation, path_m, rtol=1e-10, atol=1e-12)
 
 
-def _error_f0(params, ref, dt):
+def _error_f0(params, ref, dt, scheme="auto"):
     t = _grid(dt)
-    r = MuscleBlock(params, dt=dt).simulate(t, activation(t), path_m(t))
+    r = MuscleBlock(params, dt=dt, scheme=scheme).simulate(t, activation(t), path_m(t))
     stride = round(1e-3 / dt)
     return np.max(np.abs(r.force_f0[::stride] - ref.force_f0))
 
 
-def test_reference_is_confirmed_by_a_second_method(reference):
+def test_reference_is_confirmed_by_a_second_method(reference, scheme):
     params, ref = reference
     assert ref.n_segments > 10  # switches were handled as events
     assert np.ptp(ref.force_f0) > 0.3  # a non-trivial trace
-    assert _error_f0(params, ref, 2.5e-5) < 1e-5  # fine fixed step converges to the reference
+    assert _error_f0(params, ref, 2.5e-5, scheme) < 1e-5  # fine fixed step converges to the reference
 
 
-def test_fixed_step_error_at_1_ms_is_below_0_1_percent_f0(reference):
+def test_fixed_step_error_at_1_ms_is_below_0_1_percent_f0(reference, scheme):
+    """Measured: auto (= ros2 here) 0.029 % / 0.012 % F0 at 1 / 0.5 ms, sdirk2 0.031 % / 0.0105 %."""
     params, ref = reference
-    err_1ms = _error_f0(params, ref, 1e-3)
-    err_half = _error_f0(params, ref, 5e-4)
+    err_1ms = _error_f0(params, ref, 1e-3, scheme)
+    err_half = _error_f0(params, ref, 5e-4, scheme)
     assert err_1ms <= 1e-3
     assert err_half < err_1ms

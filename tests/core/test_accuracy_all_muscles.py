@@ -81,7 +81,7 @@ _REFERENCES = {}
 
 
 def _reference(db, name, params, t, samples, path):
-    """The Radau reference of a muscle, computed once for both schemes."""
+    """The Radau reference of a muscle, computed once for all schemes."""
     if name not in _REFERENCES:
         _REFERENCES[name] = reference_simulate(
             params, t, activation, path, knots_s=t[1:-1], rtol=1e-8, atol=1e-10

@@ -36,12 +36,12 @@ def test_closed_form_option_matches_spec_8_6():
     assert b.fascicle_length_l0 == pytest.approx(1.114383, abs=2e-6)
 
 
-def test_step_by_step_equals_simulate_bit_for_bit():
+def test_step_by_step_equals_simulate_bit_for_bit(scheme):
     p = mixed_muscle()
     t = np.round(np.arange(0.0, 0.3 + 1e-12, 1e-3), 12)
     u, path = _inputs(t)
-    r = MuscleBlock(p).simulate(t, u, path)
-    block = MuscleBlock(p)
+    r = MuscleBlock(p, scheme=scheme).simulate(t, u, path)
+    block = MuscleBlock(p, scheme=scheme)
     block.reset(path[0], u[0])
     # simulate() steps by the differences of its times; the same dt values give the same bits
     forces = [block.force_n] + [block.step(t[k] - t[k - 1], u[k], path[k]) for k in range(1, len(t))]
@@ -57,7 +57,7 @@ def test_simulate_splits_long_intervals_into_dt_steps():
     np.testing.assert_allclose(rc.force_n, rf.force_n[::10], rtol=0, atol=1e-9 * p.f0_n)
 
 
-def test_batch_equals_single_muscles_bit_for_bit():
+def test_batch_equals_single_muscles_bit_for_bit(scheme):
     params = [
         mixed_muscle(name="a"),
         mixed_muscle(
@@ -73,10 +73,10 @@ def test_batch_equals_single_muscles_bit_for_bit():
     u, path = _inputs(t)
     paths = np.column_stack([path, path * 19 / 32, path * 40 / 32, path, path])
     stim = np.column_stack([np.zeros_like(t)] * 4 + [np.full_like(t, 24.0)])
-    batch = MuscleBatch(params).simulate(t, u, paths, stim, internals=True)
+    batch = MuscleBatch(params, scheme=scheme).simulate(t, u, paths, stim, internals=True)
     offset = 0
     for m, p in enumerate(params):
-        single = MuscleBlock(p).simulate(t, u, paths[:, m], stim[:, m], internals=True)
+        single = MuscleBlock(p, scheme=scheme).simulate(t, u, paths[:, m], stim[:, m], internals=True)
         np.testing.assert_array_equal(batch.force_n[:, m], single.force_n)
         np.testing.assert_array_equal(batch.fascicle_length_l0[:, m], single.fascicle_length_l0)
         np.testing.assert_array_equal(batch.units["af"][:, offset : offset + p.n_units], single.af)
@@ -84,11 +84,11 @@ def test_batch_equals_single_muscles_bit_for_bit():
         offset += p.n_units
 
 
-def test_fes_force_follows_the_stimulus():
+def test_fes_force_follows_the_stimulus(scheme):
     p = mixed_muscle(mode="fes")
     t = np.round(np.arange(0.0, 0.5 + 1e-12, 1e-3), 12)
-    off = MuscleBlock(p).simulate(t, 0.5, 0.30, stimulus_pps=0.0)
-    on = MuscleBlock(p).simulate(t, 0.5, 0.30, stimulus_pps=20.0, internals=True)
+    off = MuscleBlock(p, scheme=scheme).simulate(t, 0.5, 0.30, stimulus_pps=0.0)
+    on = MuscleBlock(p, scheme=scheme).simulate(t, 0.5, 0.30, stimulus_pps=20.0, internals=True)
     assert off.force_f0[-1] == pytest.approx(off.force_f0[0], rel=1e-6)  # no stimulus, no force
     assert on.force_f0[-1] > 0.1
     # order S1 F1 S2 S3 F2 S4 S5 (spec 4.5); at U = 0.5 the first four are on

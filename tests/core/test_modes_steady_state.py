@@ -39,9 +39,9 @@ def _active_term(p, i, length_l0, velocity_l0_per_s):
     return fl * fv + fpe2
 
 
-def _settle(p, activation, stimulus_pps=None):
+def _settle(p, activation, scheme, stimulus_pps=None):
     t = np.arange(3001) * 1e-3
-    r = MuscleBlock(p).simulate(t, activation, PATH_M, stimulus_pps, internals=True)
+    r = MuscleBlock(p, scheme=scheme).simulate(t, activation, PATH_M, stimulus_pps, internals=True)
     length, velocity = r.fascicle_length_l0[-1], r.fascicle_velocity_l0_per_s[-1]
     assert abs(velocity) < 1e-4
     g = p.globals
@@ -68,19 +68,19 @@ def _unit_sum(p, state, f_env_of_unit):
 
 
 @pytest.mark.parametrize("mode", ["natural", "natural_no_leff"])
-def test_natural_modes_at_full_activation(mode):
+def test_natural_modes_at_full_activation(mode, scheme):
     p = mixed_muscle(mode=mode)
-    force, state, passive = _settle(p, 1.0)
+    force, state, passive = _settle(p, 1.0, scheme)
     n_units = len(p.units["unit_type_index"])
     expected = passive + _unit_sum(p, state, [2.0] * n_units)  # every unit at fmax (spec 4.4)
     assert force == pytest.approx(expected, rel=1e-6)
     assert 0.9 < force < 1.0
 
 
-def test_natural_partial_activation_uses_the_frequency_envelope():
+def test_natural_partial_activation_uses_the_frequency_envelope(scheme):
     p = mixed_muscle()
     u = 0.5
-    force, state, passive = _settle(p, u)
+    force, state, passive = _settle(p, u, scheme)
     t = p.types
     f_env = []
     for k, theta in enumerate(p.units["unit_threshold"]):
@@ -94,9 +94,9 @@ def test_natural_partial_activation_uses_the_frequency_envelope():
     assert force == pytest.approx(expected, rel=1e-6)
 
 
-def test_natural_continuous_weights_of_spec_6():
+def test_natural_continuous_weights_of_spec_6(scheme):
     p = mixed_muscle(mode="natural_continuous")
-    force, state, passive = _settle(p, 1.0)
+    force, state, passive = _settle(p, 1.0, scheme)
     length, velocity = state["length"], state["velocity"]
     theta = np.array([0.001, 0.48])  # type thresholds of spec 6 for 60/40, Ur 0.8
     weights = (1.0 - theta) / np.sum(1.0 - theta)
@@ -108,10 +108,10 @@ def test_natural_continuous_weights_of_spec_6():
     assert force == pytest.approx(passive + active, rel=1e-6)
 
 
-def test_fes_force_at_a_fixed_stimulus():
+def test_fes_force_at_a_fixed_stimulus(scheme):
     p = mixed_muscle(mode="fes")
     stimulus_pps = 30.0
-    force, state, passive = _settle(p, 1.0, stimulus_pps)
+    force, state, passive = _settle(p, 1.0, scheme, stimulus_pps)
     f_half = np.asarray(p.types["f_half_pps"])
     f_env = [stimulus_pps / f_half[i] for i in p.units["unit_type_index"]]  # 2.5 (S), 1.5 (F) f0.5
     expected = passive + _unit_sum(p, state, f_env)

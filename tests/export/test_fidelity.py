@@ -176,6 +176,27 @@ def test_off_grid_duration_and_other_step(example_databases, fresh_python, tmp_p
     assert app.splitlines()[-1].startswith(b"0.1234,")
 
 
+@pytest.mark.parametrize("scheme", ["sdirk2", "ros2"])
+def test_scheme_option_matches_simulate(example_databases, fresh_python, tmp_path, scheme):
+    """``--scheme`` forces the integrator on the exported block as on ``vm-studio simulate``; the forced
+    scheme's trace differs from the default's where the default ("auto") picks the other one."""
+    db = example_databases["human_arm.yaml"]
+    names = ["anconeus", "pectoralis_major_clavicular"]  # "auto": ros2 and sdirk2 respectively
+    report = package.export_blocks(db, tmp_path / "arm_scheme", muscle_names=names)
+    for name in names:
+        muscle = db.muscles[db.muscle_index(name)]
+        args = simulate_args(muscle, db.recruitment_mode, tmp_path)
+        app_simulate_csv(Path(db.path), name, [*args, "--scheme", scheme], tmp_path / "app.csv")
+        app_simulate_csv(Path(db.path), name, args, tmp_path / "default.csv")
+        module = f"arm_scheme.{report.modules[name]}"
+        out = tmp_path / "blk.csv"
+        fresh_python.run(["-m", module, *args, "--scheme", scheme, "--output", out], cwd=tmp_path)
+        app = (tmp_path / "app.csv").read_bytes()
+        assert out.read_bytes() == app, (name, scheme)
+        default_is_forced = (name == "anconeus") == (scheme == "ros2")
+        assert (app == (tmp_path / "default.csv").read_bytes()) == default_is_forced, (name, scheme)
+
+
 def test_block_cli_errors(example_databases, fresh_python, tmp_path):
     """Bad inputs give one error line and exit status 2, as vm-studio simulate does."""
     db = example_databases["human_arm.yaml"].copy()

@@ -566,7 +566,8 @@ def _af_value(f_eff_f05, l_eff_l0, yield_, sag, af, nf0, nf1):
     y = yield_ * sag * f_eff_f05
     active = y > 0.0
     num = (nf0 - nf1) * l_eff_l0 + nf1  # nf = num / L_eff
-    inv = 1.0 / (l_eff_l0 * num * af)
+    den = l_eff_l0 * num * af
+    inv = 1.0 / (den if active else 1.0)  # a resting unit never divides (plain Python would raise at 0)
     nf = num * num * inv * af
     floored = nf < NF_FLOOR
     base = y / (af * NF_FLOOR) if floored else y * l_eff_l0 * l_eff_l0 * inv  # y / (af nf)
@@ -739,7 +740,8 @@ def _ros2_step(
     dt to the end-of-step inputs in row n of the [time, muscle] arrays act, path (m) and stim (pulses/s).
 
     With ``prime`` set, nothing is advanced: the mechanics caches (G and its partials, the Taylor data of
-    FPE1 and FL) are filled for the current state, path S_PPREV and A_t = Y_A (after a reset)."""
+    FPE1 and FL) are filled for the current state, path S_PPREV and A_t = Y_A (after a reset), for EVERY
+    muscle whatever its scheme ("sdirk2" muscles use S_GL / S_GV for their first sub-step count)."""
     inv_dt = 1.0 / dt
     for m in range(mpar.shape[0]):
         if not prime and schemes[m] != SCHEME_ROS2:
