@@ -19,12 +19,14 @@ Measured on the 2-core benchmark machine (10 s; wall times vary ~20 % with machi
 | VM 100x10, sdirk2 / ros2           | 8.76 / 1.58 | 1.1 / 6.3 | 1,141 / 6,341 |         -                 |
 | VM 8x10, ros2, one-function batch step (session 2) | 0.114 | 88 | 7,046 |  7.0x / 206x        |
 | VM 100x10, ros2 (session 2)        |  1.41  |      7.1    |     7,117     |             -                 |
-| VM 8x10, auto (default, session 3; ros2 here) | 0.106 | 94 | 7,553 |     7.7x / 221x            |
-| VM 100x10, auto (session 3)        |  1.32  |      7.6    |     7,551     |             -                 |
+| VM 8x10, auto (default, session 3; ros2 here) | 0.108 | 92 | 7,398 |     7.3x / 204x            |
+| VM 100x10, auto (session 3)        |  1.38  |      7.3    |     7,259     |             -                 |
+| VM 8x10, sdirk2 (session 3, mechanics sub-steps at omega h <= 0.2) | 0.625 | 16 | 1,279 | 1.3x / 35x |
+| VM human_arm 12 muscles / 120 units, auto / sdirk2 (session 3) | 0.661 / 1.40 | 15 / 7.1 | 1,816 / 857 | - |
 | OpenSim 8 Millard, free-running    |  0.812 |      12     |       -       |             -                 |
 | OpenSim 8 Millard, 1 ms chunks     |  24.2  |      0.41   |       -       |             -                 |
 
-(Each session's ratios are against the OpenSim times of its own run; session 3: 0.811 s / 23.4 s.)
+(Each session's ratios are against the OpenSim times of its own run; session 3: 0.792 s / 22.1 s.)
 
 ("before" = the issue's measurement; "after" for sdirk2 = the simulate() grid fix only: a time grid
 like round(arange(0, T, dt), 12) no longer splits ~6 % of its intervals into two steps in a Python
@@ -70,6 +72,33 @@ def vm_case(n_muscles: int, n_units: int, duration_s: float, scheme: str = "auto
         "wall_s": wall,
         "x_real_time": duration_s / wall,
         "mu_s_per_s": mu_s,
+    }
+
+
+def arm_case(duration_s: float, scheme: str = "auto") -> dict:
+    """The 12 muscles of the shipped databases/human_arm.yaml in one batch (a whole-arm model; "auto"
+    integrates pectoralis_major_clavicular with sdirk2), each near its optimal length:
+    path = 0.98 L0T + L0 + 0.05 L0 sin(3 pi t), the same activation as above."""
+    from pathlib import Path
+
+    from vm_studio.model.compile import compile_muscle
+    from vm_studio.model.storage import load_muscle_db
+
+    db = load_muscle_db(Path(__file__).resolve().parents[1] / "databases" / "human_arm.yaml")
+    params = [compile_muscle(db, m.name) for m in db.muscles]
+    t = np.round(np.arange(0.0, duration_s + 5e-4, 1e-3), 12)
+    paths = np.column_stack([0.98 * p.l0t_m + p.l0_m + 0.05 * p.l0_m * np.sin(3 * np.pi * t) for p in params])
+    batch = MuscleBatch(params, dt=1e-3, scheme=scheme)
+    batch.simulate(t[:5], activation(t[:5]), paths[:5])  # compile / load the numba cache
+    start = time.perf_counter()
+    batch.simulate(t, activation(t), paths)
+    wall = time.perf_counter() - start
+    n_units = sum(p.n_units for p in params)
+    return {
+        "case": f"VM human_arm {len(params)} muscles/{n_units} units ({scheme})",
+        "wall_s": wall,
+        "x_real_time": duration_s / wall,
+        "mu_s_per_s": n_units * duration_s / wall,
     }
 
 
@@ -155,8 +184,9 @@ def main(argv=None) -> None:
     vm_rows = []
     for scheme in schemes:
         vm_rows += [vm_case(n_m, n_u, args.duration, scheme) for n_m, n_u in ((1, 1), (8, 10), (100, 10))]
+    arm_rows = [arm_case(args.duration, scheme) for scheme in schemes]
     osim_rows = opensim_cases(args.duration)
-    rows = vm_rows + osim_rows
+    rows = vm_rows + arm_rows + osim_rows
     print(f"{'case':40s} {'wall s':>9s} {'x real time':>12s} {'MU-s / wall s':>14s}")
     for r in rows:
         print(f"{r['case']:40s} {r['wall_s']:9.3f} {r['x_real_time']:12.1f} {r['mu_s_per_s']:14.0f}")
