@@ -3,8 +3,8 @@
 import pytest
 
 
-@pytest.fixture(params=["auto", "sdirk2"])
+@pytest.fixture(params=["auto", "ros2_resolved", "sdirk2"])
 def scheme(request):
-    """The default scheme ("auto": "ros2" for every test muscle here) and "sdirk2", which "auto" uses for
-    very stiff tendons: tests taking this fixture run under both."""
+    """The default scheme ("auto": "ros2" for every test muscle here), "ros2_resolved" ("auto" for very
+    stiff tendons) and "sdirk2": tests taking this fixture run under each."""
     return request.param

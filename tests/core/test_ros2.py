@@ -86,7 +86,7 @@ def test_ros2_is_selectable_and_batch_equals_single():
     )
 
 
-def test_auto_uses_sdirk2_only_for_a_very_stiff_tendon_and_equals_the_chosen_scheme():
+def test_auto_uses_ros2_resolved_only_for_a_very_stiff_tendon_and_equals_the_chosen_scheme():
     from pathlib import Path
 
     from vm_studio.model.compile import compile_muscle
@@ -101,8 +101,8 @@ def test_auto_uses_sdirk2_only_for_a_very_stiff_tendon_and_equals_the_chosen_sch
             stiffness = params.globals["ct"] * params.l0_m / params.l0t_m  # F0 per L0 of fascicle
             scheme = MuscleBlock(params).muscle_scheme
             limit = kernel.AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0
-            assert scheme == ("sdirk2" if stiffness > limit else "ros2")
-            if scheme == "sdirk2":
+            assert scheme == ("ros2_resolved" if stiffness > limit else "ros2")
+            if scheme == "ros2_resolved":
                 stiff.append(muscle.name)
             if muscle.name == "pectoralis_major_clavicular":
                 pectoralis = params
@@ -117,9 +117,9 @@ def test_auto_uses_sdirk2_only_for_a_very_stiff_tendon_and_equals_the_chosen_sch
         bp.l0_m + 0.98 * bp.l0t_m + 0.05 * bp.l0_m * np.sin(3 * np.pi * t) for bp in (pectoralis, biceps)
     ]
     batch = MuscleBatch([pectoralis, biceps])
-    assert batch.muscle_schemes == ("sdirk2", "ros2")
+    assert batch.muscle_schemes == ("ros2_resolved", "ros2")
     mixed = batch.simulate(t, u, np.column_stack(paths))
-    for m, (bp, scheme) in enumerate(((pectoralis, "sdirk2"), (biceps, "ros2"))):
+    for m, (bp, scheme) in enumerate(((pectoralis, "ros2_resolved"), (biceps, "ros2"))):
         alone = MuscleBlock(bp, scheme=scheme).simulate(t, u, paths[m])
         np.testing.assert_array_equal(mixed.force_n[:, m], alone.force_n)
     batch.reset([p[0] for p in paths], u[0])

@@ -21,10 +21,11 @@ __all__ = ["DEFAULT_DT_S", "BatchResult", "MuscleBatch"]
 
 #: Default fixed step, 1 ms (decisions item 8).
 DEFAULT_DT_S = 1e-3
-#: Scheme names; "auto" (the default) picks "ros2" or "sdirk2" per muscle (kernel.auto_scheme_codes).
+#: Scheme names; "auto" (the default) picks "ros2" or "ros2_resolved" per muscle (kernel.auto_scheme_codes).
 _SCHEMES = {
     "auto": None,
     "ros2": kern.SCHEME_ROS2,
+    "ros2_resolved": kern.SCHEME_ROS2_RESOLVED,
     "sdirk2": kern.SCHEME_SDIRK2,
     "backward_euler": kern.SCHEME_BACKWARD_EULER,
 }
@@ -67,13 +68,15 @@ class MuscleBatch:
         One entry per muscle (any mix of sizes, unit counts and recruitment modes).
     dt : float, optional
         Maximal step in s used by :meth:`simulate` (default 1 ms) and the default of :meth:`step`.
-    scheme : {"auto", "ros2", "sdirk2", "backward_euler"}
+    scheme : {"auto", "ros2", "ros2_resolved", "sdirk2", "backward_euler"}
         Integration scheme (see :mod:`vm_studio.core.kernel`): "ros2" = exponential motor-unit update +
-        linearly implicit Rosenbrock mechanics; "sdirk2" / "backward_euler" = RK4 motor units +
-        Newton-iterated implicit mechanics (~5x slower). "auto" (default): "ros2" for each muscle
-        unless its tendon is very stiff relative to its fascicle (c_T L0/L0T above
-        kernel.AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0, only pectoralis_major_clavicular among the
-        shipped muscles), where "sdirk2" is far more accurate; :attr:`muscle_schemes` tells which.
+        linearly implicit Rosenbrock mechanics; "ros2_resolved" = the same with gamma = 1 - 1/sqrt 2 and
+        the tendon-mass mode always resolved by sub-steps (for very stiff tendons); "sdirk2" /
+        "backward_euler" = RK4 motor units + Newton-iterated implicit mechanics (~5x slower than
+        "ros2"). "auto" (default): "ros2" for each muscle unless its tendon is very stiff relative to its
+        fascicle (c_T L0/L0T above kernel.AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0, only
+        pectoralis_major_clavicular among the shipped muscles), then "ros2_resolved", which is far more
+        accurate there; :attr:`muscle_schemes` tells which.
 
     Notes
     -----
@@ -96,7 +99,7 @@ class MuscleBatch:
         else:
             self._scheme_codes = np.full(p.n_muscles, _SCHEMES[scheme], dtype=np.int64)
         names = {code: name for name, code in _SCHEMES.items() if code is not None}
-        #: The scheme each muscle is integrated with ("ros2", "sdirk2" or "backward_euler"), batch order.
+        #: The scheme each muscle is integrated with (a name of _SCHEMES other than "auto"), batch order.
         self.muscle_schemes = tuple(names[int(code)] for code in self._scheme_codes)
         self.mstate, self.ustate, self.tstate = kern.empty_state(p.n_muscles, p.n_types, p.n_units)
         self.f0_n = p.mpar[:, kern.M_F0].copy()

@@ -52,10 +52,17 @@ Scheme ``"ros2"`` (``SCHEME_ROS2``; about 5x faster than the above):
    passive (the slack tendon snapping taut) it converges at second order but with an error constant
    ~80x that of "sdirk2" (0.8 % F0 at dt = 0.04 ms against 0.01 %).
 
+Scheme ``"ros2_resolved"`` (``SCHEME_ROS2_RESOLVED``): "ros2" with gamma = 1 - 1/sqrt 2 and the
+tendon-mass mode always resolved, ceil(omega dt / ROS2_RESOLVED_OMEGA_H) sub-steps (0.1) whatever its
+damping. On pectoralis_major_clavicular at 1 ms against a fine-step reference: 0.078 % F0 in
+test_accuracy_all_muscles ("sdirk2" 0.082 %), 0.41 % in a fast full-activation shortening by 0.3 L0
+("sdirk2" 3.6 %), 0.07 % in 5 Hz activation bursts (0.17 %), 2.9 % in a passive 0.2 L0 stretch at 2 Hz
+(all schemes ~2.9 %: not resolved here); ~16 us per step for that muscle ("sdirk2" ~51 us).
+
 Scheme ``"auto"`` (the default of MuscleBatch / MuscleBlock; the kernel gets one code per muscle,
 :func:`auto_scheme_codes`): "ros2" for every muscle whose tendon is at most
 AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0 = 300 F0 per L0 of fascicle stiff at high force (c_T L0/L0T),
-"sdirk2" otherwise. Shipped muscles: 28-100 F0/L0, except pectoralis_major_clavicular (1336).
+"ros2_resolved" otherwise. Shipped muscles: 28-100 F0/L0, except pectoralis_major_clavicular (1336).
 
    Speed: the whole batch step is one compiled function (:func:`_ros2_step`) whose helpers take scalars
    only (see the comment above it); 8 muscles x 10 units: 10.6 us per 1 ms step on the benchmark
@@ -136,14 +143,20 @@ N_TSTATE = 11
 MODE_NATURAL, MODE_NO_LEFF, MODE_CONTINUOUS, MODE_FES, MODE_DIRECT = 0, 1, 2, 3, 4
 MODE_CODES = {"natural": 0, "natural_no_leff": 1, "natural_continuous": 2, "fes": 3}
 
-SCHEME_BACKWARD_EULER, SCHEME_SDIRK2, SCHEME_ROS2 = 0, 1, 2
+SCHEME_BACKWARD_EULER, SCHEME_SDIRK2, SCHEME_ROS2, SCHEME_ROS2_RESOLVED = 0, 1, 2, 3
 #: Scheme "auto" (the default of MuscleBatch/MuscleBlock): "ros2" for every muscle whose tendon, at high
 #: force, is at most this stiff in F0 per L0 of fascicle length (c_T L0 / L0T; 28 to 100 for every shipped
-#: muscle but one), "sdirk2" for stiffer ones. With a very stiff tendon (pectoralis_major_clavicular,
+#: muscle but one), "ros2_resolved" for stiffer ones. With a very stiff tendon (pectoralis_major_clavicular,
 #: L0T 0.3 cm for L0 14.4 cm: 1336 F0/L0) the force follows the fascicle at ~1000x its own scale and
 #: ROS2's large error constant (gamma = 1 + 1/sqrt 2) on the tendon-mass mode costs 2.9 % F0 at 1 ms
-#: against 0.082 % for the Newton-iterated SDIRK2 (see test_accuracy_all_muscles).
+#: (test_accuracy_all_muscles); "ros2_resolved" 0.078 %, "sdirk2" 0.082 % at 3x the cost.
 AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0 = 300.0
+#: Scheme "ros2_resolved": ROS2 with gamma = 1 - 1/sqrt 2 (L-stable too, a much smaller error constant) and
+#: the tendon-mass mode ALWAYS resolved, omega h <= ROS2_RESOLVED_OMEGA_H whatever its damping (the small
+#: gamma tolerates only a ~17 % underestimate of the stiffness by the lagged Jacobian, so it is never
+#: used on unresolved steps: with the "ros2" sub-step rule it diverged on feline muscles).
+GAMMA_ROS2_RESOLVED = 1.0 - math.sqrt(0.5)
+ROS2_RESOLVED_OMEGA_H = 0.1
 GAMMA = 1.0 - math.sqrt(0.5)
 #: ROS2 (Verwer et al. 1999) parameter, L-stable choice.
 GAMMA_ROS2 = 1.0 + math.sqrt(0.5)
@@ -298,15 +311,16 @@ def _substeps(dt, l_a, l_b, leff, af_value, tl):
 
 
 @jit_inline
-def _mech_substeps(dt, jl, jv, omega_h):
+def _mech_substeps(dt, jl, jv, omega_h, zeta_max):
     """Number of mechanics sub-steps of a step dt, from the mechanics Jacobian [[0, 1], [jl, jv]]
     (jl = K dG/dL, jv = K dG/dV, 1/s^2 and 1/s) of the previous step's end state: the tendon-mass
-    oscillation omega = sqrt(-jl) is resolved (omega h <= omega_h) while it is underdamped
-    (damping ratio -jv / (2 omega) < MECH_ZETA_MAX); an overdamped fast mode is left to L-stability."""
+    oscillation omega = sqrt(-jl) is resolved (omega h <= omega_h) while its damping ratio
+    -jv / (2 omega) is below zeta_max (MECH_ZETA_MAX; infinite: always); an overdamped fast mode is
+    left to L-stability."""
     if not jl < 0.0:
         return 1
     omega = math.sqrt(-jl)
-    if -jv >= 2.0 * MECH_ZETA_MAX * omega:
+    if -jv >= 2.0 * zeta_max * omega:
         return 1
     x = omega * dt / omega_h
     if x <= 1.0:
@@ -736,15 +750,17 @@ def _continuous_activations(m, ueff, upar, utype, ustart, ustate, tstate):
 def _ros2_step(
     n, dt, act, path, stim, prime, schemes, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
 ):
-    """Scheme "ros2" (see the module docstring): advance every muscle m with schemes[m] == SCHEME_ROS2 by
-    dt to the end-of-step inputs in row n of the [time, muscle] arrays act, path (m) and stim (pulses/s).
+    """Schemes "ros2" and "ros2_resolved" (see the module docstring): advance every muscle m with
+    schemes[m] == SCHEME_ROS2 or SCHEME_ROS2_RESOLVED by dt to the end-of-step inputs in row n of the
+    [time, muscle] arrays act, path (m) and stim (pulses/s).
 
     With ``prime`` set, nothing is advanced: the mechanics caches (G and its partials, the Taylor data of
     FPE1 and FL) are filled for the current state, path S_PPREV and A_t = Y_A (after a reset), for EVERY
     muscle whatever its scheme ("sdirk2" muscles use S_GL / S_GV for their first sub-step count)."""
     inv_dt = 1.0 / dt
     for m in range(mpar.shape[0]):
-        if not prime and schemes[m] != SCHEME_ROS2:
+        resolved = schemes[m] == SCHEME_ROS2_RESOLVED
+        if not prime and schemes[m] != SCHEME_ROS2 and not resolved:
             continue
         l_n = mstate[m, S_L]
         v_n = mstate[m, S_V]
@@ -832,7 +848,10 @@ def _ros2_step(
             jl_pred /= l0t
             jl_prev = k * mstate[m, S_GL]
             jl_min = jl_prev if jl_prev < jl_pred else jl_pred
-            n_mech = _mech_substeps(dt, jl_min, k * mstate[m, S_GV], ROS2_OMEGA_H)
+            if resolved:
+                n_mech = _mech_substeps(dt, jl_min, k * mstate[m, S_GV], ROS2_RESOLVED_OMEGA_H, math.inf)
+            else:
+                n_mech = _mech_substeps(dt, jl_min, k * mstate[m, S_GV], ROS2_OMEGA_H, MECH_ZETA_MAX)
         # mechanics: ROS2 on y = (L, V), y' = (V, K G(L, V, P(t), A(t))) in n_sub equal sub-steps (1 unless
         # the tendon-mass mode is underdamped and unresolved, see above), path and A_t linear over the step;
         # the exact Jacobian and G at a sub-step start are those of the last full evaluation (cached), the
@@ -852,7 +871,7 @@ def _ros2_step(
         lr2 = mpar[m, M_LR2]
         n_sub = n_mech if n_mech > 1 else 1
         h = dt / n_sub
-        gh = GAMMA_ROS2 * h
+        gh = (GAMMA_ROS2_RESOLVED if resolved else GAMMA_ROS2) * h
         l_new = l_n
         v_new = v_n
         f_se = 0.0
@@ -1084,7 +1103,7 @@ def _step_muscle_implicit(
         jl = k * mstate[m, S_GL]
         if jl_pred < jl:
             jl = jl_pred
-        n_mech = _mech_substeps(dt, jl, k * mstate[m, S_GV], MECH_OMEGA_H)
+        n_mech = _mech_substeps(dt, jl, k * mstate[m, S_GV], MECH_OMEGA_H, MECH_ZETA_MAX)
         l_new, v_new = _sdirk2_steps(
             m, n_mech, dt, 0.0, 1.0, l_n, v_n, p0, p1_m, mpar, tpar, tstate, t_lo, t_hi
         )
@@ -1113,14 +1132,14 @@ def step_batch(
     n_m = mpar.shape[0]
     any_ros2 = False
     for m in range(n_m):
-        any_ros2 = any_ros2 or schemes[m] == SCHEME_ROS2
+        any_ros2 = any_ros2 or schemes[m] >= SCHEME_ROS2
     if any_ros2:
         _ros2_step(
             0, dt, u1.reshape((1, n_m)), p1_m.reshape((1, n_m)), s1_pps.reshape((1, n_m)), False, schemes,
             mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
         )  # fmt: skip
     for m in range(n_m):
-        if schemes[m] != SCHEME_ROS2:
+        if schemes[m] < SCHEME_ROS2:
             _step_muscle_implicit(
                 m, dt, u1[m], p1_m[m], s1_pps[m], schemes[m], mpar, tpar, upar, utype, tstart, ustart, mstate,
                 ustate, tstate,
@@ -1138,7 +1157,7 @@ def run_batch(
     n_m = mpar.shape[0]
     any_ros2 = False
     for m in range(n_m):
-        any_ros2 = any_ros2 or schemes[m] == SCHEME_ROS2
+        any_ros2 = any_ros2 or schemes[m] >= SCHEME_ROS2
     for n in range(1, times_s.shape[0]):
         dt = times_s[n] - times_s[n - 1]
         if any_ros2:
@@ -1147,7 +1166,7 @@ def run_batch(
                 mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
             )  # fmt: skip
         for m in range(n_m):
-            if schemes[m] != SCHEME_ROS2:
+            if schemes[m] < SCHEME_ROS2:
                 _step_muscle_implicit(
                     m, dt, activation[n, m], path_m[n, m], stimulus_pps[n, m], schemes[m],
                     mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
@@ -1250,9 +1269,9 @@ def run_fiber(times_s, f_env, length_l0, velocity, tpar, gpar, lmax_l0, out):
 def auto_scheme_codes(mpar):
     """Per-muscle scheme codes of scheme "auto" (see AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0)."""
     stiffness = mpar[:, M_CT] * mpar[:, M_L0] / mpar[:, M_L0T]
-    return np.where(stiffness <= AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0, SCHEME_ROS2, SCHEME_SDIRK2).astype(
-        np.int64
-    )
+    return np.where(
+        stiffness <= AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0, SCHEME_ROS2, SCHEME_ROS2_RESOLVED
+    ).astype(np.int64)
 
 
 def empty_state(n_muscles: int, n_types: int, n_units: int):

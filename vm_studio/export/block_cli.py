@@ -175,10 +175,10 @@ def add_signal_arguments(parser):
     )
     parser.add_argument(
         "--scheme",
-        choices=("auto", "ros2", "sdirk2", "backward_euler"),
+        choices=("auto", "ros2", "ros2_resolved", "sdirk2", "backward_euler"),
         default="auto",
-        help="integration scheme (default auto: ros2, or sdirk2 for a tendon very stiff relative to the "
-        "fascicle)",
+        help="integration scheme (default auto: ros2, or ros2_resolved for a tendon very stiff relative to "
+        "the fascicle)",
     )
     parser.add_argument("--output", metavar="FILE.csv", help="output CSV (default: standard output)")
     return parser
