@@ -19,14 +19,14 @@ Measured on the 2-core benchmark machine (10 s; wall times vary ~20 % with machi
 | VM 100x10, sdirk2 / ros2           | 8.76 / 1.58 | 1.1 / 6.3 | 1,141 / 6,341 |         -                 |
 | VM 8x10, ros2, one-function batch step (session 2) | 0.114 | 88 | 7,046 |  7.0x / 206x        |
 | VM 100x10, ros2 (session 2)        |  1.41  |      7.1    |     7,117     |             -                 |
-| VM 8x10, auto (default, session 3; ros2 here) | 0.108 | 92 | 7,398 |     7.3x / 204x            |
-| VM 100x10, auto (session 3)        |  1.38  |      7.3    |     7,259     |             -                 |
-| VM 8x10, sdirk2 (session 3, mechanics sub-steps at omega h <= 0.2) | 0.625 | 16 | 1,279 | 1.3x / 35x |
-| VM human_arm 12 muscles / 120 units, auto / sdirk2 (session 3) | 0.661 / 1.40 | 15 / 7.1 | 1,816 / 857 | - |
+| VM 8x10, auto (default, session 3; ros2 here) | 0.108 | 92 | 7,397 |     7.3x / 206x            |
+| VM 100x10, auto (session 3)        |  1.39  |      7.2    |     7,217     |             -                 |
+| VM 8x10, sdirk2 (session 3, mechanics sub-steps at omega h <= 0.2) | 0.615 | 16 | 1,301 | 1.3x / 36x |
+| VM human_arm 12 muscles / 120 units, auto / sdirk2 (session 3) | 0.314 / 1.38 | 32 / 7.2 | 3,827 / 868 | - |
 | OpenSim 8 Millard, free-running    |  0.812 |      12     |       -       |             -                 |
 | OpenSim 8 Millard, 1 ms chunks     |  24.2  |      0.41   |       -       |             -                 |
 
-(Each session's ratios are against the OpenSim times of its own run; session 3: 0.792 s / 22.1 s.)
+(Each session's ratios are against the OpenSim times of its own run; session 3: 0.790 s / 22.3 s.)
 
 ("before" = the issue's measurement; "after" for sdirk2 = the simulate() grid fix only: a time grid
 like round(arange(0, T, dt), 12) no longer splits ~6 % of its intervals into two steps in a Python
@@ -77,7 +77,7 @@ def vm_case(n_muscles: int, n_units: int, duration_s: float, scheme: str = "auto
 
 def arm_case(duration_s: float, scheme: str = "auto") -> dict:
     """The 12 muscles of the shipped databases/human_arm.yaml in one batch (a whole-arm model; "auto"
-    integrates pectoralis_major_clavicular with sdirk2), each near its optimal length:
+    integrates pectoralis_major_clavicular with ros2_resolved), each near its optimal length:
     path = 0.98 L0T + L0 + 0.05 L0 sin(3 pi t), the same activation as above."""
     from pathlib import Path
 
