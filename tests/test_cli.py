@@ -79,6 +79,13 @@ def test_simulate_scheme_option(tmp_path, scheme, capsys):
     assert exc.value.code == 2 and "invalid choice: 'rk45'" in capsys.readouterr().err
 
 
+def test_scheme_choices_are_the_core_scheme_names():
+    from vm_studio.core import batch
+    from vm_studio.export import block_cli
+
+    assert tuple(batch._SCHEMES) == block_cli.SCHEMES
+
+
 def test_fiber_test_protocol(tmp_path):
     freq = tmp_path / "f.csv"
     freq.write_text("time_s,value\n0,2\n0.02,0\n")

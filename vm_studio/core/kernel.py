@@ -143,6 +143,8 @@ N_TSTATE = 11
 MODE_NATURAL, MODE_NO_LEFF, MODE_CONTINUOUS, MODE_FES, MODE_DIRECT = 0, 1, 2, 3, 4
 MODE_CODES = {"natural": 0, "natural_no_leff": 1, "natural_continuous": 2, "fes": 3}
 
+#: Per-muscle scheme codes. Codes >= SCHEME_ROS2 are the Rosenbrock family stepped by _ros2_step, codes
+#: below it the Newton-iterated ones stepped by _step_muscle_implicit (step_batch / run_batch test that).
 SCHEME_BACKWARD_EULER, SCHEME_SDIRK2, SCHEME_ROS2, SCHEME_ROS2_RESOLVED = 0, 1, 2, 3
 #: Scheme "auto" (the default of MuscleBatch/MuscleBlock): "ros2" for every muscle whose tendon, at high
 #: force, is at most this stiff in F0 per L0 of fascicle length (c_T L0 / L0T; 28 to 100 for every shipped

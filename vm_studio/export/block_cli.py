@@ -162,6 +162,11 @@ def _positive_float(text):
     return value
 
 
+#: The --scheme choices: the scheme names of vm_studio.core.batch (this file cannot import it; a test
+#: checks that the two lists agree).
+SCHEMES = ("auto", "ros2", "ros2_resolved", "sdirk2", "backward_euler")
+
+
 def add_signal_arguments(parser):
     """The input options of ``vm-studio simulate`` (without ``MUSCLE_DB`` and ``--muscle``)."""
     parser.add_argument(
@@ -175,7 +180,7 @@ def add_signal_arguments(parser):
     )
     parser.add_argument(
         "--scheme",
-        choices=("auto", "ros2", "ros2_resolved", "sdirk2", "backward_euler"),
+        choices=SCHEMES,
         default="auto",
         help="integration scheme (default auto: ros2, or ros2_resolved for a tendon very stiff relative to "
         "the fascicle)",
