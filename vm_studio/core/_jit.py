@@ -15,6 +15,14 @@ HAVE_NUMBA = False
 if not os.environ.get("VM_STUDIO_NO_NUMBA"):
     try:  # pragma: no cover - depends on the environment
         import numba as _numba
+        from llvmlite import binding as _llvm
+
+        # The "ros2" unit loops (kernel._advance_units_vectorised) read and write many columns of one
+        # array, and LLVM's loop vectoriser gives up on them ("too many memory checks needed") at its
+        # default limit of 8 run-time overlap checks. Raising the limit only lets it emit more checks
+        # before such a loop; results are unchanged (no fastmath: the same IEEE operations per element).
+        _llvm.set_option("", "-vectorize-memory-check-threshold=1000")
+        _llvm.set_option("", "-force-vector-interleave=2")
 
         HAVE_NUMBA = True
     except Exception:  # pragma: no cover

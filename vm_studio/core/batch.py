@@ -327,7 +327,7 @@ class MuscleBatch:
         out_l[0] = self.mstate[:, kern.S_L]
         out_v[0] = self.mstate[:, kern.S_V]
         out_units = np.zeros((n_f if internals else 1, p.n_units, kern.N_USTATE))
-        out_units[0] = self.ustate
+        out_units[0] = self.ustate[:, : kern.N_USTATE]
         kern.run_batch(
             fine_t,
             np.ascontiguousarray(fine_act),

@@ -83,6 +83,7 @@ import math
 import numpy as np
 
 from ._jit import jit, jit_inline
+from .vmath import vexp, vlog
 from .elements import (
     NF_FLOOR,
     af_power,
@@ -116,7 +117,17 @@ N_TPAR = 29
 U_PCSA, U_THRESHOLD = 0, 1
 # (fmax - fmin) / (1 - threshold): slope of the natural envelope in f0.5 per unit of U (0 if threshold >= 1)
 U_FSLOPE = 2
-N_UPAR = 3
+# copies of the unit's fibre-type coefficients (pack.py), so that the "ros2" unit loops read every
+# operand from a contiguous column (upar is Fortran-ordered) and vectorise
+U_TF1, U_TF2, U_TF3, U_TF4, U_FMIN, U_FHALF, U_TL = 3, 4, 5, 6, 7, 8, 9
+U_AS1, U_AS2, U_TS, U_SAG_ON, U_AF, U_NF0, U_NF1 = 10, 11, 12, 13, 14, 15, 16
+N_UPAR = 17
+#: (upar column, tpar column) pairs of those copies
+UNIT_TYPE_COLUMNS = (
+    (U_TF1, T_TF1), (U_TF2, T_TF2), (U_TF3, T_TF3), (U_TF4, T_TF4), (U_FMIN, T_FMIN),
+    (U_FHALF, T_FHALF), (U_TL, T_TL), (U_AS1, T_AS1), (U_AS2, T_AS2), (U_TS, T_TS),
+    (U_SAG_ON, T_SAG_ON), (U_AF, T_AF), (U_NF0, T_NF0), (U_NF1, T_NF1),
+)  # fmt: skip
 
 # --- muscle state (mstate[m, :])
 S_L, S_V, S_UEFF, S_UPREV, S_PPREV, S_STIMPREV, S_FORCE_F0, S_FCE_F0 = 0, 1, 2, 3, 4, 5, 6, 7
@@ -126,9 +137,15 @@ S_G, S_GL, S_GV, S_GP = 8, 9, 10, 11
 S_P1, S_P1L, S_P1LL = 12, 13, 14
 N_MSTATE = 15
 
-# --- unit state (ustate[u, :])
+# --- unit state (ustate[u, :], Fortran-ordered: a column is contiguous over the units)
 X_FINT, X_FEFF, X_LEFF, X_SAG, X_AF, X_FENV, X_YIELD, X_AFPREV = 0, 1, 2, 3, 4, 5, 6, 7
 N_USTATE = 8
+# "ros2" scratch columns after the state: the inputs of the unit's muscle broadcast to its units for the
+# vectorised unit loops (activation and stimulus at step start/end, L_n, V_n, recruitment mode, 1.0 if
+# the unit is advanced in this call), its type's sag factor and end-of-step yield, and the slow-path flag
+X_IN_U0, X_IN_U1, X_IN_S0, X_IN_S1, X_IN_L, X_IN_V, X_IN_MODE, X_IN_STEP = 8, 9, 10, 11, 12, 13, 14, 15
+X_IN_ESAG, X_IN_YEND, X_SLOW = 16, 17, 18
+N_USTATE_ALL = 19
 
 # --- fibre-type state and scratch (tstate[t, :])
 Y_YIELD, Y_A, Y_TARGET, Y_EHALF, Y_ANEW = 0, 1, 2, 3, 4
@@ -482,7 +499,7 @@ def _softplus(x):
 @jit_inline
 def _exp_neg(r):
     """exp(-r) for r >= 0: degree-7 Taylor polynomial for r <= 1/16 (relative error < 6e-15), else
-    math.exp. Tf/dt keeps r in (0.005, 0.05) at dt = 1 ms."""
+    vmath.vexp. Tf/dt keeps r in (0.005, 0.05) at dt = 1 ms."""
     if r <= 0.0625:
         return 1.0 - r * (
             1.0
@@ -493,7 +510,7 @@ def _exp_neg(r):
                 * (1.0 / 6.0 - r * (1.0 / 24.0 - r * (1.0 / 120.0 - r * (1.0 / 720.0 - r * (1.0 / 5040.0)))))
             )
         )
-    return math.exp(-r)
+    return vexp(-r)
 
 
 @jit_inline
@@ -578,7 +595,8 @@ def _advance_leff(h, l0, lslope, leff, inv_tau):
 @jit_inline
 def _af_value(f_eff_f05, l_eff_l0, yield_, sag, af, nf0, nf1):
     """Af = 1 - exp(-z), z = (Y S f_eff/(af nf))^nf, nf = nf0 + nf1 (1/L_eff - 1) floored at NF_FLOOR
-    (spec 1.1 item 6): as :func:`elements.af_power`, with a single division; z capped at 700."""
+    (spec 1.1 item 6): as :func:`elements.af_power`, with a single division; z capped at 700. Branch-free
+    and libm-free (vmath), so the loop over the units vectorises."""
     y = yield_ * sag * f_eff_f05
     active = y > 0.0
     num = (nf0 - nf1) * l_eff_l0 + nf1  # nf = num / L_eff
@@ -589,10 +607,124 @@ def _af_value(f_eff_f05, l_eff_l0, yield_, sag, af, nf0, nf1):
     base = y / (af * NF_FLOOR) if floored else y * l_eff_l0 * l_eff_l0 * inv  # y / (af nf)
     nf = NF_FLOOR if floored else nf
     # selects, not an early return: a data-dependent exit in the unit loop cost ~13 ns per unit
-    z = math.exp(nf * math.log(base if active else 1.0))
+    z = vexp(nf * vlog(base if active else 1.0))
     z = 700.0 if z > 700.0 else z
-    af_value = 1.0 - math.exp(-z)
+    af_value = 1.0 - vexp(-z)
     return af_value if active else 0.0
+
+
+@jit_inline
+def _af_mid(af_n, af_prev):
+    """Af at mid-step, extrapolated from the last two steps and clamped to [0, af_n + (1 - af_n)/2]; it
+    freezes Tf (fall) and tau of L_eff over the step."""
+    af_mid = af_n + 0.5 * (af_n - af_prev)
+    if af_mid < 0.0:
+        af_mid = 0.0
+    elif af_mid > af_n + 0.5 * (1.0 - af_n):
+        af_mid = af_n + 0.5 * (1.0 - af_n)
+    return af_mid
+
+
+@jit_inline
+def _leff_inv_tau(af_mid, tl):
+    """1/tau of the L_eff decay, tau = TL (1 - Af) with 1 - Af floored at 1e-300."""
+    om = 1.0 - af_mid
+    if om < 1e-300:
+        om = 1e-300
+    return 1.0 / (tl * om)
+
+
+@jit_inline
+def _advance_unit_fast(
+    h, inv_h, mode, u0, u1, s0, s1, threshold, fslope, l0, lslope, use_leff,
+    fint, feff, leff, sag, af_n, af_prev, esag,
+    tf1, tf2, tf3, tf4, fmin, fhalf, tl, as1, as2, ts, sag_on,
+):  # fmt: skip
+    """The common case of :func:`_advance_unit_exp` with selects only (no data-dependent exit), so that
+    the loop over all units vectorises: no recruitment switch, no rise/fall flip and no sag switch
+    inside the step, and not MODE_DIRECT. Returns (f_int, f_eff, L_eff, S, f_env at the end, ok); when
+    ok the first five are bit for bit those of _advance_unit_exp (same operations), otherwise the unit
+    must take _advance_unit_exp."""
+    af_mid = _af_mid(af_n, af_prev)
+    leff_new = _advance_leff(h, l0, lslope, leff, _leff_inv_tau(af_mid, tl))
+    leff = leff_new if use_leff else leff
+    on = threshold
+    if mode != MODE_FES and on < 0.001:
+        on = 0.001
+    on_a = u0 >= on
+    on_b = u1 >= on
+    fa = _f_on(mode, u0, s0, threshold, fslope, fmin, fhalf) if on_a else 0.0
+    fb = _f_on(mode, u1, s1, threshold, fslope, fmin, fhalf) if on_b else 0.0
+    # _cascade_piece(0, h, ...) without the flip: branch at the start, Tf at mid-step
+    rest = fint == 0.0 and feff == 0.0 and fa == 0.0 and fb == 0.0
+    rising = fint >= feff
+    lm = l0 + lslope * (0.5 * (0.0 + h))
+    tf = _tf_branch(rising, lm, 0.5 * (fa + fb), af_mid, tf1, tf2, tf3, tf4)
+    x1, x2 = _cascade(fint, feff, fa, fb, h, inv_h, tf)
+    flip = (x1 >= x2) != rising
+    fint_new = fint if rest else x1
+    feff_new = feff if rest else x2
+    low0 = feff < 0.1
+    low1 = feff_new < 0.1
+    tgt0 = as1 if low0 else as2
+    sag_new = tgt0 + (sag - tgt0) * esag
+    sag = sag_new if sag_on != 0.0 else sag
+    ok = (mode != MODE_DIRECT) & (on_a == on_b) & (rest | (not flip)) & ((sag_on == 0.0) | (low0 == low1))
+    return fint_new, feff_new, leff, sag, fb, ok
+
+
+@jit
+def _advance_units_vectorised(h, inv_h, upar, ustate):
+    """Every unit with X_IN_STEP set (inputs broadcast to the X_IN_* columns): the common case
+    (:func:`_advance_unit_fast`) for all of them in one loop over contiguous columns, stored where it
+    applies; X_SLOW is set (and the state left as it was) where the unit must take _advance_unit_exp."""
+    for ku in range(ustate.shape[0]):
+        step = ustate[ku, X_IN_STEP] != 0.0
+        mode = ustate[ku, X_IN_MODE]
+        use_leff = (mode == MODE_NATURAL) | (mode == MODE_FES)
+        fint0 = ustate[ku, X_FINT]
+        feff0 = ustate[ku, X_FEFF]
+        leff0 = ustate[ku, X_LEFF]
+        sag0 = ustate[ku, X_SAG]
+        af_n = ustate[ku, X_AF]
+        l_n = ustate[ku, X_IN_L]
+        v_n = ustate[ku, X_IN_V]
+        fint, feff, leff, sag, f_end, ok = _advance_unit_fast(
+            h, inv_h, mode, ustate[ku, X_IN_U0], ustate[ku, X_IN_U1], ustate[ku, X_IN_S0],
+            ustate[ku, X_IN_S1], upar[ku, U_THRESHOLD], upar[ku, U_FSLOPE], l_n, v_n, use_leff,
+            fint0, feff0, leff0, sag0, af_n, ustate[ku, X_AFPREV], ustate[ku, X_IN_ESAG],
+            upar[ku, U_TF1], upar[ku, U_TF2], upar[ku, U_TF3], upar[ku, U_TF4], upar[ku, U_FMIN],
+            upar[ku, U_FHALF], upar[ku, U_TL], upar[ku, U_AS1], upar[ku, U_AS2], upar[ku, U_TS],
+            upar[ku, U_SAG_ON],
+        )  # fmt: skip
+        # VM 4.0 modes: nf uses the predicted end-of-step fascicle length (spec 6)
+        leff = leff if use_leff else l_n + v_n * h
+        put = step & ok
+        # every operand loaded unconditionally: a load inside one arm of a select stops the vectoriser
+        af_prev0 = ustate[ku, X_AFPREV]
+        fenv0 = ustate[ku, X_FENV]
+        y0 = ustate[ku, X_YIELD]
+        y_end = ustate[ku, X_IN_YEND]
+        ustate[ku, X_FINT] = fint if put else fint0
+        ustate[ku, X_FEFF] = feff if put else feff0
+        ustate[ku, X_LEFF] = leff if put else leff0
+        ustate[ku, X_SAG] = sag if put else sag0
+        ustate[ku, X_AFPREV] = af_n if put else af_prev0
+        ustate[ku, X_FENV] = f_end if put else fenv0
+        ustate[ku, X_YIELD] = y_end if put else y0
+        ustate[ku, X_SLOW] = 1.0 if step & (not ok) else 0.0
+
+
+@jit
+def _af_vectorised(upar, ustate):
+    """Af (:func:`_af_value`) of every unit with X_IN_STEP set, in one vectorisable loop."""
+    for ku in range(ustate.shape[0]):
+        af_value = _af_value(
+            ustate[ku, X_FEFF], ustate[ku, X_LEFF], ustate[ku, X_YIELD], ustate[ku, X_SAG],
+            upar[ku, U_AF], upar[ku, U_NF0], upar[ku, U_NF1],
+        )  # fmt: skip
+        af_old = ustate[ku, X_AF]  # loaded unconditionally (see _advance_units_vectorised)
+        ustate[ku, X_AF] = af_value if ustate[ku, X_IN_STEP] != 0.0 else af_old
 
 
 @jit_inline
@@ -604,17 +736,9 @@ def _advance_unit_exp(
     """One step of a unit's (f_int, f_eff, L_eff, S), see the module docstring; scalars only (the unit's
     threshold and envelope slope, its type's coefficients). Returns the new (f_int, f_eff, L_eff, S,
     f_env at the step end)."""
-    # Af at mid-step, extrapolated from the last two steps; it freezes Tf (fall) and tau of L_eff
-    af_mid = af_n + 0.5 * (af_n - af_prev)
-    if af_mid < 0.0:
-        af_mid = 0.0
-    elif af_mid > af_n + 0.5 * (1.0 - af_n):
-        af_mid = af_n + 0.5 * (1.0 - af_n)
+    af_mid = _af_mid(af_n, af_prev)
     if use_leff:
-        om = 1.0 - af_mid
-        if om < 1e-300:
-            om = 1e-300
-        leff = _advance_leff(h, l0, lslope, leff, 1.0 / (tl * om))
+        leff = _advance_leff(h, l0, lslope, leff, _leff_inv_tau(af_mid, tl))
     # f_env over the step: linear while recruited, 0 otherwise; one switch at most (u, stim linear)
     feff0 = feff
     if mode == MODE_DIRECT:
@@ -760,6 +884,84 @@ def _ros2_step(
     FPE1 and FL) are filled for the current state, path S_PPREV and A_t = Y_A (after a reset), for EVERY
     muscle whatever its scheme ("sdirk2" muscles use S_GL / S_GV for their first sub-step count)."""
     inv_dt = 1.0 / dt
+    if not prime:
+        # Motor units in phases over ALL units of the batch, so that the loops vectorise: (1) per muscle,
+        # the per-type factors and the muscle's inputs broadcast to its units' X_IN_* columns; (2) the
+        # common case of every unit (_advance_units_vectorised); (3) the few units flagged X_SLOW (a
+        # recruitment, rise/fall or sag switch inside the step) again from their unchanged state with the
+        # full _advance_unit_exp; (4) Af of every unit. Each unit's result is that of _advance_unit_exp.
+        for m in range(mpar.shape[0]):
+            if schemes[m] != SCHEME_ROS2 and schemes[m] != SCHEME_ROS2_RESOLVED:
+                for ku in range(ustart[m], ustart[m + 1]):
+                    ustate[ku, X_IN_STEP] = 0.0
+                continue
+            u0 = mstate[m, S_UPREV]
+            u1 = act[n, m]
+            s0 = mstate[m, S_STIMPREV]
+            s1_pps = stim[n, m]
+            v_n = mstate[m, S_V]
+            mode = int(mpar[m, M_MODE])
+            for ti in range(tstart[m], tstart[m + 1]):
+                # per-type decay factors, recomputed when dt changes by more than the rounding jitter of
+                # a time grid (a 1e-9 relative dt error is 1e-11 in Y and S)
+                if abs(tstate[ti, Y_DT] - dt) > 1e-9 * dt:
+                    tstate[ti, Y_DT] = dt
+                    on_y = tpar[ti, T_YIELD_ON] != 0.0
+                    tstate[ti, Y_EHALF] = math.exp(-0.5 * dt / tpar[ti, T_TY]) if on_y else 1.0
+                    on_s = tpar[ti, T_SAG_ON] != 0.0
+                    tstate[ti, Y_ESAG] = math.exp(-dt / tpar[ti, T_TS]) if on_s else 1.0
+                if tpar[ti, T_YIELD_ON] != 0.0:
+                    tstate[ti, Y_TARGET] = yield_target(v_n, tpar[ti, T_CY], tpar[ti, T_VY])
+                else:
+                    tstate[ti, Y_TARGET] = 1.0
+                tstate[ti, Y_ANEW] = 0.0
+            if mode == MODE_CONTINUOUS:
+                mstate[m, S_UEFF] = _ueff_rk4(mstate[m, S_UEFF], u0, u1, dt)
+            l_n = mstate[m, S_L]
+            for ku in range(ustart[m], ustart[m + 1]):
+                ti = utype[ku]
+                ustate[ku, X_IN_U0] = u0
+                ustate[ku, X_IN_U1] = u1
+                ustate[ku, X_IN_S0] = s0
+                ustate[ku, X_IN_S1] = s1_pps
+                ustate[ku, X_IN_L] = l_n
+                ustate[ku, X_IN_V] = v_n
+                ustate[ku, X_IN_MODE] = mode
+                ustate[ku, X_IN_STEP] = 1.0
+                ustate[ku, X_IN_ESAG] = tstate[ti, Y_ESAG]
+                eh = tstate[ti, Y_EHALF]
+                ustate[ku, X_IN_YEND] = tstate[ti, Y_TARGET] + (tstate[ti, Y_YIELD] - tstate[ti, Y_TARGET]) * (
+                    eh * eh
+                )
+        _advance_units_vectorised(dt, inv_dt, upar, ustate)
+        for ku in range(ustate.shape[0]):
+            if ustate[ku, X_SLOW] == 0.0:
+                continue
+            ti = utype[ku]
+            mode = int(ustate[ku, X_IN_MODE])
+            use_leff = mode in (MODE_NATURAL, MODE_FES)
+            l_n = ustate[ku, X_IN_L]
+            v_n = ustate[ku, X_IN_V]
+            af_n = ustate[ku, X_AF]
+            fint, feff, leff, sag, f_end = _advance_unit_exp(
+                dt, inv_dt, mode, ustate[ku, X_IN_U0], ustate[ku, X_IN_U1], ustate[ku, X_IN_S0],
+                ustate[ku, X_IN_S1], upar[ku, U_THRESHOLD], upar[ku, U_FSLOPE], l_n, v_n, use_leff,
+                ustate[ku, X_FINT], ustate[ku, X_FEFF], ustate[ku, X_LEFF], ustate[ku, X_SAG],
+                af_n, ustate[ku, X_AFPREV], ustate[ku, X_IN_ESAG],
+                tpar[ti, T_TF1], tpar[ti, T_TF2], tpar[ti, T_TF3], tpar[ti, T_TF4], tpar[ti, T_FMIN],
+                tpar[ti, T_FHALF], tpar[ti, T_TL], tpar[ti, T_AS1], tpar[ti, T_AS2], tpar[ti, T_TS],
+                tpar[ti, T_SAG_ON],
+            )  # fmt: skip
+            if not use_leff:
+                leff = l_n + v_n * dt  # VM 4.0 modes: nf uses the predicted end-of-step length (spec 6)
+            ustate[ku, X_FINT] = fint
+            ustate[ku, X_FEFF] = feff
+            ustate[ku, X_LEFF] = leff
+            ustate[ku, X_SAG] = sag
+            ustate[ku, X_AFPREV] = af_n
+            ustate[ku, X_FENV] = f_end
+            ustate[ku, X_YIELD] = ustate[ku, X_IN_YEND]
+        _af_vectorised(upar, ustate)
     for m in range(mpar.shape[0]):
         resolved = schemes[m] == SCHEME_ROS2_RESOLVED
         if not prime and schemes[m] != SCHEME_ROS2 and not resolved:
@@ -789,60 +991,12 @@ def _ros2_step(
             p1_m = path[n, m]
             s1_pps = stim[n, m]
             mode = int(mpar[m, M_MODE])
-            use_leff = mode in (MODE_NATURAL, MODE_FES)
-            for ti in range(t_lo, t_hi):
-                # per-type decay factors, recomputed when dt changes by more than the rounding jitter of
-                # a time grid (a 1e-9 relative dt error is 1e-11 in Y and S)
-                if abs(tstate[ti, Y_DT] - dt) > 1e-9 * dt:
-                    tstate[ti, Y_DT] = dt
-                    on_y = tpar[ti, T_YIELD_ON] != 0.0
-                    tstate[ti, Y_EHALF] = math.exp(-0.5 * dt / tpar[ti, T_TY]) if on_y else 1.0
-                    on_s = tpar[ti, T_SAG_ON] != 0.0
-                    tstate[ti, Y_ESAG] = math.exp(-dt / tpar[ti, T_TS]) if on_s else 1.0
-                if tpar[ti, T_YIELD_ON] != 0.0:
-                    tstate[ti, Y_TARGET] = yield_target(v_n, tpar[ti, T_CY], tpar[ti, T_VY])
-                else:
-                    tstate[ti, Y_TARGET] = 1.0
-                tstate[ti, Y_ANEW] = 0.0
-            ueff = mstate[m, S_UEFF]
             if mode == MODE_CONTINUOUS:
-                ueff = _ueff_rk4(ueff, u0, u1, dt)
-                mstate[m, S_UEFF] = ueff
+                _continuous_activations(m, mstate[m, S_UEFF], upar, utype, ustart, ustate, tstate)
+            else:
+                for ku in range(ustart[m], ustart[m + 1]):
+                    tstate[utype[ku], Y_ANEW] += upar[ku, U_PCSA] * ustate[ku, X_AF]
             l_end = l_n + v_n * dt
-            for ku in range(ustart[m], ustart[m + 1]):
-                ti = utype[ku]
-                threshold = upar[ku, U_THRESHOLD]
-                af_n = ustate[ku, X_AF]
-                fint, feff, leff, sag, f_end = _advance_unit_exp(
-                    dt, inv_dt, mode, u0, u1, s0, s1_pps, threshold, upar[ku, U_FSLOPE], l_n, v_n, use_leff,
-                    ustate[ku, X_FINT], ustate[ku, X_FEFF], ustate[ku, X_LEFF], ustate[ku, X_SAG],
-                    af_n, ustate[ku, X_AFPREV], tstate[ti, Y_ESAG],
-                    tpar[ti, T_TF1], tpar[ti, T_TF2], tpar[ti, T_TF3], tpar[ti, T_TF4], tpar[ti, T_FMIN],
-                    tpar[ti, T_FHALF], tpar[ti, T_TL], tpar[ti, T_AS1], tpar[ti, T_AS2], tpar[ti, T_TS],
-                    tpar[ti, T_SAG_ON],
-                )  # fmt: skip
-                eh = tstate[ti, Y_EHALF]
-                y_end = tstate[ti, Y_TARGET] + (tstate[ti, Y_YIELD] - tstate[ti, Y_TARGET]) * (eh * eh)
-                if not use_leff:
-                    leff = l_end  # VM 4.0 modes: nf uses the predicted end-of-step fascicle length (spec 6)
-                ustate[ku, X_FINT] = fint
-                ustate[ku, X_FEFF] = feff
-                ustate[ku, X_LEFF] = leff
-                ustate[ku, X_SAG] = sag
-                ustate[ku, X_AFPREV] = af_n
-                ustate[ku, X_FENV] = f_end
-                ustate[ku, X_YIELD] = y_end
-            for ku in range(ustart[m], ustart[m + 1]):
-                ti = utype[ku]
-                af_value = _af_value(
-                    ustate[ku, X_FEFF], ustate[ku, X_LEFF], ustate[ku, X_YIELD], ustate[ku, X_SAG],
-                    tpar[ti, T_AF], tpar[ti, T_NF0], tpar[ti, T_NF1],
-                )  # fmt: skip
-                ustate[ku, X_AF] = af_value
-                if mode != MODE_CONTINUOUS:
-                    tstate[ti, Y_ANEW] += upar[ku, U_PCSA] * af_value
-            if mode == MODE_CONTINUOUS:
-                _continuous_activations(m, ueff, upar, utype, ustart, ustate, tstate)
             # Sub-steps: an underdamped, unresolved tendon-mass mode (the sub-stepping criterion of
             # "sdirk2" with omega h <= ROS2_OMEGA_H, and the tendon stiffness at the predicted step end if
             # stiffer) gets n_mech ROS2 sub-steps instead of one step (whose error constant is large there).
@@ -1277,9 +1431,10 @@ def auto_scheme_codes(mpar):
 
 
 def empty_state(n_muscles: int, n_types: int, n_units: int):
-    """Zeroed state arrays (mstate, ustate, tstate) of the right shapes."""
+    """Zeroed state arrays (mstate, ustate, tstate) of the right shapes and orders (ustate: state
+    columns 0..N_USTATE-1 then scratch, Fortran-ordered)."""
     return (
         np.zeros((n_muscles, N_MSTATE)),
-        np.zeros((n_units, N_USTATE)),
+        np.zeros((n_units, N_USTATE_ALL), order="F"),
         np.zeros((n_types, N_TSTATE)),
     )

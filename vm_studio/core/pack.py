@@ -83,10 +83,12 @@ class Packed:
             gap = 1.0 - u[:, kern.U_THRESHOLD]
             safe = np.where(gap > 0.0, gap, 1.0)
             u[:, kern.U_FSLOPE] = np.where(gap > 0.0, span[p.units["unit_type_index"]] / safe, 0.0)
+            for ucol, tcol in kern.UNIT_TYPE_COLUMNS:
+                u[:, ucol] = tpars[-1][p.units["unit_type_index"], tcol]
             upars.append(u)
             utypes.append(p.units["unit_type_index"].astype(np.int64) + self.tstart[m])
         self.tpar = np.ascontiguousarray(np.concatenate(tpars))
-        self.upar = np.ascontiguousarray(np.concatenate(upars))
+        self.upar = np.asfortranarray(np.concatenate(upars))  # columns contiguous (kernel.UNIT_TYPE_COLUMNS)
         self.utype = np.ascontiguousarray(np.concatenate(utypes)).astype(np.int64)
         self.n_muscles = n_m
         self.n_types = int(self.tstart[-1])
