@@ -117,15 +117,14 @@ N_TPAR = 29
 U_PCSA, U_THRESHOLD = 0, 1
 # (fmax - fmin) / (1 - threshold): slope of the natural envelope in f0.5 per unit of U (0 if threshold >= 1)
 U_FSLOPE = 2
-# copies of the unit's fibre-type coefficients (pack.py), so that the "ros2" unit loops read every
-# operand from a contiguous column (upar is Fortran-ordered) and vectorise
-U_TF1, U_TF2, U_TF3, U_TF4, U_FMIN, U_FHALF, U_TL = 3, 4, 5, 6, 7, 8, 9
+# copies of the unit's fibre-type coefficients (pack.py; U_INV_FHALF = 1/f0.5 in 1/pps), so that the
+# "ros2" unit loops read every operand from a contiguous column (upar is Fortran-ordered) and vectorise
+U_TF1, U_TF2, U_TF3, U_TF4, U_FMIN, U_INV_FHALF, U_TL = 3, 4, 5, 6, 7, 8, 9
 U_AS1, U_AS2, U_TS, U_SAG_ON, U_AF, U_NF0, U_NF1 = 10, 11, 12, 13, 14, 15, 16
 N_UPAR = 17
 #: (upar column, tpar column) pairs of those copies
 UNIT_TYPE_COLUMNS = (
-    (U_TF1, T_TF1), (U_TF2, T_TF2), (U_TF3, T_TF3), (U_TF4, T_TF4), (U_FMIN, T_FMIN),
-    (U_FHALF, T_FHALF), (U_TL, T_TL), (U_AS1, T_AS1), (U_AS2, T_AS2), (U_TS, T_TS),
+    (U_TF1, T_TF1), (U_TF2, T_TF2), (U_TF3, T_TF3), (U_TF4, T_TF4), (U_FMIN, T_FMIN), (U_TL, T_TL), (U_AS1, T_AS1), (U_AS2, T_AS2), (U_TS, T_TS),
     (U_SAG_ON, T_SAG_ON), (U_AF, T_AF), (U_NF0, T_NF0), (U_NF1, T_NF1),
 )  # fmt: skip
 
@@ -497,20 +496,30 @@ def _softplus(x):
 
 
 @jit_inline
+def _exp_neg_taylor(r):
+    """exp(-r) for 0 <= r <= 1/16: degree-7 Taylor polynomial (relative error < 6e-15)."""
+    return 1.0 - r * (
+        1.0
+        - r * (0.5 - r * (1.0 / 6.0 - r * (1.0 / 24.0 - r * (1.0 / 120.0 - r * (1.0 / 720.0 - r * (1.0 / 5040.0))))))
+    )
+
+
+@jit_inline
 def _exp_neg(r):
-    """exp(-r) for r >= 0: degree-7 Taylor polynomial for r <= 1/16 (relative error < 6e-15), else
-    vmath.vexp. Tf/dt keeps r in (0.005, 0.05) at dt = 1 ms."""
+    """exp(-r) for r >= 0: :func:`_exp_neg_taylor` for r <= 1/16, else vmath.vexp. Tf/dt keeps r in
+    (0.005, 0.05) at dt = 1 ms."""
     if r <= 0.0625:
-        return 1.0 - r * (
-            1.0
-            - r
-            * (
-                0.5
-                - r
-                * (1.0 / 6.0 - r * (1.0 / 24.0 - r * (1.0 / 120.0 - r * (1.0 / 720.0 - r * (1.0 / 5040.0)))))
-            )
-        )
+        return _exp_neg_taylor(r)
     return vexp(-r)
+
+
+@jit_inline
+def _cascade_e(x1, x2, fa, fb, inv_h, tf, r, e):
+    """:func:`_cascade` given r = h/Tf and e = exp(-r)."""
+    a = tf * (fb - fa) * inv_h  # Tf f'
+    d1 = x1 - fa + a  # deviations from the particular solution x1p = f - Tf f', x2p = f - 2 Tf f'
+    d2 = x2 - fa + 2.0 * a
+    return fb - a + d1 * e, fb - 2.0 * a + (d2 + d1 * r) * e
 
 
 @jit_inline
@@ -518,11 +527,7 @@ def _cascade(x1, x2, fa, fb, h, inv_h, tf):
     """Exact solution over h of x1' = (f - x1)/Tf, x2' = (x1 - x2)/Tf for f linear from fa to fb and Tf
     constant (spec 1.1 item 10 with Tf frozen over the piece); inv_h = 1/h."""
     r = h / tf
-    e = _exp_neg(r)
-    a = tf * (fb - fa) * inv_h  # Tf f'
-    d1 = x1 - fa + a  # deviations from the particular solution x1p = f - Tf f', x2p = f - 2 Tf f'
-    d2 = x2 - fa + 2.0 * a
-    return fb - a + d1 * e, fb - 2.0 * a + (d2 + d1 * r) * e
+    return _cascade_e(x1, x2, fa, fb, inv_h, tf, r, _exp_neg(r))
 
 
 @jit_inline
@@ -570,12 +575,13 @@ def _cascade_piece(ta, tb, inv_hp, fa, fb, fint, feff, l0, lslope, af_mid, tf1, 
 
 
 @jit_inline
-def _f_on(mode, u, stim_pps, threshold, fslope, fmin, fhalf):
-    """f_env of a recruited unit (no threshold test): natural envelope, FES stimulus, or direct."""
+def _f_on(mode, u, stim_pps, threshold, fslope, fmin, inv_fhalf):
+    """f_env of a recruited unit (no threshold test): natural envelope, FES stimulus (times 1/f0.5:
+    a division per unit and step less), or direct."""
     if mode == MODE_DIRECT:
         return u
     if mode == MODE_FES:
-        return stim_pps / fhalf
+        return stim_pps * inv_fhalf
     return fmin + fslope * (u - threshold)
 
 
@@ -638,11 +644,11 @@ def _leff_inv_tau(af_mid, tl):
 def _advance_unit_fast(
     h, inv_h, mode, u0, u1, s0, s1, threshold, fslope, l0, lslope, use_leff,
     fint, feff, leff, sag, af_n, af_prev, esag,
-    tf1, tf2, tf3, tf4, fmin, fhalf, tl, as1, as2, ts, sag_on,
+    tf1, tf2, tf3, tf4, fmin, inv_fhalf, tl, as1, as2, ts, sag_on,
 ):  # fmt: skip
     """The common case of :func:`_advance_unit_exp` with selects only (no data-dependent exit), so that
     the loop over all units vectorises: no recruitment switch, no rise/fall flip and no sag switch
-    inside the step, and not MODE_DIRECT. Returns (f_int, f_eff, L_eff, S, f_env at the end, ok); when
+    inside the step, Tf >= 16 h, and not MODE_DIRECT. Returns (f_int, f_eff, L_eff, S, f_env at the end, ok); when
     ok the first five are bit for bit those of _advance_unit_exp (same operations), otherwise the unit
     must take _advance_unit_exp."""
     af_mid = _af_mid(af_n, af_prev)
@@ -653,14 +659,17 @@ def _advance_unit_fast(
         on = 0.001
     on_a = u0 >= on
     on_b = u1 >= on
-    fa = _f_on(mode, u0, s0, threshold, fslope, fmin, fhalf) if on_a else 0.0
-    fb = _f_on(mode, u1, s1, threshold, fslope, fmin, fhalf) if on_b else 0.0
+    fa = _f_on(mode, u0, s0, threshold, fslope, fmin, inv_fhalf) if on_a else 0.0
+    fb = _f_on(mode, u1, s1, threshold, fslope, fmin, inv_fhalf) if on_b else 0.0
     # _cascade_piece(0, h, ...) without the flip: branch at the start, Tf at mid-step
     rest = fint == 0.0 and feff == 0.0 and fa == 0.0 and fb == 0.0
     rising = fint >= feff
     lm = l0 + lslope * (0.5 * (0.0 + h))
     tf = _tf_branch(rising, lm, 0.5 * (fa + fb), af_mid, tf1, tf2, tf3, tf4)
-    x1, x2 = _cascade(fint, feff, fa, fb, h, inv_h, tf)
+    r = h / tf
+    # _cascade without _exp_neg's libm-like branch (r > 1/16: Tf < 16 dt) that the loop would evaluate
+    # for every unit; such a unit takes the scalar path
+    x1, x2 = _cascade_e(fint, feff, fa, fb, inv_h, tf, r, _exp_neg_taylor(r))
     flip = (x1 >= x2) != rising
     fint_new = fint if rest else x1
     feff_new = feff if rest else x2
@@ -669,7 +678,8 @@ def _advance_unit_fast(
     tgt0 = as1 if low0 else as2
     sag_new = tgt0 + (sag - tgt0) * esag
     sag = sag_new if sag_on != 0.0 else sag
-    ok = (mode != MODE_DIRECT) & (on_a == on_b) & (rest | (not flip)) & ((sag_on == 0.0) | (low0 == low1))
+    ok = (mode != MODE_DIRECT) & (on_a == on_b) & (rest | ((not flip) & (r <= 0.0625)))
+    ok = ok & ((sag_on == 0.0) | (low0 == low1))
     return fint_new, feff_new, leff, sag, fb, ok
 
 
@@ -694,7 +704,7 @@ def _advance_units_vectorised(h, inv_h, upar, ustate):
             ustate[ku, X_IN_S1], upar[ku, U_THRESHOLD], upar[ku, U_FSLOPE], l_n, v_n, use_leff,
             fint0, feff0, leff0, sag0, af_n, ustate[ku, X_AFPREV], ustate[ku, X_IN_ESAG],
             upar[ku, U_TF1], upar[ku, U_TF2], upar[ku, U_TF3], upar[ku, U_TF4], upar[ku, U_FMIN],
-            upar[ku, U_FHALF], upar[ku, U_TL], upar[ku, U_AS1], upar[ku, U_AS2], upar[ku, U_TS],
+            upar[ku, U_INV_FHALF], upar[ku, U_TL], upar[ku, U_AS1], upar[ku, U_AS2], upar[ku, U_TS],
             upar[ku, U_SAG_ON],
         )  # fmt: skip
         # VM 4.0 modes: nf uses the predicted end-of-step fascicle length (spec 6)
@@ -731,7 +741,7 @@ def _af_vectorised(upar, ustate):
 def _advance_unit_exp(
     h, inv_h, mode, u0, u1, s0, s1, threshold, fslope, l0, lslope, use_leff,
     fint, feff, leff, sag, af_n, af_prev, esag,
-    tf1, tf2, tf3, tf4, fmin, fhalf, tl, as1, as2, ts, sag_on,
+    tf1, tf2, tf3, tf4, fmin, inv_fhalf, tl, as1, as2, ts, sag_on,
 ):  # fmt: skip
     """One step of a unit's (f_int, f_eff, L_eff, S), see the module docstring; scalars only (the unit's
     threshold and envelope slope, its type's coefficients). Returns the new (f_int, f_eff, L_eff, S,
@@ -750,8 +760,8 @@ def _advance_unit_exp(
             on = 0.001
         on_a = u0 >= on
         on_b = u1 >= on
-        fa = _f_on(mode, u0, s0, threshold, fslope, fmin, fhalf) if on_a else 0.0
-        fb = _f_on(mode, u1, s1, threshold, fslope, fmin, fhalf) if on_b else 0.0
+        fa = _f_on(mode, u0, s0, threshold, fslope, fmin, inv_fhalf) if on_a else 0.0
+        fb = _f_on(mode, u1, s1, threshold, fslope, fmin, inv_fhalf) if on_b else 0.0
         if on_a == on_b:
             fint, feff = _cascade_piece(
                 0.0, h, inv_h, fa, fb, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4
@@ -762,7 +772,7 @@ def _advance_unit_exp(
                 ts_on = 0.0
             elif ts_on > h:
                 ts_on = h
-            fs = _f_on(mode, on, s0 + (s1 - s0) * (ts_on * inv_h), threshold, fslope, fmin, fhalf)
+            fs = _f_on(mode, on, s0 + (s1 - s0) * (ts_on * inv_h), threshold, fslope, fmin, inv_fhalf)
             inv_a = 1.0 / ts_on if ts_on > 0.0 else 0.0
             inv_b = 1.0 / (h - ts_on) if ts_on < h else 0.0
             f1a, f1b, f2a, f2b = (fa, fs, 0.0, 0.0) if on_a else (0.0, 0.0, fs, fb)
@@ -949,7 +959,7 @@ def _ros2_step(
                 ustate[ku, X_FINT], ustate[ku, X_FEFF], ustate[ku, X_LEFF], ustate[ku, X_SAG],
                 af_n, ustate[ku, X_AFPREV], ustate[ku, X_IN_ESAG],
                 tpar[ti, T_TF1], tpar[ti, T_TF2], tpar[ti, T_TF3], tpar[ti, T_TF4], tpar[ti, T_FMIN],
-                tpar[ti, T_FHALF], tpar[ti, T_TL], tpar[ti, T_AS1], tpar[ti, T_AS2], tpar[ti, T_TS],
+                upar[ku, U_INV_FHALF], tpar[ti, T_TL], tpar[ti, T_AS1], tpar[ti, T_AS2], tpar[ti, T_TS],
                 tpar[ti, T_SAG_ON],
             )  # fmt: skip
             if not use_leff:

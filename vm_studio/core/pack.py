@@ -85,6 +85,7 @@ class Packed:
             u[:, kern.U_FSLOPE] = np.where(gap > 0.0, span[p.units["unit_type_index"]] / safe, 0.0)
             for ucol, tcol in kern.UNIT_TYPE_COLUMNS:
                 u[:, ucol] = tpars[-1][p.units["unit_type_index"], tcol]
+            u[:, kern.U_INV_FHALF] = 1.0 / tpars[-1][p.units["unit_type_index"], kern.T_FHALF]
             upars.append(u)
             utypes.append(p.units["unit_type_index"].astype(np.int64) + self.tstart[m])
         self.tpar = np.ascontiguousarray(np.concatenate(tpars))
