@@ -52,12 +52,16 @@ Scheme ``"ros2"`` (``SCHEME_ROS2``; about 5x faster than the above):
    passive (the slack tendon snapping taut) it converges at second order but with an error constant
    ~80x that of "sdirk2" (0.8 % F0 at dt = 0.04 ms against 0.01 %).
 
-Scheme ``"ros2_resolved"`` (``SCHEME_ROS2_RESOLVED``): "ros2" with gamma = 1 - 1/sqrt 2 and the
-tendon-mass mode always resolved, ceil(omega dt / ROS2_RESOLVED_OMEGA_H) sub-steps (0.1) whatever its
-damping. On pectoralis_major_clavicular at 1 ms against a fine-step reference: 0.078 % F0 in
-test_accuracy_all_muscles ("sdirk2" 0.082 %), 0.41 % in a fast full-activation shortening by 0.3 L0
-("sdirk2" 3.6 %), 0.07 % in 5 Hz activation bursts (0.17 %), 2.9 % in a passive 0.2 L0 stretch at 2 Hz
-(all schemes ~2.9 %: not resolved here); ~16 us per step for that muscle ("sdirk2" ~51 us).
+Scheme ``"ros2_resolved"`` (``SCHEME_ROS2_RESOLVED``): "ros2" with gamma = 1 - 1/sqrt 2 and both modes
+of the mechanics always resolved: ceil(rho dt / ROS2_RESOLVED_OMEGA_H) sub-steps (0.1), rho the
+spectral radius of the mechanics Jacobian (the tendon-mass frequency, or the fast decay rate when
+overdamped; :func:`_mech_substeps_resolved`). On pectoralis_major_clavicular at 1 ms: 0.050 % F0 in
+test_accuracy_all_muscles' input against a fine-step reference ("sdirk2" 0.075 %), 0.06 % in a fast
+full-activation shortening by 0.3 L0 ("sdirk2" 0.22 %), 0.06 % in 5 Hz activation bursts (0.17 %), and
+0.28 % against Radau in a passive 0.2 L0 stretch at 2 Hz with a free flight and a tendon impact
+(tests/core/test_stiff_tendon_impacts.py; "sdirk2" 2.8 %, and 2.9 % here too while only the oscillation
+was resolved: the slack-tendon steps at damping rate x dt = 0.29 left a 1e-4 L0/s velocity error that
+the free flight turned into a shifted impact); ~16.6 us per step for that muscle ("sdirk2" ~51 us).
 
 Scheme ``"auto"`` (the default of MuscleBatch / MuscleBlock; the kernel gets one code per muscle,
 :func:`auto_scheme_codes`): "ros2" for every muscle whose tendon is at most
@@ -170,7 +174,7 @@ SCHEME_BACKWARD_EULER, SCHEME_SDIRK2, SCHEME_ROS2, SCHEME_ROS2_RESOLVED = 0, 1, 
 #: (test_accuracy_all_muscles); "ros2_resolved" 0.078 %, "sdirk2" 0.082 % at 3x the cost.
 AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0 = 300.0
 #: Scheme "ros2_resolved": ROS2 with gamma = 1 - 1/sqrt 2 (L-stable too, a much smaller error constant) and
-#: the tendon-mass mode ALWAYS resolved, omega h <= ROS2_RESOLVED_OMEGA_H whatever its damping (the small
+#: the mechanics ALWAYS resolved, rho(J) h <= ROS2_RESOLVED_OMEGA_H whatever the damping (the small
 #: gamma tolerates only a ~17 % underestimate of the stiffness by the lagged Jacobian, so it is never
 #: used on unresolved steps: with the "ros2" sub-step rule it diverged on feline muscles).
 GAMMA_ROS2_RESOLVED = 1.0 - math.sqrt(0.5)
@@ -342,6 +346,24 @@ def _mech_substeps(dt, jl, jv, omega_h, zeta_max):
         return 1
     x = omega * dt / omega_h
     if x <= 1.0:
+        return 1
+    if x >= MECH_MAX_SUBSTEPS:
+        return MECH_MAX_SUBSTEPS
+    return int(x) + 1
+
+
+@jit_inline
+def _mech_substeps_resolved(dt, jl, jv, rho_h):
+    """Number of mechanics sub-steps of a "ros2_resolved" step dt: both modes of the mechanics Jacobian
+    [[0, 1], [jl, jv]] resolved, rho(J) h <= rho_h with rho the spectral radius (sqrt(-jl) for the
+    underdamped tendon-mass oscillation; (|jv| + sqrt(jv^2 + 4 jl))/2, the fast decay, when overdamped).
+    The damping rate matters on its own in slack-tendon phases of very stiff tendons: with jv dt ~ 0.3
+    (pectoralis_major_clavicular, K eta = 289/s) a single step per ms left velocity errors of ~1e-3 L0/s
+    that a long free flight turns into a shifted tendon impact (2.9 % F0 in a passive stretch)."""
+    disc = jv * jv + 4.0 * jl
+    rho = math.sqrt(-jl) if disc < 0.0 else 0.5 * (abs(jv) + math.sqrt(disc))
+    x = rho * dt / rho_h
+    if not x > 1.0:  # also NaN
         return 1
     if x >= MECH_MAX_SUBSTEPS:
         return MECH_MAX_SUBSTEPS
@@ -1015,7 +1037,7 @@ def _ros2_step(
             jl_prev = k * mstate[m, S_GL]
             jl_min = jl_prev if jl_prev < jl_pred else jl_pred
             if resolved:
-                n_mech = _mech_substeps(dt, jl_min, k * mstate[m, S_GV], ROS2_RESOLVED_OMEGA_H, math.inf)
+                n_mech = _mech_substeps_resolved(dt, jl_min, k * mstate[m, S_GV], ROS2_RESOLVED_OMEGA_H)
             else:
                 n_mech = _mech_substeps(dt, jl_min, k * mstate[m, S_GV], ROS2_OMEGA_H, MECH_ZETA_MAX)
         # mechanics: ROS2 on y = (L, V), y' = (V, K G(L, V, P(t), A(t))) in n_sub equal sub-steps (1 unless
