@@ -154,7 +154,9 @@ def make_cases(n=N_CASES, seed=1234):
     c[:, U0], c[:, U1] = u0, u1
     s0 = rng.uniform(0.0, 40.0, n)
     c[:, S0] = s0
-    c[:, S1] = np.where(rng.random(n) < 0.7, np.clip(s0 + rng.uniform(-2.0, 2.0, n), 0.0, 40.0), rng.uniform(0, 40, n))
+    c[:, S1] = np.where(
+        rng.random(n) < 0.7, np.clip(s0 + rng.uniform(-2.0, 2.0, n), 0.0, 40.0), rng.uniform(0, 40, n)
+    )
     # f_int, f_eff in [0, 2]: independent, both exactly 0, one 0, nearly equal (flips), f_eff near 0.1 (sag)
     fkind = rng.choice(5, n, p=[0.3, 0.15, 0.1, 0.25, 0.2])
     fint = rng.uniform(0.0, 2.0, n)
@@ -215,8 +217,17 @@ def reasons(c):
     flip = ~rest & ((x1 >= x2) != rising)
     x2_end = np.where(rest, feff, x2)
     sag = (c[:, SAGON] != 0.0) & ((feff < 0.1) != (x2_end < 0.1))
-    ambiguous = ~rest & ((np.abs(x1 - x2) < 1e-9) | (np.abs(x2_end - 0.1) < 1e-9) | (np.abs(r - 0.0625) < 1e-9))
+    ambiguous = ~rest & (
+        (np.abs(x1 - x2) < 1e-9) | (np.abs(x2_end - 0.1) < 1e-9) | (np.abs(r - 0.0625) < 1e-9)
+    )
     return {"switch": switch, "tf_small": tf_small, "flip": flip, "sag": sag}, ambiguous, rest
+
+
+_ARG_NAMES = (
+    "h", "mode", "u0", "u1", "s0", "s1", "threshold", "fslope", "l0", "lslope", "fint", "feff", "leff",
+    "sag", "af_n", "af_prev", "esag", "tf1", "tf2", "tf3", "tf4", "fmin", "inv_fhalf", "tl", "as1", "as2",
+    "ts", "sag_on",
+)  # fmt: skip
 
 
 def _bits(a):
@@ -236,10 +247,6 @@ def _check_contract(cases, fast, ref, ok, label):
         )
 
 
-_ARG_NAMES = ("h mode u0 u1 s0 s1 threshold fslope l0 lslope fint feff leff sag af_n af_prev esag "
-              "tf1 tf2 tf3 tf4 fmin inv_fhalf tl as1 as2 ts sag_on").split()  # fmt: skip
-
-
 @pytest.fixture(scope="module")
 def cases():
     return make_cases()
@@ -251,6 +258,8 @@ def results(cases):
 
 
 def test_fast_path_equals_exp_path_whenever_ok(cases, results):
+    """The contract on 20000 random cases, through the compiled dispatchers and through a compiled loop
+    with _advance_unit_fast inlined; the ok cases are common and cover every mode and state."""
     fast, ref, ok = results
     _check_contract(cases, fast, ref, ok, "compiled" if _jit.HAVE_NUMBA else "plain Python")
     # the same with _advance_unit_fast inlined into a compiled loop over arrays (as in the kernel)
@@ -262,7 +271,7 @@ def test_fast_path_equals_exp_path_whenever_ok(cases, results):
     # the common case is common, and the test can fail both ways
     assert 0.3 < ok.mean() < 0.9, ok.mean()
     # the ok cases cover every mode, resting units and active ones, each step length
-    why, ambiguous, rest = reasons(cases)
+    _, _, rest = reasons(cases)
     for m in MODES:
         assert np.sum(ok & (cases[:, MODE] == m) & ~rest) > 500, m
     assert np.sum(ok & rest) > 100
@@ -275,8 +284,10 @@ def test_fast_path_equals_exp_path_whenever_ok(cases, results):
 
 
 def test_not_ok_cases_are_exactly_those_with_a_reason(cases, results):
+    """ok is refused exactly for the four documented reasons (classified independently from the inputs),
+    and each reason alone is frequent enough that dropping its test from ok would break the contract."""
     fast, ref, ok = results
-    why, ambiguous, rest = reasons(cases)
+    why, ambiguous, _ = reasons(cases)
     any_reason = why["switch"] | why["tf_small"] | why["flip"] | why["sag"]
     clear = ~ambiguous
     # a reason makes the fast path refuse (else its result would be that of the wrong branch) ...
@@ -346,10 +357,24 @@ DT_S = 1e-3
 def _batch_muscles():
     return [
         mixed_muscle(),
-        mixed_muscle(mass_g=40.0, l0_cm=8.0, l0t_cm=15.0, path_lmax_cm=25.0, ur=0.6,
-                     composition=(("S", 0.3, 3), ("F", 0.7, 4)), name="fast"),  # fmt: skip
-        mixed_muscle(mass_g=250.0, l0_cm=12.0, l0t_cm=25.0, path_lmax_cm=39.0, ur=0.9,
-                     composition=(("S", 0.8, 6), ("F", 0.2, 1)), name="slow"),  # fmt: skip
+        mixed_muscle(
+            mass_g=40.0,
+            l0_cm=8.0,
+            l0t_cm=15.0,
+            path_lmax_cm=25.0,
+            ur=0.6,
+            composition=(("S", 0.3, 3), ("F", 0.7, 4)),
+            name="fast",
+        ),
+        mixed_muscle(
+            mass_g=250.0,
+            l0_cm=12.0,
+            l0t_cm=25.0,
+            path_lmax_cm=39.0,
+            ur=0.9,
+            composition=(("S", 0.8, 6), ("F", 0.2, 1)),
+            name="slow",
+        ),
     ]
 
 
@@ -380,6 +405,8 @@ def _ustate_arg_layouts():
 
 
 def test_batch_force_identical_with_c_ordered_unit_state():
+    """3 "ros2" muscles, 2 s of recruiting and de-recruiting ramps: force_n bit-identical whether the kernel
+    gets ustate Fortran-ordered (the default) or C-ordered."""
     t = _time_grid()
     act, path = _inputs(t)
     default = MuscleBatch(_batch_muscles(), dt=DT_S, scheme="ros2")
@@ -400,6 +427,8 @@ def test_batch_force_identical_with_c_ordered_unit_state():
 
 
 def test_recruitment_crossings_take_the_slow_path():
+    """Stepping the same batch tick by tick: X_SLOW is set for every unit at each step in which the
+    activation crosses its threshold, and the slow path stays rare."""
     t = _time_grid()
     act, path = _inputs(t)
     batch = MuscleBatch(_batch_muscles(), dt=DT_S, scheme="ros2")
@@ -421,7 +450,7 @@ def test_recruitment_crossings_take_the_slow_path():
     assert np.all(crossing.sum(axis=0) >= 2)
     assert np.all(slow[crossing]), np.argwhere(crossing & ~slow)[:5]
     # the slow path stays rare: most unit steps take the vectorised common case
-    assert slow.mean() < 0.2, slow.mean()
+    assert slow.mean() < 0.05, slow.mean()  # measured 0.2 %
     assert np.sum(slow & ~crossing) > 0  # flips and sag switches too, not only recruitment
     # stepping one tick at a time is the same simulation as simulate()
     ref = MuscleBatch(_batch_muscles(), dt=DT_S, scheme="ros2").simulate(t, act, path)
@@ -437,6 +466,8 @@ def test_reason_classifier_on_a_hand_made_switch():
     c[0, [H, MODE, U0, U1, LN, LEFF, SAG, ESAG]] = [1e-3, kernel.MODE_NATURAL, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0]
     why, _, rest = reasons(c)
     assert why["switch"][0] and not rest[0]
-    fast, ref, ok = _run_cases(c)
-    assert not ok[0] and ref[0, 4] == upar[0, kernel.U_FMIN] + upar[0, kernel.U_FSLOPE] * (1.0 - upar[0, kernel.U_THRESHOLD])
+    _, ref, ok = _run_cases(c)
+    assert not ok[0] and ref[0, 4] == upar[0, kernel.U_FMIN] + upar[0, kernel.U_FSLOPE] * (
+        1.0 - upar[0, kernel.U_THRESHOLD]
+    )
     assert math.isfinite(ref[0, 0])

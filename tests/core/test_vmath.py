@@ -26,9 +26,10 @@ SQRT2 = math.sqrt(2.0)
 #: Special and boundary inputs (evaluated by every function in the bit-identity test).
 EDGE = np.array(
     [
-        0.0, -0.0, 5e-324, 1e-323, 1e-310, 2.2250738585072014e-308, np.nextafter(2.2250738585072014e-308, 0.0),
-        np.nextafter(2.2250738585072014e-308, 1.0), 1e-300, 1e-20, 1e-16, 1.0, np.nextafter(1.0, 0.0),
-        np.nextafter(1.0, 2.0), np.nextafter(SQRT2, 0.0), SQRT2, np.nextafter(SQRT2, 2.0),
+        0.0, -0.0, 5e-324, 1e-323, 1e-310, 2.2250738585072014e-308,
+        np.nextafter(2.2250738585072014e-308, 0.0), np.nextafter(2.2250738585072014e-308, 1.0), 1e-300,
+        1e-20, 1e-16, 1.0, np.nextafter(1.0, 0.0), np.nextafter(1.0, 2.0), np.nextafter(SQRT2, 0.0), SQRT2,
+        np.nextafter(SQRT2, 2.0),
         np.nextafter(np.nextafter(SQRT2, 2.0), 2.0), 1.0 / SQRT2, np.nextafter(1.0 / SQRT2, 0.0), 0.5, 2.0,
         709.0, np.nextafter(709.0, 0.0), np.nextafter(709.0, 1e3), -708.0, np.nextafter(-708.0, 0.0),
         np.nextafter(-708.0, -1e3), 709.78, 710.0, -745.0, -746.0, 1e300, 1.7976931348623157e308,
@@ -81,7 +82,9 @@ def _random_inputs():
             rng.uniform(0.0, 3.0, 6000),
             rng.uniform(0.0, 1e-8, 2000),
             SQRT2 - 1.0 + rng.uniform(-1e-6, 1e-6, 1000),
-            np.array([0.0, 5e-324, 1e-310, 1e-300, 1e-17, 1.1e-16, 2.3e-16, 1.0, 1e16, 1.7976931348623157e308]),
+            np.array(
+                [0.0, 5e-324, 1e-310, 1e-300, 1e-17, 1.1e-16, 2.3e-16, 1.0, 1e16, 1.7976931348623157e308]
+            ),
         ]
     )
     return exp_x, log_x, log1p_x

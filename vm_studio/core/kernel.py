@@ -87,7 +87,6 @@ import math
 import numpy as np
 
 from ._jit import jit, jit_inline
-from .vmath import vexp, vlog
 from .elements import (
     NF_FLOOR,
     af_power,
@@ -101,6 +100,7 @@ from .elements import (
     fv_slopes,
     yield_target,
 )
+from .vmath import vexp, vlog
 
 # --- muscle parameter columns (mpar[m, :])
 M_F0, M_L0, M_L0T, M_MASS, M_LMAX, M_ETA = 0, 1, 2, 3, 4, 5
@@ -128,7 +128,8 @@ U_AS1, U_AS2, U_TS, U_SAG_ON, U_AF, U_NF0, U_NF1 = 10, 11, 12, 13, 14, 15, 16
 N_UPAR = 17
 #: (upar column, tpar column) pairs of those copies
 UNIT_TYPE_COLUMNS = (
-    (U_TF1, T_TF1), (U_TF2, T_TF2), (U_TF3, T_TF3), (U_TF4, T_TF4), (U_FMIN, T_FMIN), (U_TL, T_TL), (U_AS1, T_AS1), (U_AS2, T_AS2), (U_TS, T_TS),
+    (U_TF1, T_TF1), (U_TF2, T_TF2), (U_TF3, T_TF3), (U_TF4, T_TF4), (U_FMIN, T_FMIN), (U_TL, T_TL),
+    (U_AS1, T_AS1), (U_AS2, T_AS2), (U_TS, T_TS),
     (U_SAG_ON, T_SAG_ON), (U_AF, T_AF), (U_NF0, T_NF0), (U_NF1, T_NF1),
 )  # fmt: skip
 
@@ -520,10 +521,8 @@ def _softplus(x):
 @jit_inline
 def _exp_neg_taylor(r):
     """exp(-r) for 0 <= r <= 1/16: degree-7 Taylor polynomial (relative error < 6e-15)."""
-    return 1.0 - r * (
-        1.0
-        - r * (0.5 - r * (1.0 / 6.0 - r * (1.0 / 24.0 - r * (1.0 / 120.0 - r * (1.0 / 720.0 - r * (1.0 / 5040.0))))))
-    )
+    c = 1.0 / 120.0 - r * (1.0 / 720.0 - r * (1.0 / 5040.0))
+    return 1.0 - r * (1.0 - r * (0.5 - r * (1.0 / 6.0 - r * (1.0 / 24.0 - r * c))))
 
 
 @jit_inline
@@ -670,9 +669,9 @@ def _advance_unit_fast(
 ):  # fmt: skip
     """The common case of :func:`_advance_unit_exp` with selects only (no data-dependent exit), so that
     the loop over all units vectorises: no recruitment switch, no rise/fall flip and no sag switch
-    inside the step, Tf >= 16 h, and not MODE_DIRECT. Returns (f_int, f_eff, L_eff, S, f_env at the end, ok); when
-    ok the first five are bit for bit those of _advance_unit_exp (same operations), otherwise the unit
-    must take _advance_unit_exp."""
+    inside the step, Tf >= 16 h, and not MODE_DIRECT. Returns (f_int, f_eff, L_eff, S, f_env at the end,
+    ok); when ok the first five are bit for bit those of _advance_unit_exp (same operations), otherwise
+    the unit must take _advance_unit_exp."""
     af_mid = _af_mid(af_n, af_prev)
     leff_new = _advance_leff(h, l0, lslope, leff, _leff_inv_tau(af_mid, tl))
     leff = leff_new if use_leff else leff
@@ -962,9 +961,8 @@ def _ros2_step(
                 ustate[ku, X_IN_STEP] = 1.0
                 ustate[ku, X_IN_ESAG] = tstate[ti, Y_ESAG]
                 eh = tstate[ti, Y_EHALF]
-                ustate[ku, X_IN_YEND] = tstate[ti, Y_TARGET] + (tstate[ti, Y_YIELD] - tstate[ti, Y_TARGET]) * (
-                    eh * eh
-                )
+                y_t = tstate[ti, Y_TARGET]
+                ustate[ku, X_IN_YEND] = y_t + (tstate[ti, Y_YIELD] - y_t) * (eh * eh)
         _advance_units_vectorised(dt, inv_dt, upar, ustate)
         for ku in range(ustate.shape[0]):
             if ustate[ku, X_SLOW] == 0.0:

@@ -10,7 +10,7 @@ evaluate the same IEEE operations in the same order, and the two power-of-two st
 (numba: bit casts of the IEEE representation; Python: ``math.ldexp`` / ``math.frexp``). The exported
 blocks, which may run without numba, therefore give the same bits as the app.
 
-Accuracy (tests/core/test_vmath.py, against ``math``): exp <= 1 ulp, log <= 1 ulp, log1p <= 2 ulp
+Accuracy (tests/core/test_vmath.py, against ``math``): exp <= 1 ulp, log <= 2 ulp, log1p <= 2 ulp
 on their documented ranges. Range reduction is textbook: exp(x) = 2^k exp(r), |r| <= ln2/2, with
 Cody-Waite's two-part ln 2 (k ln2_hi exact for |k| < 2^20); exp(r) by its Taylor polynomial of
 degree 13 in Estrin's form (short dependency chains); log(x) = e ln 2 + log(m), m in [sqrt(1/2),
@@ -146,7 +146,7 @@ def _log_positive(x):
 
 @jit_inline
 def vlog(x):
-    """ln x (<= 1 ulp); -inf at 0, NaN below 0 or for NaN (never raises, unlike math.log)."""
+    """ln x (<= 2 ulp); -inf at 0, NaN below 0 or for NaN, inf at inf (never raises, unlike math.log)."""
     ok = x > 0.0 and x < math.inf
     y = _log_positive(x if ok else 1.0)
     if ok:
@@ -158,6 +158,7 @@ def vlog(x):
 
 @jit_inline
 def vlog1p(x):
-    """ln(1 + x) for x >= 0 (<= 2 ulp): log(u) + (x - (u - 1))/u with u = 1 + x rounded."""
+    """ln(1 + x) for finite x >= 0 (<= 2 ulp): log(u) + (x - (u - 1))/u with u = 1 + x rounded (NaN
+    at inf)."""
     u = 1.0 + x
     return _log_positive(u) + (x - (u - 1.0)) / u
