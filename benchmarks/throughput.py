@@ -23,10 +23,14 @@ Measured on the 2-core benchmark machine (10 s; wall times vary ~20 % with machi
 | VM 100x10, auto (session 3)        |  1.39  |      7.2    |     7,217     |             -                 |
 | VM 8x10, sdirk2 (session 3, mechanics sub-steps at omega h <= 0.2) | 0.615 | 16 | 1,301 | 1.3x / 36x |
 | VM human_arm 12 muscles / 120 units, auto / sdirk2 (session 3) | 0.314 / 1.38 | 32 / 7.2 | 3,827 / 868 | - |
+| VM 8x10, auto, units in SIMD phases with libm-free exp/log (session 4) | 0.083 | 120 | 9,590 | 9.7x / 271x |
+| VM 100x10, auto (session 4)        |  0.992 |      10.1   |    10,082     |             -                 |
+| VM human_arm 12 muscles / 120 units, auto (session 4) | 0.271 | 37 | 4,425 | -             |
 | OpenSim 8 Millard, free-running    |  0.812 |      12     |       -       |             -                 |
 | OpenSim 8 Millard, 1 ms chunks     |  24.2  |      0.41   |       -       |             -                 |
 
-(Each session's ratios are against the OpenSim times of its own run; session 3: 0.790 s / 22.3 s.)
+(Each session's ratios are against the OpenSim times of its own run; session 3: 0.790 s / 22.3 s;
+session 4: 0.806 s / 22.6 s.)
 
 ("before" = the issue's measurement; "after" for sdirk2 = the simulate() grid fix only: a time grid
 like round(arange(0, T, dt), 12) no longer splits ~6 % of its intervals into two steps in a Python

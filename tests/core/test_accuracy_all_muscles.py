@@ -42,7 +42,8 @@ def activation(t):
 
 #: pectoralis_major_clavicular (L0T 0.3 cm) has a lightly damped ~1 kHz tendon-mass mode: "sdirk2" resolves
 #: it with mechanics sub-steps of omega h <= 0.2 (kernel.MECH_OMEGA_H), measured 0.082 % F0 max at 7 ms
-#: (0.172 % with omega h <= 0.5); "ros2_resolved" (gamma = 1 - 1/sqrt 2, omega h <= 0.1 always) 0.078 %.
+#: (0.172 % with omega h <= 0.5); "ros2_resolved" (gamma = 1 - 1/sqrt 2, spectral radius x h <= 0.1 always)
+#: 0.028 %.
 #: "ros2" does not meet it: 2.9 % F0 max, flat down to dt = 0.125 ms (see the kernel docstring). "auto"
 #: (the default) integrates this muscle with "ros2_resolved" (its tendon is ~1336 F0 per L0 stiff), every
 #: other shipped muscle with "ros2".

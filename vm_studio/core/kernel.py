@@ -55,8 +55,9 @@ Scheme ``"ros2"`` (``SCHEME_ROS2``; about 5x faster than the above):
 Scheme ``"ros2_resolved"`` (``SCHEME_ROS2_RESOLVED``): "ros2" with gamma = 1 - 1/sqrt 2 and both modes
 of the mechanics always resolved: ceil(rho dt / ROS2_RESOLVED_OMEGA_H) sub-steps (0.1), rho the
 spectral radius of the mechanics Jacobian (the tendon-mass frequency, or the fast decay rate when
-overdamped; :func:`_mech_substeps_resolved`). On pectoralis_major_clavicular at 1 ms: 0.050 % F0 in
-test_accuracy_all_muscles' input against a fine-step reference ("sdirk2" 0.075 %), 0.06 % in a fast
+overdamped; :func:`_mech_substeps_resolved`). On pectoralis_major_clavicular at 1 ms: 0.028 % F0 vs
+Radau in test_accuracy_all_muscles ("sdirk2" 0.082 %; 0.078 % while only the oscillation was resolved);
+against a fine-step reference 0.06 % in a fast
 full-activation shortening by 0.3 L0 ("sdirk2" 0.22 %), 0.06 % in 5 Hz activation bursts (0.17 %), and
 0.28 % against Radau in a passive 0.2 L0 stretch at 2 Hz with a free flight and a tendon impact
 (tests/core/test_stiff_tendon_impacts.py; "sdirk2" 2.8 %, and 2.9 % here too while only the oscillation
@@ -68,13 +69,17 @@ Scheme ``"auto"`` (the default of MuscleBatch / MuscleBlock; the kernel gets one
 AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0 = 300 F0 per L0 of fascicle stiff at high force (c_T L0/L0T),
 "ros2_resolved" otherwise. Shipped muscles: 28-100 F0/L0, except pectoralis_major_clavicular (1336).
 
-   Speed: the whole batch step is one compiled function (:func:`_ros2_step`) whose helpers take scalars
-   only (see the comment above it); 8 muscles x 10 units: 10.6 us per 1 ms step on the benchmark
-   machine (benchmarks/throughput.py). perf: about half of it in libm exp/log/log1p (~360 calls per
-   step); by ablation ~54 ns per unit for Af (log, exp, exp), ~45 ns per unit for the rest of the unit
-   update, ~0.4 us per muscle for the mechanics and the per-type setup. Inlined polynomial exp/log
-   (bit-reproducible in plain Python through exact ldexp/frexp) were slower here (12.1 us): with the
-   unit state laid out per unit the Af loop does not vectorise, and scalar they are latency-bound.
+   Speed: the whole batch step is one compiled function (:func:`_ros2_step`); the motor units run in
+   phases over all units of the batch (see the comment at its top) so that the common case and Af are
+   two SIMD loops over Fortran-ordered columns (upar holds per-unit copies of the type coefficients,
+   ustate scratch columns the broadcast muscle inputs) with libm-free exp/log (:mod:`vmath`); the
+   mechanics helpers take scalars only (see the comment above _softplus_logistic). 8 muscles x 10
+   units: 8.1-8.5 us per 1 ms step on the benchmark machine (10.8 us with per-unit scalar code and libm;
+   benchmarks/throughput.py). By ablation: ~3.6 us the unit phases (~26 ns per unit for the common
+   case, ~19 ns for Af), ~3.2 us the mechanics (~0.4 us per muscle, ~18 libm calls: softplus, FL, FV,
+   scalar and latency-bound; vmath versions were slower there, unvectorised), ~1.2 us the per-muscle
+   setup. LLVM is given two options for these loops (_jit.py): more run-time alias checks before a loop
+   and an interleave factor of 2.
 
 All arrays are float64 (int64 for indices) and modified in place. The code is compiled with numba
 when available, otherwise it runs as plain Python (same source, same operation order).
@@ -172,7 +177,7 @@ SCHEME_BACKWARD_EULER, SCHEME_SDIRK2, SCHEME_ROS2, SCHEME_ROS2_RESOLVED = 0, 1, 
 #: muscle but one), "ros2_resolved" for stiffer ones. With a very stiff tendon (pectoralis_major_clavicular,
 #: L0T 0.3 cm for L0 14.4 cm: 1336 F0/L0) the force follows the fascicle at ~1000x its own scale and
 #: ROS2's large error constant (gamma = 1 + 1/sqrt 2) on the tendon-mass mode costs 2.9 % F0 at 1 ms
-#: (test_accuracy_all_muscles); "ros2_resolved" 0.078 %, "sdirk2" 0.082 % at 3x the cost.
+#: (test_accuracy_all_muscles); "ros2_resolved" 0.028 %, "sdirk2" 0.082 % at 3x the cost.
 AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0 = 300.0
 #: Scheme "ros2_resolved": ROS2 with gamma = 1 - 1/sqrt 2 (L-stable too, a much smaller error constant) and
 #: the mechanics ALWAYS resolved, rho(J) h <= ROS2_RESOLVED_OMEGA_H whatever the damping (the small
