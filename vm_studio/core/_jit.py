@@ -15,6 +15,12 @@ HAVE_NUMBA = False
 if not os.environ.get("VM_STUDIO_NO_NUMBA"):
     try:  # pragma: no cover - depends on the environment
         import numba as _numba
+
+        HAVE_NUMBA = True
+    except Exception:  # pragma: no cover
+        HAVE_NUMBA = False
+if HAVE_NUMBA:  # pragma: no cover - depends on the environment
+    try:
         from llvmlite import binding as _llvm
 
         # The "ros2" unit loops (kernel._advance_units_vectorised) read and write many columns of one
@@ -26,10 +32,8 @@ if not os.environ.get("VM_STUDIO_NO_NUMBA"):
         # the same process after this import gets them too (speed only, never its results).
         _llvm.set_option("", "-vectorize-memory-check-threshold=1000")
         _llvm.set_option("", "-force-vector-interleave=2")
-
-        HAVE_NUMBA = True
-    except Exception:  # pragma: no cover
-        HAVE_NUMBA = False
+    except Exception:  # a speed tweak only: numba stays on without it
+        pass
 
 
 def jit(func):

@@ -71,7 +71,8 @@ class MuscleBatch:
     scheme : {"auto", "ros2", "ros2_resolved", "sdirk2", "backward_euler"}
         Integration scheme (see :mod:`vm_studio.core.kernel`): "ros2" = exponential motor-unit update +
         linearly implicit Rosenbrock mechanics; "ros2_resolved" = the same with gamma = 1 - 1/sqrt 2 and
-        the tendon-mass mode always resolved by sub-steps (for very stiff tendons); "sdirk2" /
+        the mechanics always resolved by sub-steps (both modes of the tendon-mass system; for very stiff
+        tendons); "sdirk2" /
         "backward_euler" = RK4 motor units + Newton-iterated implicit mechanics (~5x slower than
         "ros2"). "auto" (default): "ros2" for each muscle unless its tendon is very stiff relative to its
         fascicle (c_T L0/L0T above kernel.AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0, only

@@ -79,7 +79,8 @@ AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0 = 300 F0 per L0 of fascicle stiff at hi
    case, ~19 ns for Af), ~3.2 us the mechanics (~0.4 us per muscle, ~18 libm calls: softplus, FL, FV,
    scalar and latency-bound; vmath versions were slower there, unvectorised), ~1.2 us the per-muscle
    setup. LLVM is given two options for these loops (_jit.py): more run-time alias checks before a loop
-   and an interleave factor of 2.
+   and an interleave factor of 2. The common case needs Tf >= 16 dt: at dt of a few ms most recruited
+   units take the scalar path after the vector pass (same results, slower).
 
 All arrays are float64 (int64 for indices) and modified in place. The code is compiled with numba
 when available, otherwise it runs as plain Python (same source, same operation order).
@@ -364,8 +365,9 @@ def _mech_substeps_resolved(dt, jl, jv, rho_h):
     [[0, 1], [jl, jv]] resolved, rho(J) h <= rho_h with rho the spectral radius (sqrt(-jl) for the
     underdamped tendon-mass oscillation; (|jv| + sqrt(jv^2 + 4 jl))/2, the fast decay, when overdamped).
     The damping rate matters on its own in slack-tendon phases of very stiff tendons: with jv dt ~ 0.3
-    (pectoralis_major_clavicular, K eta = 289/s) a single step per ms left velocity errors of ~1e-3 L0/s
-    that a long free flight turns into a shifted tendon impact (2.9 % F0 in a passive stretch)."""
+    (pectoralis_major_clavicular, K eta = 289/s) a single step per ms made velocity errors of ~1e-3 L0/s
+    per step in the bounces and left ~1e-4 L0/s at the release, which a long free flight turns into a
+    shifted tendon impact (2.9 % F0 in a passive stretch, tests/core/test_stiff_tendon_impacts.py)."""
     disc = jv * jv + 4.0 * jl
     rho = math.sqrt(-jl) if disc < 0.0 else 0.5 * (abs(jv) + math.sqrt(disc))
     x = rho * dt / rho_h
@@ -499,10 +501,11 @@ def _sdirk2_steps(m, n, h_total, f_a, f_b, l_l0, v, p0, p1_m, mpar, tpar, tstate
 # Scheme "ros2": exponential motor-unit update + linearly implicit (Rosenbrock) mechanics.
 #
 # Layout for speed: one compiled function (_ros2_step) advances the whole batch by one step, and every
-# helper it calls takes and returns scalars only. In numba, an array passed to a helper (even an inlined
-# one) costs an atomic reference-count increment and decrement per call unless the compiler can prune
-# them; with array-taking helpers in the unit loop these atomics were 42 % of the step time (perf: the
-# samples sat in NRT_incref/NRT_decref).
+# helper it calls inside a loop takes and returns scalars only (the two unit phases
+# _advance_units_vectorised / _af_vectorised take the arrays, once per step). In numba, an array passed to
+# a helper (even an inlined one) costs an atomic reference-count increment and decrement per call unless
+# the compiler can prune them; with array-taking helpers in the unit loop these atomics were 42 % of the
+# step time (perf: the samples sat in NRT_incref/NRT_decref).
 
 
 @jit_inline
@@ -532,11 +535,11 @@ def _exp_neg_taylor(r):
 
 @jit_inline
 def _exp_neg(r):
-    """exp(-r) for r >= 0: :func:`_exp_neg_taylor` for r <= 1/16, else vmath.vexp. Tf/dt keeps r in
-    (0.005, 0.05) at dt = 1 ms."""
+    """exp(-r) for r >= 0: :func:`_exp_neg_taylor` for r <= 1/16, else math.exp (only the scalar unit
+    path gets there). r = dt/Tf is in (0.005, 0.05) at dt = 1 ms."""
     if r <= 0.0625:
         return _exp_neg_taylor(r)
-    return vexp(-r)
+    return math.exp(-r)
 
 
 @jit_inline
@@ -678,7 +681,9 @@ def _advance_unit_fast(
     ok); when ok the first five are bit for bit those of _advance_unit_exp (same operations), otherwise
     the unit must take _advance_unit_exp."""
     af_mid = _af_mid(af_n, af_prev)
-    leff_new = _advance_leff(h, l0, lslope, leff, _leff_inv_tau(af_mid, tl))
+    # the loop evaluates this for every unit, so no division may trap or warn where the result is not
+    # used: TL may be 0 in the no-L_eff modes, Tf 0 for a resting unit with TF1 = 0
+    leff_new = _advance_leff(h, l0, lslope, leff, _leff_inv_tau(af_mid, tl if use_leff else 1.0))
     leff = leff_new if use_leff else leff
     on = threshold
     if mode != MODE_FES and on < 0.001:
@@ -692,6 +697,8 @@ def _advance_unit_fast(
     rising = fint >= feff
     lm = l0 + lslope * (0.5 * (0.0 + h))
     tf = _tf_branch(rising, lm, 0.5 * (fa + fb), af_mid, tf1, tf2, tf3, tf4)
+    tf_ok = tf > 0.0
+    tf = tf if tf_ok else 1.0
     r = h / tf
     # _cascade without _exp_neg's libm-like branch (r > 1/16: Tf < 16 dt) that the loop would evaluate
     # for every unit; such a unit takes the scalar path
@@ -704,7 +711,7 @@ def _advance_unit_fast(
     tgt0 = as1 if low0 else as2
     sag_new = tgt0 + (sag - tgt0) * esag
     sag = sag_new if sag_on != 0.0 else sag
-    ok = (mode != MODE_DIRECT) & (on_a == on_b) & (rest | ((not flip) & (r <= 0.0625)))
+    ok = (mode != MODE_DIRECT) & (on_a == on_b) & (rest | ((not flip) & (r <= 0.0625) & tf_ok))
     ok = ok & ((sag_on == 0.0) | (low0 == low1))
     return fint_new, feff_new, leff, sag, fb, ok
 
@@ -723,7 +730,8 @@ def _advance_units_vectorised(h, inv_h, upar, ustate):
         leff0 = ustate[ku, X_LEFF]
         sag0 = ustate[ku, X_SAG]
         af_n = ustate[ku, X_AF]
-        l_n = ustate[ku, X_IN_L]
+        # a unit of a muscle not stepped here has stale inputs (0 after a reset): L = 1 keeps Tf finite
+        l_n = ustate[ku, X_IN_L] if step else 1.0
         v_n = ustate[ku, X_IN_V]
         fint, feff, leff, sag, f_end, ok = _advance_unit_fast(
             h, inv_h, mode, ustate[ku, X_IN_U0], ustate[ku, X_IN_U1], ustate[ku, X_IN_S0],
@@ -1315,11 +1323,22 @@ def _step_muscle_implicit(
 
 
 @jit
+def _check_shapes(upar, ustate):
+    """Refuse unit arrays with too few columns (numba does not bounds-check: the scratch columns of a
+    short ustate would overwrite the next unit's state)."""
+    if upar.shape[1] < N_UPAR or ustate.shape[1] < N_USTATE_ALL:
+        raise ValueError("kernel: upar needs N_UPAR columns and ustate N_USTATE_ALL (see empty_state)")
+    if upar.shape[0] != ustate.shape[0]:
+        raise ValueError("kernel: upar and ustate need one row per motor unit")
+
+
+@jit
 def step_batch(
     dt, u1, p1_m, s1_pps, schemes, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
 ):
     """Advance every muscle of the batch by dt (inputs are per-muscle arrays at the end of the step);
     muscle m with the scheme code schemes[m]."""
+    _check_shapes(upar, ustate)
     n_m = mpar.shape[0]
     any_ros2 = False
     for m in range(n_m):
@@ -1345,6 +1364,7 @@ def run_batch(
     """Step through whole input arrays (rows = sample times, columns = muscles), muscle m with the
     scheme code schemes[m]. Row 0 of the outputs must already hold the initial state; row n holds the
     state after the step to times_s[n]."""
+    _check_shapes(upar, ustate)
     n_m = mpar.shape[0]
     any_ros2 = False
     for m in range(n_m):

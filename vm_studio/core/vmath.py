@@ -158,7 +158,12 @@ def vlog(x):
 
 @jit_inline
 def vlog1p(x):
-    """ln(1 + x) for finite x >= 0 (<= 2 ulp): log(u) + (x - (u - 1))/u with u = 1 + x rounded (NaN
-    at inf)."""
-    u = 1.0 + x
-    return _log_positive(u) + (x - (u - 1.0)) / u
+    """ln(1 + x) for x >= 0 (<= 2 ulp): log(u) + (x - (u - 1))/u with u = 1 + x rounded; inf at inf, NaN
+    below 0 (the kernel needs x >= 0 only)."""
+    ok = x >= 0.0 and x < math.inf
+    xs = x if ok else 0.0
+    u = 1.0 + xs
+    y = _log_positive(u) + (xs - (u - 1.0)) / u
+    if ok:
+        return y
+    return x if x == math.inf else math.nan
