@@ -670,6 +670,21 @@ def _leff_inv_tau(af_mid, tl):
 
 
 @jit_inline
+def _envelope_ends(mode, u0, u1, s0, s1, threshold, fslope, fmin, inv_fhalf):
+    """f_env of a unit at the start and end of a step (activation u0 -> u1, stimulus s0 -> s1): returns
+    (on, on_a, on_b, fa, fb), the recruitment threshold in use (natural modes: at least 0.001), whether
+    the unit is recruited at either end, and f_env there (0 when not recruited)."""
+    on = threshold
+    if mode != MODE_FES and on < 0.001:
+        on = 0.001
+    on_a = u0 >= on
+    on_b = u1 >= on
+    fa = _f_on(mode, u0, s0, threshold, fslope, fmin, inv_fhalf) if on_a else 0.0
+    fb = _f_on(mode, u1, s1, threshold, fslope, fmin, inv_fhalf) if on_b else 0.0
+    return on, on_a, on_b, fa, fb
+
+
+@jit_inline
 def _advance_unit_fast(
     h, inv_h, mode, u0, u1, s0, s1, threshold, fslope, l0, lslope, use_leff,
     fint, feff, leff, sag, af_n, af_prev, esag,
@@ -685,13 +700,7 @@ def _advance_unit_fast(
     # used: TL may be 0 in the no-L_eff modes, Tf 0 for a resting unit with TF1 = 0
     leff_new = _advance_leff(h, l0, lslope, leff, _leff_inv_tau(af_mid, tl if use_leff else 1.0))
     leff = leff_new if use_leff else leff
-    on = threshold
-    if mode != MODE_FES and on < 0.001:
-        on = 0.001
-    on_a = u0 >= on
-    on_b = u1 >= on
-    fa = _f_on(mode, u0, s0, threshold, fslope, fmin, inv_fhalf) if on_a else 0.0
-    fb = _f_on(mode, u1, s1, threshold, fslope, fmin, inv_fhalf) if on_b else 0.0
+    _on, on_a, on_b, fa, fb = _envelope_ends(mode, u0, u1, s0, s1, threshold, fslope, fmin, inv_fhalf)
     # _cascade_piece(0, h, ...) without the flip: branch at the start, Tf at mid-step
     rest = fint == 0.0 and feff == 0.0 and fa == 0.0 and fb == 0.0
     rising = fint >= feff
@@ -789,13 +798,7 @@ def _advance_unit_exp(
         fb = u0
         fint, feff = _cascade_piece(0.0, h, inv_h, u0, u0, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4)
     else:
-        on = threshold
-        if mode != MODE_FES and on < 0.001:
-            on = 0.001
-        on_a = u0 >= on
-        on_b = u1 >= on
-        fa = _f_on(mode, u0, s0, threshold, fslope, fmin, inv_fhalf) if on_a else 0.0
-        fb = _f_on(mode, u1, s1, threshold, fslope, fmin, inv_fhalf) if on_b else 0.0
+        on, on_a, on_b, fa, fb = _envelope_ends(mode, u0, u1, s0, s1, threshold, fslope, fmin, inv_fhalf)
         if on_a == on_b:
             fint, feff = _cascade_piece(
                 0.0, h, inv_h, fa, fb, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4
