@@ -1,17 +1,14 @@
-"""vmath.vexp / vlog / vlog1p (arithmetic-only exp, log and log1p of the "ros2" hot loops).
+"""vmath.vexp / vlog (arithmetic-only exp and log of the "ros2" hot loops).
 
 (a) Accuracy against ``math`` on fixed-seed random inputs over the documented ranges (exp <= 1 ulp on
-[-708, 709], log <= 2 ulp on every finite x > 0 including subnormals, log1p <= 2 ulp on x >= 0) and the
+[-708, 709], log <= 2 ulp on every finite x > 0 including subnormals) and the
 documented special values (0 below -708, inf above 709, NaN -> NaN; log(+-0) = -inf, log(x < 0) = NaN,
-log(inf) = inf, never raises; log1p(tiny x) = x).
+log(inf) = inf, never raises).
 (b) Bit-identity of the numba-compiled path (in process, numba installed) and the plain-Python path
 (``VM_STUDIO_NO_NUMBA=1`` set before vm_studio is imported, so it runs in a subprocess).
 """
 
 import math
-import os
-import subprocess
-import sys
 import textwrap
 from pathlib import Path
 
@@ -76,18 +73,7 @@ def _random_inputs():
         ]
     )
     log_x = log_x[np.isfinite(log_x) & (log_x > 0.0)]
-    log1p_x = np.concatenate(
-        [
-            np.exp(rng.uniform(math.log(5e-324), math.log(1e300), 30000)),
-            rng.uniform(0.0, 3.0, 6000),
-            rng.uniform(0.0, 1e-8, 2000),
-            SQRT2 - 1.0 + rng.uniform(-1e-6, 1e-6, 1000),
-            np.array(
-                [0.0, 5e-324, 1e-310, 1e-300, 1e-17, 1.1e-16, 2.3e-16, 1.0, 1e16, 1.7976931348623157e308]
-            ),
-        ]
-    )
-    return exp_x, log_x, log1p_x
+    return exp_x, log_x
 
 
 def _py_eval(func, xs):
@@ -103,14 +89,12 @@ if _jit.HAVE_NUMBA:  # pragma: no cover - depends on the environment
         for i in range(xs.shape[0]):
             if which == 0:
                 out[i] = vmath.vexp(xs[i])
-            elif which == 1:
-                out[i] = vmath.vlog(xs[i])
             else:
-                out[i] = vmath.vlog1p(xs[i])
+                out[i] = vmath.vlog(xs[i])
         return out
 
 
-_FUNCS = {"vexp": 0, "vlog": 1, "vlog1p": 2}
+_FUNCS = {"vexp": 0, "vlog": 1}
 
 
 def _evaluate(name, xs):
@@ -129,34 +113,18 @@ def inputs():
 # ---------------------------------------------------------------------------------------------- accuracy
 
 
-def test_vexp_within_1_ulp_of_math_exp(inputs):
-    xs = inputs[0]
-    got = _evaluate("vexp", xs)
-    ref = _py_eval(math.exp, xs)
+@pytest.mark.parametrize(
+    "index,name,ref_func,max_ulp,min_exact",
+    [(0, "vexp", math.exp, 1, 0.8), (1, "vlog", math.log, 2, 0.7)],  # share exactly rounded (vexp: ~93 %)
+)
+def test_within_ulp_of_math(inputs, index, name, ref_func, max_ulp, min_exact):
+    xs = inputs[index]
+    got = _evaluate(name, xs)
+    ref = _py_eval(ref_func, xs)
     dist = _ulp_distance(got, ref)
     worst = int(np.argmax(dist))
-    assert dist.max() <= 1, f"vexp({xs[worst]!r}) = {got[worst]!r}, math.exp = {ref[worst]!r}"
-    assert np.mean(dist == 0) > 0.8  # mostly correctly rounded (measured ~93 %)
-
-
-def test_vlog_within_2_ulp_of_math_log(inputs):
-    xs = inputs[1]
-    got = _evaluate("vlog", xs)
-    ref = _py_eval(math.log, xs)
-    dist = _ulp_distance(got, ref)
-    worst = int(np.argmax(dist))
-    assert dist.max() <= 2, f"vlog({xs[worst]!r}) = {got[worst]!r}, math.log = {ref[worst]!r}"
-    assert np.mean(dist == 0) > 0.7
-
-
-def test_vlog1p_within_2_ulp_of_math_log1p(inputs):
-    xs = inputs[2]
-    got = _evaluate("vlog1p", xs)
-    ref = _py_eval(math.log1p, xs)
-    dist = _ulp_distance(got, ref)
-    worst = int(np.argmax(dist))
-    assert dist.max() <= 2, f"vlog1p({xs[worst]!r}) = {got[worst]!r}, math.log1p = {ref[worst]!r}"
-    assert np.mean(dist == 0) > 0.7
+    assert dist.max() <= max_ulp, f"{name}({xs[worst]!r}) = {got[worst]!r}, math: {ref[worst]!r}"
+    assert np.mean(dist == 0) > min_exact
 
 
 def test_vexp_special_values():
@@ -194,13 +162,6 @@ def test_vlog_never_raises():
         assert isinstance(y, float)
 
 
-def test_vlog1p_of_tiny_x_is_x():
-    xs = np.array([5e-324, 1e-320, 1e-310, 2.2250738585072014e-308, 1e-300, 1e-200, 1e-30, 1e-17])
-    got = _evaluate("vlog1p", xs)
-    np.testing.assert_array_equal(got, xs)
-    assert _evaluate("vlog1p", np.array([0.0]))[0] == 0.0
-
-
 # ---------------------------------------------------------------------------------------- bit identity
 
 _SUBPROCESS = textwrap.dedent(
@@ -212,7 +173,7 @@ _SUBPROCESS = textwrap.dedent(
     assert not hasattr(vmath.vexp, "py_func"), type(vmath.vexp)
     data = np.load(sys.argv[1])
     out = {}
-    for name in ("vexp", "vlog", "vlog1p"):
+    for name in ("vexp", "vlog"):
         func = getattr(vmath, name)
         out[name] = np.array([func(float(x)) for x in data[name]], dtype=np.float64)
     np.savez(sys.argv[2], **out)
@@ -221,32 +182,19 @@ _SUBPROCESS = textwrap.dedent(
 
 
 def _bit_identity_inputs(inputs):
-    exp_x, log_x, log1p_x = inputs
-    nonneg_edge = EDGE[(EDGE >= 0.0) & np.isfinite(EDGE) & ~np.signbit(EDGE)]
+    exp_x, log_x = inputs
     return {
         "vexp": np.concatenate([exp_x, EDGE, np.linspace(-760.0, 760.0, 2001)]),
         "vlog": np.concatenate([log_x, EDGE, -log_x[:200]]),
-        # log1p's domain is x >= 0 (finite): no negatives, inf or NaN
-        "vlog1p": np.concatenate([log1p_x, nonneg_edge]),
     }
 
 
-def test_compiled_and_plain_python_bit_identical(inputs, tmp_path):
+def test_compiled_and_plain_python_bit_identical(inputs, tmp_path, run_python):
     data = _bit_identity_inputs(inputs)
     src = tmp_path / "inputs.npz"
     dst = tmp_path / "plain.npz"
     np.savez(src, **data)
-    env = {**os.environ, "VM_STUDIO_NO_NUMBA": "1"}
-    env["PYTHONPATH"] = os.pathsep.join([str(REPO_ROOT), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
-    proc = subprocess.run(
-        [sys.executable, "-c", _SUBPROCESS, str(src), str(dst)],
-        env=env,
-        cwd=REPO_ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert proc.returncode == 0, proc.stderr
+    run_python(_SUBPROCESS, src, dst)
     plain = np.load(dst)
     for name, xs in data.items():
         got = _evaluate(name, xs)

@@ -1,4 +1,4 @@
-"""exp, log and log1p written in arithmetic only, for the vectorised hot loops of the "ros2" schemes.
+"""exp and log written in arithmetic only, for the vectorised hot loops of the "ros2" schemes.
 
 Why: a call into the C library (``math.exp``) stops LLVM from vectorising a loop, and with numba's
 scalar calls about half of a "ros2" step was spent in libm. These versions are plain multiplications,
@@ -10,8 +10,8 @@ evaluate the same IEEE operations in the same order, and the two power-of-two st
 (numba: bit casts of the IEEE representation; Python: ``math.ldexp`` / ``math.frexp``). The exported
 blocks, which may run without numba, therefore give the same bits as the app.
 
-Accuracy (tests/core/test_vmath.py, against ``math``): exp <= 1 ulp, log <= 2 ulp, log1p <= 2 ulp
-on their documented ranges. Range reduction is textbook: exp(x) = 2^k exp(r), |r| <= ln2/2, with
+Accuracy (tests/core/test_vmath.py, against ``math``): exp <= 1 ulp, log <= 2 ulp on their documented
+ranges. Range reduction is textbook: exp(x) = 2^k exp(r), |r| <= ln2/2, with
 Cody-Waite's two-part ln 2 (k ln2_hi exact for |k| < 2^20); exp(r) by its Taylor polynomial of
 degree 13 in Estrin's form (short dependency chains); log(x) = e ln 2 + log(m), m in [sqrt(1/2),
 sqrt 2), log(m) = 2 atanh(s), s = (m - 1)/(m + 1), by the atanh series (s^2 <= 0.0295, 11 terms).
@@ -23,7 +23,7 @@ import math
 
 from ._jit import HAVE_NUMBA, jit_inline
 
-__all__ = ["vexp", "vlog", "vlog1p"]
+__all__ = ["vexp", "vlog"]
 
 # ln 2 split so that k * _LN2_HI is exact for |k| < 2^20 (the high part has 32 trailing zero bits)
 _LN2_HI = 6.93147180369123816490e-01
@@ -153,17 +153,4 @@ def vlog(x):
         return y
     if x == 0.0:
         return -math.inf
-    return x if x == math.inf else math.nan
-
-
-@jit_inline
-def vlog1p(x):
-    """ln(1 + x) for x >= 0 (<= 2 ulp): log(u) + (x - (u - 1))/u with u = 1 + x rounded; inf at inf, NaN
-    below 0 (the kernel needs x >= 0 only)."""
-    ok = x >= 0.0 and x < math.inf
-    xs = x if ok else 0.0
-    u = 1.0 + xs
-    y = _log_positive(u) + (xs - (u - 1.0)) / u
-    if ok:
-        return y
     return x if x == math.inf else math.nan
