@@ -8,9 +8,6 @@ de-recruited, flip between rise and fall and switch sag.
 """
 
 import math
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -136,13 +133,12 @@ np.savez({out!r}, numba=_jit.HAVE_NUMBA, **out)
 
 
 @pytest.mark.timeout(600)
-def test_whole_kernel_numba_equals_plain_python_bit_for_bit(tmp_path):
+def test_whole_kernel_numba_equals_plain_python_bit_for_bit(tmp_path, run_python):
     tests = str(Path(__file__).resolve().parents[1])
     results = {}
-    for label, env in (("numba", {}), ("python", {"VM_STUDIO_NO_NUMBA": "1"})):
+    for label in ("numba", "python"):
         out = tmp_path / f"{label}.npz"
-        code = _BITS.format(tests=tests, out=str(out))
-        subprocess.run([sys.executable, "-c", code], check=True, env={**os.environ, **env}, timeout=550)
+        run_python(_BITS.format(tests=tests, out=str(out)), numba=label == "numba", timeout=550)
         results[label] = np.load(out)
     assert bool(results["numba"]["numba"]) and not bool(results["python"]["numba"])
     for key in results["numba"].files:
@@ -151,7 +147,7 @@ def test_whole_kernel_numba_equals_plain_python_bit_for_bit(tmp_path):
             assert np.array_equal(a.view(np.int64), b.view(np.int64)), key
 
 
-def test_plain_python_mixed_batch_raises_no_floating_point_warning():
+def test_plain_python_mixed_batch_raises_no_floating_point_warning(run_python):
     code = (
         "import warnings, numpy as np; warnings.simplefilter('error'); np.seterr(all='raise');"
         "from vm_studio.core import MuscleBatch, kernel;"
@@ -164,9 +160,7 @@ def test_plain_python_mixed_batch_raises_no_floating_point_warning():
         "t = np.round(np.arange(0, 0.1, 1e-3), 12);"
         "print(b.simulate(t, np.clip(t * 10, 0, 1), 0.3, stimulus_pps=20.0).force_n[-1])"
     )
-    env = {**os.environ, "VM_STUDIO_NO_NUMBA": "1"}
-    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr
+    run_python(code)
 
 
 def test_kernel_refuses_unit_arrays_without_the_scratch_columns():

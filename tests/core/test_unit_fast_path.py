@@ -14,9 +14,6 @@ a sag switch inside the step, or Tf < 16 h) the kernel redoes the unit with _adv
 """
 
 import math
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -322,23 +319,13 @@ np.savez(sys.argv[3], fast=fast, ref=ref, ok=ok)
 """
 
 
-def test_fast_path_contract_in_plain_python(cases, results, tmp_path):
+def test_fast_path_contract_in_plain_python(cases, results, tmp_path, run_python):
     """Without numba (subprocess, VM_STUDIO_NO_NUMBA=1): the same contract, and the same bits as the
     compiled functions for both paths (the plain-Python export reproduces the app)."""
     sub = cases[:N_CASES_PLAIN]
     src, dst = tmp_path / "cases.npy", tmp_path / "plain.npz"
     np.save(src, sub)
-    env = {**os.environ, "VM_STUDIO_NO_NUMBA": "1"}
-    env["PYTHONPATH"] = os.pathsep.join([str(REPO_ROOT), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
-    proc = subprocess.run(
-        [sys.executable, "-c", _PLAIN_SCRIPT, __file__, str(src), str(dst)],
-        env=env,
-        cwd=REPO_ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert proc.returncode == 0, proc.stderr
+    run_python(_PLAIN_SCRIPT, __file__, src, dst)
     plain = np.load(dst)
     _check_contract(sub, plain["fast"], plain["ref"], plain["ok"], "plain Python")
     assert 0.3 < plain["ok"].mean() < 0.9
