@@ -47,6 +47,7 @@ from xml.etree import ElementTree as ET
 
 from vm_studio.export import naming
 from vm_studio.export.package import ExportError, export_blocks
+from vm_studio.export.templates import printable_text
 
 __all__ = [
     "FMU_GENERATOR",
@@ -170,6 +171,7 @@ def _load_parameters_literal(module_file: Path) -> dict[str, Any]:
 
 def _slave_source(config: dict[str, Any], class_name: str) -> str:
     from vm_studio.export.literal import format_literal
+    from vm_studio.export.templates import docstring_text
 
     template = TEMPLATE_PATH.read_text(encoding="utf-8")
     start = template.index("CONFIG = {")
@@ -178,7 +180,8 @@ def _slave_source(config: dict[str, Any], class_name: str) -> str:
     marker = source.index("# @@CLASS@@")
     tail = (
         f"class {class_name}(VMMuscleSlave):\n"
-        f'    """FMU model class of the muscle {config["muscle"]!r} (exported by VM Studio)."""\n'
+        f'    """FMU model class of the muscle "{docstring_text(config["muscle"])}" (exported by '
+        'VM Studio)."""\n'
     )
     return source[:marker] + tail
 
@@ -296,8 +299,8 @@ def _build_one(muscle_db: Any, muscle_name: str, work: Path, dest: Path, force: 
         "dt_s": float(dt_s),
         "initial_path_length_m": rest_path_m,
         "description": (
-            f"Virtual Muscle musculotendon block '{muscle_name}' (Cheng, Brown & Loeb 2000), exported by "
-            f"VM Studio {version}; recruitment {literal.get('recruitment_mode')}; "
+            f"Virtual Muscle musculotendon block '{printable_text(muscle_name)}' (Cheng, Brown & Loeb "
+            f"2000), exported by VM Studio {version}; recruitment {literal.get('recruitment_mode')}; "
             f"F0 {float(literal['f0_n']):.6g} N. The inputs set at a communication point are reached at "
             "the end of that communication step (linear inside it); internal step dt_s. Needs Python 3 "
             "with numpy at run time."

@@ -48,6 +48,7 @@ __all__ = [
     "app_core_dir",
     "core_hash",
     "export_blocks",
+    "is_block_module_name",
     "is_export",
     "read_manifest",
     "update_export",
@@ -101,7 +102,7 @@ class ExportReport:
         """A few human-readable lines for the CLI and the editor's message box."""
 
         def names(items: list[str]) -> str:
-            return ", ".join(items) if items else "-"
+            return ", ".join(templates.printable_text(n) for n in items) if items else "-"
 
         lines = [
             f"Export folder: {self.output_dir}",
@@ -165,8 +166,101 @@ def _text_sha256(text: str) -> str:
 
 
 # ---------------------------------------------------------------------------------------------- manifest
+#: Largest manifest read (bytes); a larger file is refused before it is parsed.
+MANIFEST_MAX_BYTES = 16 * 1024 * 1024
+#: Longest text kept from a manifest value in an error message.
+_EXCERPT = 60
+_MODULE_NAME = re.compile(r"[a-z_][a-z0-9_]*\Z")
+_CLASS_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+_NUMBER_FIELDS = ("f0_n", "pcsa_cm2", "fascicle_lmax_l0", "mass_g", "l0_cm", "l0t_cm")
+_TEXT_FIELDS = ("muscle", "sha256", "recruitment_mode", "source", "source_sha256", "exported")
+
+
+def _excerpt(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= _EXCERPT else text[: _EXCERPT - 3] + "..."
+
+
+def is_block_module_name(name: Any) -> bool:
+    """True if ``name`` can be a block module of an export: a plain lower-case identifier (no path
+    separator, no dot, not a keyword, not a name the package reserves), as :func:`naming.module_name`
+    makes them. Every block file an export or rebuild writes is ``<such a name>.py`` in the folder."""
+    return (
+        isinstance(name, str)
+        and len(name) <= 200
+        and _MODULE_NAME.match(name) is not None
+        and not keyword.iskeyword(name)
+        and name not in naming.RESERVED_MODULE_NAMES
+    )
+
+
+def _manifest_problems(manifest: Any) -> list[str]:
+    """What makes ``manifest`` unusable for a rebuild (empty when it follows the schema).
+
+    Schema (format ``vm-studio-block-export`` version 1): an object with ``blocks``, an object whose keys
+    are block module names (:func:`is_block_module_name`) and whose values are objects with ``muscle``
+    (text), ``class`` (a Python identifier that is not a keyword), ``file`` (``<key>.py``), optional
+    numbers ``f0_n``, ``pcsa_cm2``, ``fascicle_lmax_l0``, ``mass_g``, ``l0_cm``, ``l0t_cm`` (or null),
+    ``n_units`` (integer), ``fiber_types`` and ``issues`` (lists of text) and other text fields;
+    optional ``history`` (a list of objects) and ``created`` (text).
+    """
+    if not isinstance(manifest, dict):
+        return ["the manifest is not a JSON object"]
+    problems: list[str] = []
+    if manifest.get("format") != MANIFEST_FORMAT:
+        problems.append(f"'format' is {_excerpt(manifest.get('format'))}, expected {MANIFEST_FORMAT!r}")
+    blocks = manifest.get("blocks")
+    if not isinstance(blocks, dict):
+        return [*problems, "it has no 'blocks' table (an object of block module name -> entry)"]
+    for module, entry in blocks.items():
+        where = f"blocks[{_excerpt(module)}]"
+        if not is_block_module_name(module):
+            problems.append(f"{where}: not a plain block module name (lower-case letters, digits and '_')")
+            continue
+        if not isinstance(entry, dict):
+            problems.append(f"{where}: expected an object, found {type(entry).__name__}")
+            continue
+        cls = entry.get("class")
+        if not (
+            isinstance(cls, str)
+            and _CLASS_NAME.match(cls)
+            and not keyword.iskeyword(cls)
+            and cls not in naming.RESERVED_CLASS_NAMES
+        ):
+            problems.append(f"{where}.class: {_excerpt(cls)} is not a Python class name")
+        if entry.get("file", f"{module}.py") != f"{module}.py":
+            problems.append(f"{where}.file: {_excerpt(entry.get('file'))}, expected {module + '.py'!r}")
+        if not isinstance(entry.get("muscle"), str):
+            problems.append(f"{where}.muscle: {_excerpt(entry.get('muscle'))} is not a muscle name")
+        for key in _TEXT_FIELDS[1:]:
+            if entry.get(key) is not None and not isinstance(entry[key], str):
+                problems.append(f"{where}.{key}: expected text, found {_excerpt(entry[key])}")
+        for key in _NUMBER_FIELDS:
+            value = entry.get(key)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, int | float)):
+                problems.append(f"{where}.{key}: expected a number, found {_excerpt(value)}")
+        n_units = entry.get("n_units")
+        if n_units is not None and (isinstance(n_units, bool) or not isinstance(n_units, int)):
+            problems.append(f"{where}.n_units: expected an integer, found {_excerpt(n_units)}")
+        for key in ("fiber_types", "issues"):
+            value = entry.get(key)
+            if value is not None and not (isinstance(value, list) and all(isinstance(v, str) for v in value)):
+                problems.append(f"{where}.{key}: expected a list of text")
+    history = manifest.get("history")
+    if history is not None and not (isinstance(history, list) and all(isinstance(h, dict) for h in history)):
+        problems.append("'history': expected a list of objects")
+    if manifest.get("created") is not None and not isinstance(manifest.get("created"), str):
+        problems.append(f"'created': expected text, found {_excerpt(manifest.get('created'))}")
+    return problems
+
+
 def read_manifest(output_dir: str | os.PathLike) -> dict[str, Any]:
-    """The manifest of an export folder; :class:`ExportError` if ``output_dir`` is not a VM Studio export."""
+    """The manifest of an export folder, checked against the schema of :func:`_manifest_problems`.
+
+    Raises :class:`ExportError` if ``output_dir`` is not a VM Studio export, or its manifest is not a
+    regular file of at most :data:`MANIFEST_MAX_BYTES`, not JSON, or does not follow the schema (the
+    message lists each field at fault, quoting at most a short excerpt of its value).
+    """
     output_dir = Path(output_dir)
     path = output_dir / MANIFEST_NAME
     if not output_dir.is_dir():
@@ -177,13 +271,23 @@ def read_manifest(output_dir: str | os.PathLike) -> dict[str, Any]:
             "Export into a new or empty folder instead of updating this one."
         )
     try:
-        manifest = json.loads(path.read_text(encoding="utf-8"))
+        if path.stat().st_size > MANIFEST_MAX_BYTES:
+            raise ExportError(
+                f"{path} is larger than {MANIFEST_MAX_BYTES // (1024 * 1024)} MiB, so it is not a VM Studio "
+                "export manifest."
+            )
+        with open(path, "rb") as fh:
+            data = fh.read(MANIFEST_MAX_BYTES + 1)
+        manifest = json.loads(data.decode("utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ExportError(f"{path} cannot be read as a VM Studio export manifest: {exc}") from exc
+    except RecursionError as exc:
+        raise ExportError(f"{path} is nested too deeply to be a VM Studio export manifest.") from exc
     if not isinstance(manifest, dict) or manifest.get("format") != MANIFEST_FORMAT:
         raise ExportError(f"{path} is not a VM Studio export manifest (expected format {MANIFEST_FORMAT!r}).")
-    if not isinstance(manifest.get("blocks"), dict):
-        raise ExportError(f"{path} is damaged: it has no 'blocks' table.")
+    problems = _manifest_problems(manifest)
+    if problems:
+        raise ExportError(f"{path} is damaged; it cannot be used for a rebuild.", problems)
     return manifest
 
 
@@ -535,7 +639,27 @@ def _fix_modes(root: Path) -> None:
             os.chmod(Path(dirpath) / name, 0o666 & ~mask)
 
 
+def _inside(directory: Path, name: str) -> Path:
+    """``directory / name`` for a plain file name; :class:`ExportError` for anything that could reach
+    outside ``directory`` (a separator, ``..``, an absolute path, or a symbolic link at that name)."""
+    if (
+        not name
+        or name in (".", "..")
+        or "/" in name
+        or "\\" in name
+        or "\0" in name
+        or os.path.isabs(name)
+        or Path(name).name != name
+    ):
+        raise ExportError(f"Refusing to write {_excerpt(name)}: not a plain file name inside {directory}.")
+    target = directory / name
+    if target.is_symlink():
+        raise ExportError(f"Refusing to write {target}: it is a symbolic link (it may point outside).")
+    return target
+
+
 def _stage_text(directory: Path, final_name: str, text: str, staged: list[Path]) -> Path:
+    _inside(directory, final_name)
     fd, tmp = tempfile.mkstemp(prefix=f".{final_name}.", suffix=".tmp", dir=directory)
     os.close(fd)
     tmp_path = Path(tmp)
@@ -623,7 +747,7 @@ def export_blocks(
         now = _now()
         blocks = {}
         for block in plan.blocks:
-            _write_text(staging / block.entry["file"], block.source_text)
+            _write_text(_inside(staging, block.entry["file"]), block.source_text)
             blocks[block.info.module] = dict(block.entry, exported=now)
         infos = sorted((b.info for b in plan.blocks), key=lambda info: info.module)
         generated = _generated_texts(output_dir.name, infos, core)
@@ -693,7 +817,7 @@ def update_export(
         module = block.info.module
         exported_modules.add(module)
         report.modules[block.info.muscle] = module
-        path = output_dir / block.entry["file"]
+        path = _inside(output_dir, block.entry["file"])
         old_text = None
         if module in existing:
             try:
@@ -729,9 +853,10 @@ def update_export(
         pending: list[tuple[Path, Path]] = []
         for block in to_write:
             name = block.entry["file"]
-            pending.append((_stage_text(output_dir, name, block.source_text, staged), output_dir / name))
+            staged_block = _stage_text(output_dir, name, block.source_text, staged)
+            pending.append((staged_block, _inside(output_dir, name)))
         for name, text in generated.items():
-            pending.append((_stage_text(output_dir, name, text, staged), output_dir / name))
+            pending.append((_stage_text(output_dir, name, text, staged), _inside(output_dir, name)))
         history = list(manifest.get("history") or [])
         history.append(
             {

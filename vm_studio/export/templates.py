@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-__all__ = ["BlockInfo", "block_module", "package_init", "readme"]
+__all__ = ["BlockInfo", "block_module", "docstring_text", "package_init", "printable_text", "readme"]
 
 CORE_PACKAGE = "_vm_core"
 CLI_MODULE = "_vm_cli"
@@ -52,9 +52,35 @@ def _fmt(value: float | None, digits: int = 6) -> str:
     return "n/a" if value is None else f"{value:.{digits}g}"
 
 
-def _docstring_text(text: str) -> str:
-    """``text`` made safe inside a triple-quoted docstring."""
-    return text.replace("\\", "\\\\").replace('"""', '\\"\\"\\"')
+def _escape(char: str) -> str:
+    code = ord(char)
+    width = 2 if code < 0x100 else 4 if code < 0x10000 else 8
+    return "\\" + {2: "x", 4: "u", 8: "U"}[width] + f"{code:0{width}x}"
+
+
+def printable_text(text: str) -> str:
+    """``text`` with every character that is not printable (NUL, line breaks, other control characters,
+    lone surrogates, ...) written as its ``\\x``/``\\u``/``\\U`` escape: one line of printable text, as
+    the user's names are shown in messages, FMU descriptions (XML cannot hold control characters) and
+    READMEs. Printable non-ASCII letters ("Flexor ü") stay as they are."""
+    return "".join(char if char.isprintable() else _escape(char) for char in str(text))
+
+
+def _table_cell(text: str) -> str:
+    return printable_text(text).replace("|", "\\|")
+
+
+def docstring_text(text: str) -> str:
+    """``text`` as it may stand inside a ``\"\"\"``-quoted docstring of generated source, whatever it holds.
+
+    Guarantee: the result contains no unescaped ``"``, no unescaped backslash and only printable
+    characters, so it can neither end the docstring (a ``"`` of the text next to a quote of the template
+    cannot form ``\"\"\"``) nor start an escape, a line break or an invalid character in the source. The
+    docstring reads back as ``text``: ``\\`` -> ``\\\\``, ``"`` -> ``\\"``, the rest as
+    :func:`printable_text`. User text enters generated code only through this function (docstrings) or
+    ``repr`` (data).
+    """
+    return printable_text(str(text).replace("\\", "\\\\").replace('"', '\\"'))
 
 
 def block_module(info: BlockInfo, parameters_source: str, vm_studio_version: str) -> str:
@@ -71,13 +97,13 @@ def block_module(info: BlockInfo, parameters_source: str, vm_studio_version: str
     """
     # vm_studio/export/fmu.py reads the literal back between "\nPARAMETERS = " and "\n\n\ndef parameters":
     # keep that layout.
-    muscle = _docstring_text(info.muscle)
-    source = _docstring_text(info.source or "an unsaved muscle database")
+    muscle = docstring_text(info.muscle)
+    source = docstring_text(info.source or "an unsaved muscle database")
     cls = info.class_name
     return f'''{GENERATED_MARK} {vm_studio_version}. Do not edit: "vm-studio export --update" replaces it.
 """Virtual Muscle block for the muscle "{muscle}" (exported by VM Studio {vm_studio_version}).
 
-Source: {source}; recruitment mode "{info.recruitment_mode}".
+Source: {source}; recruitment mode "{docstring_text(info.recruitment_mode)}".
 F0 = {_fmt(info.f0_n)} N, PCSA = {_fmt(info.pcsa_cm2)} cm^2, fascicle Lmax = {_fmt(info.fascicle_lmax_l0)} L0.
 
 Use it from Python::
@@ -110,7 +136,7 @@ def parameters():
 class {cls}(_MuscleBlock):
     """Virtual Muscle musculotendon block of "{muscle}" (VM Studio core ``MuscleBlock``).
 
-    Source: {source}; recruitment "{info.recruitment_mode}"; F0 = {_fmt(info.f0_n)} N.
+    Source: {source}; recruitment "{docstring_text(info.recruitment_mode)}"; F0 = {_fmt(info.f0_n)} N.
 
     Parameters
     ----------
@@ -156,7 +182,7 @@ def package_init(blocks: Sequence[BlockInfo], vm_studio_version: str) -> str:
     """Source of the generated ``__init__.py``: ``BLOCKS``, ``get_block`` and lazy class attributes."""
     lines = [f"    {b.muscle!r}: ({b.module!r}, {b.class_name!r})," for b in blocks]
     table = "{\n" + "\n".join(lines) + "\n}" if lines else "{}"
-    listing = "\n".join(f"    {b.module}.{b.class_name}  ({_docstring_text(b.muscle)})" for b in blocks)
+    listing = "\n".join(f"    {b.module}.{b.class_name}  ({docstring_text(b.muscle)})" for b in blocks)
     return f'''{GENERATED_MARK} {vm_studio_version}. Rewritten by "vm-studio export ... --update".
 """Virtual Muscle blocks exported by VM Studio {vm_studio_version} (see README.md, {MANIFEST_NAME}).
 
@@ -199,8 +225,8 @@ def readme(
 ) -> str:
     """Text of the generated README.md (usage, block table, rebuild rules)."""
     rows = "\n".join(
-        f"| {b.muscle} | `{b.module}` | `{b.class_name}` | {b.recruitment_mode} | {_fmt(b.f0_n)} | "
-        f"{_fmt(b.pcsa_cm2)} | {_fmt(b.fascicle_lmax_l0)} |"
+        f"| {_table_cell(b.muscle)} | `{b.module}` | `{b.class_name}` | {b.recruitment_mode} | "
+        f"{_fmt(b.f0_n)} | {_fmt(b.pcsa_cm2)} | {_fmt(b.fascicle_lmax_l0)} |"
         for b in blocks
     )
     first = blocks[0] if blocks else BlockInfo("muscle", "muscle", "Muscle", "natural", 0.0, 0.0, 0.0)
