@@ -64,7 +64,7 @@ def test_simulate_writes_the_block_trace(tmp_path):
 
 @pytest.mark.parametrize("scheme", ["sdirk2", "ros2"])
 def test_simulate_scheme_option(tmp_path, scheme, capsys):
-    """--scheme selects the integrator; the default (auto) is ros2 for biceps_long."""
+    """--scheme selects the integrator; the default (auto) builds on ros2 for biceps_long."""
     out = tmp_path / "out.csv"
     args = ["simulate", str(MUSCLES), "--muscle", "biceps_long", "--duration", "0.05", "--activation", "0.5"]
     args += ["--path-length", "0.38", "--scheme", scheme, "--output", str(out)]
@@ -73,7 +73,7 @@ def test_simulate_scheme_option(tmp_path, scheme, capsys):
     params = compile_muscle(load_muscle_db(MUSCLES), "biceps_long")
     expected = MuscleBlock(params, scheme=scheme).simulate(data[:, 0], 0.5, 0.38)
     np.testing.assert_array_equal(data[:, 3], expected.force_n)
-    assert MuscleBlock(params).muscle_scheme == "ros2"
+    assert MuscleBlock(params).muscle_scheme == "auto(ros2)"
     with pytest.raises(SystemExit) as exc:
         main([*args[:-4], "--scheme", "rk45"])
     assert exc.value.code == 2 and "invalid choice: 'rk45'" in capsys.readouterr().err

@@ -86,7 +86,7 @@ def test_ros2_is_selectable_and_batch_equals_single():
     )
 
 
-def test_auto_uses_ros2_resolved_only_for_a_very_stiff_tendon_and_equals_the_chosen_scheme():
+def test_auto_builds_on_ros2_resolved_only_for_a_very_stiff_tendon_and_batch_equals_single():
     from pathlib import Path
 
     from vm_studio.model.compile import compile_muscle
@@ -101,8 +101,8 @@ def test_auto_uses_ros2_resolved_only_for_a_very_stiff_tendon_and_equals_the_cho
             stiffness = params.globals["ct"] * params.l0_m / params.l0t_m  # F0 per L0 of fascicle
             scheme = MuscleBlock(params).muscle_scheme
             limit = kernel.AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0
-            assert scheme == ("ros2_resolved" if stiffness > limit else "ros2")
-            if scheme == "ros2_resolved":
+            assert scheme == ("auto(ros2_resolved)" if stiffness > limit else "auto(ros2)")
+            if scheme == "auto(ros2_resolved)":
                 stiff.append(muscle.name)
             if muscle.name == "pectoralis_major_clavicular":
                 pectoralis = params
@@ -110,17 +110,17 @@ def test_auto_uses_ros2_resolved_only_for_a_very_stiff_tendon_and_equals_the_cho
                 biceps = params
     assert stiff == ["pectoralis_major_clavicular"]  # 1336 F0/L0; next stiffest deltoid_posterior, 100
 
-    # a mixed batch: each muscle bit for bit as with its scheme chosen explicitly, step() and simulate()
+    # a mixed batch: each muscle bit for bit as alone (error control per muscle), step() and simulate()
     t = np.round(np.arange(0.0, 0.1 + 1e-12, 1e-3), 12)
     u = activation(t)
     paths = [
         bp.l0_m + 0.98 * bp.l0t_m + 0.05 * bp.l0_m * np.sin(3 * np.pi * t) for bp in (pectoralis, biceps)
     ]
     batch = MuscleBatch([pectoralis, biceps])
-    assert batch.muscle_schemes == ("ros2_resolved", "ros2")
+    assert batch.muscle_schemes == ("auto(ros2_resolved)", "auto(ros2)")
     mixed = batch.simulate(t, u, np.column_stack(paths))
-    for m, (bp, scheme) in enumerate(((pectoralis, "ros2_resolved"), (biceps, "ros2"))):
-        alone = MuscleBlock(bp, scheme=scheme).simulate(t, u, paths[m])
+    for m, bp in enumerate((pectoralis, biceps)):
+        alone = MuscleBlock(bp).simulate(t, u, paths[m])
         np.testing.assert_array_equal(mixed.force_n[:, m], alone.force_n)
     batch.reset([p[0] for p in paths], u[0])
     for k in range(1, t.shape[0]):

@@ -38,8 +38,8 @@ def test_passive_stretch_with_free_flight_and_tendon_impact_within_0_5_percent_f
     )
     impact = int(np.argmax(ref.force_f0[400:])) + 400
     assert ref.force_f0[impact] > 0.2 and ref.force_f0[300] == 0.0  # a free flight, then an impact
-    block = MuscleBlock(params, dt=1e-3)  # "auto": ros2_resolved for this muscle
-    assert block.muscle_scheme == "ros2_resolved"
+    block = MuscleBlock(params, dt=1e-3)  # "auto": error-controlled on ros2_resolved for this muscle
+    assert block.muscle_scheme == "auto(ros2_resolved)"
     got = block.simulate(t, 0.0 * t, samples)
     err = np.abs(got.force_f0 - ref.force_f0)
     assert err.max() <= 5e-3, (err.max(), t[np.argmax(err)])

@@ -179,7 +179,8 @@ def test_off_grid_duration_and_other_step(example_databases, fresh_python, tmp_p
 @pytest.mark.parametrize("scheme", ["sdirk2", "ros2", "ros2_resolved"])
 def test_scheme_option_matches_simulate(example_databases, fresh_python, tmp_path, scheme):
     """``--scheme`` forces the integrator on the exported block as on ``vm-studio simulate``; the forced
-    scheme's trace differs from the default's where the default ("auto") picks the other one."""
+    scheme's trace differs from the default's where the default ("auto", error-controlled) builds on the
+    other one."""
     db = example_databases["human_arm.yaml"]
     auto_picks = {"anconeus": "ros2", "pectoralis_major_clavicular": "ros2_resolved"}
     names = list(auto_picks)
@@ -194,8 +195,8 @@ def test_scheme_option_matches_simulate(example_databases, fresh_python, tmp_pat
         fresh_python.run(["-m", module, *args, "--scheme", scheme, "--output", out], cwd=tmp_path)
         app = (tmp_path / "app.csv").read_bytes()
         assert out.read_bytes() == app, (name, scheme)
-        same_as_default = app == (tmp_path / "default.csv").read_bytes()
-        assert same_as_default == (auto_picks[name] == scheme), (name, scheme)
+        if auto_picks[name] != scheme:
+            assert app != (tmp_path / "default.csv").read_bytes(), (name, scheme)
 
 
 def test_block_cli_errors(example_databases, fresh_python, tmp_path):

@@ -100,7 +100,9 @@ class MuscleBatch:
         else:
             self._scheme_codes = np.full(p.n_muscles, _SCHEMES[scheme], dtype=np.int64)
         names = {code: name for name, code in _SCHEMES.items() if code is not None}
-        #: The scheme each muscle is integrated with (a name of _SCHEMES other than "auto"), batch order.
+        names.update({kern.SCHEME_AUTO_ROS2: "auto(ros2)", kern.SCHEME_AUTO_RESOLVED: "auto(ros2_resolved)"})
+        #: The scheme each muscle is integrated with, batch order: a name of _SCHEMES other than "auto",
+        #: or "auto(ros2)" / "auto(ros2_resolved)" (error-controlled, on that base scheme).
         self.muscle_schemes = tuple(names[int(code)] for code in self._scheme_codes)
         self.mstate, self.ustate, self.tstate = kern.empty_state(p.n_muscles, p.n_types, p.n_units)
         self.f0_n = p.mpar[:, kern.M_F0].copy()

@@ -145,7 +145,16 @@ S_L, S_V, S_UEFF, S_UPREV, S_PPREV, S_STIMPREV, S_FORCE_F0, S_FCE_F0 = 0, 1, 2, 
 S_G, S_GL, S_GV, S_GP = 8, 9, 10, 11
 # ROS2 cache: passive FPE1 (elastic part) and its first two L-derivatives at the current state
 S_P1, S_P1L, S_P1LL = 12, 13, 14
-N_MSTATE = 15
+#: Columns 0..N_MSTATE_SAVED-1 are the muscle's state and caches (what a refined step restores).
+N_MSTATE_SAVED = 15
+# ROS2 embedded error estimate of the last step (sum over its mechanics sub-steps of |y2 - y1|, the
+# difference of the 2nd-order result and the embedded 1st-order one y_n + h k1): in L0 and L0/s
+S_ERR_L, S_ERR_V = 15, 16
+# error control ("auto"): number of equal sub-steps the last step took (1 = not refined)
+S_NSUB = 17
+# error control ("auto"): copy of columns 0..N_MSTATE_SAVED-1 at the start of the step
+S_SAVE = 18
+N_MSTATE = S_SAVE + N_MSTATE_SAVED
 
 # --- unit state (ustate[u, :], Fortran-ordered: a column is contiguous over the units)
 X_FINT, X_FEFF, X_LEFF, X_SAG, X_AF, X_FENV, X_YIELD, X_AFPREV = 0, 1, 2, 3, 4, 5, 6, 7
@@ -155,7 +164,9 @@ N_USTATE = 8
 # the unit is advanced in this call), its type's sag factor and end-of-step yield, and the slow-path flag
 X_IN_U0, X_IN_U1, X_IN_S0, X_IN_S1, X_IN_L, X_IN_V, X_IN_MODE, X_IN_STEP = 8, 9, 10, 11, 12, 13, 14, 15
 X_IN_ESAG, X_IN_YEND, X_SLOW = 16, 17, 18
-N_USTATE_ALL = 19
+# error control ("auto"): copy of the unit state columns 0..N_USTATE-1 at the start of the step
+X_SAVE = 19
+N_USTATE_ALL = X_SAVE + N_USTATE
 
 # --- fibre-type state and scratch (tstate[t, :])
 Y_YIELD, Y_A, Y_TARGET, Y_EHALF, Y_ANEW = 0, 1, 2, 3, 4
@@ -165,7 +176,11 @@ Y_ESAG, Y_GA = 5, 6
 Y_FL, Y_FLL, Y_DT = 7, 8, 9
 # ROS2: A_t at the end of the current mechanics sub-step
 Y_ASUB = 10
-N_TSTATE = 11
+#: Columns 0..N_TSTATE_SAVED-1 are restored by a refined step.
+N_TSTATE_SAVED = 11
+# error control ("auto"): copy of columns 0..N_TSTATE_SAVED-1 at the start of the step
+Y_SAVE = 11
+N_TSTATE = Y_SAVE + N_TSTATE_SAVED
 
 MODE_NATURAL, MODE_NO_LEFF, MODE_CONTINUOUS, MODE_FES, MODE_DIRECT = 0, 1, 2, 3, 4
 MODE_CODES = {"natural": 0, "natural_no_leff": 1, "natural_continuous": 2, "fes": 3}
@@ -173,6 +188,8 @@ MODE_CODES = {"natural": 0, "natural_no_leff": 1, "natural_continuous": 2, "fes"
 #: Per-muscle scheme codes. Codes >= SCHEME_ROS2 are the Rosenbrock family stepped by _ros2_step, codes
 #: below it the Newton-iterated ones stepped by _step_muscle_implicit (step_batch / run_batch test that).
 SCHEME_BACKWARD_EULER, SCHEME_SDIRK2, SCHEME_ROS2, SCHEME_ROS2_RESOLVED = 0, 1, 2, 3
+#: Scheme "auto" (error-controlled, see :func:`_advance_ros2_family`) on a "ros2" / "ros2_resolved" base.
+SCHEME_AUTO_ROS2, SCHEME_AUTO_RESOLVED = 4, 5
 #: Scheme "auto" (the default of MuscleBatch/MuscleBlock): "ros2" for every muscle whose tendon, at high
 #: force, is at most this stiff in F0 per L0 of fascicle length (c_T L0 / L0T; 28 to 100 for every shipped
 #: muscle but one), "ros2_resolved" for stiffer ones. With a very stiff tendon (pectoralis_major_clavicular,
@@ -200,6 +217,13 @@ MECH_OMEGA_H = 0.2
 ROS2_OMEGA_H = 0.25
 MECH_ZETA_MAX = 1.0
 MECH_MAX_SUBSTEPS = 64
+#: Scheme "auto": local tolerances of one step (force in F0, fascicle length in L0, velocity in L0/s)
+#: and the most sub-steps a step is split into (:func:`_refine_muscle`).
+AUTO_TOL_F0 = 2e-4
+AUTO_TOL_L0 = 2e-4
+AUTO_TOL_V = 5e-3
+AUTO_MAX_SUBSTEPS = 64
+AUTO_TRIGGER = 4.0
 
 
 @jit
@@ -726,11 +750,11 @@ def _advance_unit_fast(
 
 
 @jit
-def _advance_units_vectorised(h, inv_h, upar, ustate):
-    """Every unit with X_IN_STEP set (inputs broadcast to the X_IN_* columns): the common case
-    (:func:`_advance_unit_fast`) for all of them in one loop over contiguous columns, stored where it
+def _advance_units_vectorised(h, inv_h, upar, ustate, ku_lo, ku_hi):
+    """Every unit ku_lo..ku_hi-1 with X_IN_STEP set (inputs broadcast to the X_IN_* columns): the common
+    case (:func:`_advance_unit_fast`) for all of them in one loop over contiguous columns, stored where it
     applies; X_SLOW is set (and the state left as it was) where the unit must take _advance_unit_exp."""
-    for ku in range(ustate.shape[0]):
+    for ku in range(ku_lo, ku_hi):
         step = ustate[ku, X_IN_STEP] != 0.0
         mode = ustate[ku, X_IN_MODE]
         use_leff = (mode == MODE_NATURAL) | (mode == MODE_FES)
@@ -769,9 +793,9 @@ def _advance_units_vectorised(h, inv_h, upar, ustate):
 
 
 @jit
-def _af_vectorised(upar, ustate):
-    """Af (:func:`_af_value`) of every unit with X_IN_STEP set, in one vectorisable loop."""
-    for ku in range(ustate.shape[0]):
+def _af_vectorised(upar, ustate, ku_lo, ku_hi):
+    """Af (:func:`_af_value`) of every unit ku_lo..ku_hi-1 with X_IN_STEP set, in one vectorisable loop."""
+    for ku in range(ku_lo, ku_hi):
         af_value = _af_value(
             ustate[ku, X_FEFF], ustate[ku, X_LEFF], ustate[ku, X_YIELD], ustate[ku, X_SAG],
             upar[ku, U_AF], upar[ku, U_NF0], upar[ku, U_NF1],
@@ -921,11 +945,14 @@ def _continuous_activations(m, ueff, upar, utype, ustart, ustate, tstate):
 
 @jit
 def _ros2_step(
-    n, dt, act, path, stim, prime, schemes, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
-):
-    """Schemes "ros2" and "ros2_resolved" (see the module docstring): advance every muscle m with
-    schemes[m] == SCHEME_ROS2 or SCHEME_ROS2_RESOLVED by dt to the end-of-step inputs in row n of the
-    [time, muscle] arrays act, path (m) and stim (pulses/s).
+    n, dt, act, path, stim, prime, schemes, m_lo, m_hi,
+    mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
+):  # fmt: skip
+    """Schemes "ros2" and "ros2_resolved" (see the module docstring): advance every muscle m in
+    m_lo..m_hi-1 whose scheme schemes[m] is of the Rosenbrock family (>= SCHEME_ROS2; the "auto" codes
+    step on their base) by dt to the end-of-step inputs in row n of the [time, muscle] arrays act,
+    path (m) and stim (pulses/s). Units of other muscles are not touched (their X_IN_STEP is 0), so a
+    range of one muscle advances that muscle alone, with the arithmetic of a whole-batch call.
 
     With ``prime`` set, nothing is advanced: the mechanics caches (G and its partials, the Taylor data of
     FPE1 and FL) are filled for the current state, path S_PPREV and A_t = Y_A (after a reset), for EVERY
@@ -937,8 +964,8 @@ def _ros2_step(
         # common case of every unit (_advance_units_vectorised); (3) the few units flagged X_SLOW (a
         # recruitment, rise/fall or sag switch inside the step) again from their unchanged state with the
         # full _advance_unit_exp; (4) Af of every unit. Each unit's result is that of _advance_unit_exp.
-        for m in range(mpar.shape[0]):
-            if schemes[m] != SCHEME_ROS2 and schemes[m] != SCHEME_ROS2_RESOLVED:
+        for m in range(m_lo, m_hi):
+            if schemes[m] < SCHEME_ROS2:
                 for ku in range(ustart[m], ustart[m + 1]):
                     ustate[ku, X_IN_STEP] = 0.0
                 continue
@@ -979,8 +1006,10 @@ def _ros2_step(
                 eh = tstate[ti, Y_EHALF]
                 y_t = tstate[ti, Y_TARGET]
                 ustate[ku, X_IN_YEND] = y_t + (tstate[ti, Y_YIELD] - y_t) * (eh * eh)
-        _advance_units_vectorised(dt, inv_dt, upar, ustate)
-        for ku in range(ustate.shape[0]):
+        ku_lo = ustart[m_lo]
+        ku_hi = ustart[m_hi]
+        _advance_units_vectorised(dt, inv_dt, upar, ustate, ku_lo, ku_hi)
+        for ku in range(ku_lo, ku_hi):
             if ustate[ku, X_SLOW] == 0.0:
                 continue
             ti = utype[ku]
@@ -1007,10 +1036,10 @@ def _ros2_step(
             ustate[ku, X_AFPREV] = af_n
             ustate[ku, X_FENV] = f_end
             ustate[ku, X_YIELD] = ustate[ku, X_IN_YEND]
-        _af_vectorised(upar, ustate)
-    for m in range(mpar.shape[0]):
-        resolved = schemes[m] == SCHEME_ROS2_RESOLVED
-        if not prime and schemes[m] != SCHEME_ROS2 and not resolved:
+        _af_vectorised(upar, ustate, ku_lo, ku_hi)
+    for m in range(m_lo, m_hi):
+        resolved = schemes[m] == SCHEME_ROS2_RESOLVED or schemes[m] == SCHEME_AUTO_RESOLVED
+        if not prime and schemes[m] < SCHEME_ROS2:
             continue
         l_n = mstate[m, S_L]
         v_n = mstate[m, S_V]
@@ -1078,6 +1107,8 @@ def _ros2_step(
         v_new = v_n
         f_se = 0.0
         raw = 0.0
+        err_l = 0.0
+        err_v = 0.0
         for j in range(n_sub):
             last = j == n_sub - 1
             frac = (j + 1.0) / n_sub
@@ -1095,6 +1126,8 @@ def _ros2_step(
             l_s = l_new
             v_s = v_new
             lengthening = v_s > 0.0
+            d_l = 0.0
+            d_v = 0.0
             for attempt in range(2):
                 if not prime:
                     # the two ROS2 stages, W = I - gamma h J, J = [[0, 1], [jl, jv]]
@@ -1126,6 +1159,8 @@ def _ros2_step(
                     k2l = r_l + gh * k2v
                     l_new = l_s + h * (1.5 * k1l + 0.5 * k2l)
                     v_new = v_s + h * (1.5 * k1v + 0.5 * k2v)
+                    d_l = 0.5 * h * (k1l + k2l)  # ROS2 minus the embedded y_s + h k1
+                    d_v = 0.5 * h * (k1v + k2v)
                 # G = FSE - FCE and its partials at the new state (path p_end, A_t = Y_ASUB); caches the
                 # Taylor data of FPE1 (elastic part) and FL, and dFCE/dA_t = FL FV + FPE2 (0 if FCE clipped)
                 sp, lg = _softplus_logistic(((p_end - l_new * l0) / l0t - lrt) / kt)
@@ -1175,6 +1210,9 @@ def _ros2_step(
                     jv = k * mstate[m, S_GV]
                     lengthening = not lengthening
                     continue
+                if not prime:
+                    err_l += abs(d_l)
+                    err_v += abs(d_v)
                 break
         for ti in range(t_lo, t_hi):
             tstate[ti, Y_A] = tstate[ti, Y_ANEW]
@@ -1187,6 +1225,8 @@ def _ros2_step(
         mstate[m, S_STIMPREV] = s1_pps
         mstate[m, S_FORCE_F0] = f_se
         mstate[m, S_FCE_F0] = raw
+        mstate[m, S_ERR_L] = err_l
+        mstate[m, S_ERR_V] = err_v
 
 
 @jit
@@ -1195,8 +1235,8 @@ def prime_batch(mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate)
     dummy = np.zeros((1, mpar.shape[0]))
     schemes = np.full(mpar.shape[0], SCHEME_ROS2, dtype=np.int64)
     _ros2_step(
-        0, 1.0, dummy, dummy, dummy, True, schemes, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate,
-        tstate,
+        0, 1.0, dummy, dummy, dummy, True, schemes, 0, mpar.shape[0],
+        mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
     )  # fmt: skip
 
 
@@ -1325,6 +1365,140 @@ def _step_muscle_implicit(
         tstate[ti, Y_A] = tstate[ti, Y_ANEW]
 
 
+@jit_inline
+def _is_auto(code):
+    return code == SCHEME_AUTO_ROS2 or code == SCHEME_AUTO_RESOLVED
+
+
+@jit
+def _save_muscle(m, tstart, ustart, mstate, ustate, tstate):
+    """Copy muscle m's state (and caches) into its save columns."""
+    for j in range(N_MSTATE_SAVED):
+        mstate[m, S_SAVE + j] = mstate[m, j]
+    for j in range(N_USTATE):
+        for ku in range(ustart[m], ustart[m + 1]):
+            ustate[ku, X_SAVE + j] = ustate[ku, j]
+    for ti in range(tstart[m], tstart[m + 1]):
+        for j in range(N_TSTATE_SAVED):
+            tstate[ti, Y_SAVE + j] = tstate[ti, j]
+
+
+@jit
+def _restore_muscle(m, tstart, ustart, mstate, ustate, tstate):
+    """Muscle m's state (and caches) back from its save columns (:func:`_save_muscle`)."""
+    for j in range(N_MSTATE_SAVED):
+        mstate[m, j] = mstate[m, S_SAVE + j]
+    for j in range(N_USTATE):
+        for ku in range(ustart[m], ustart[m + 1]):
+            ustate[ku, j] = ustate[ku, X_SAVE + j]
+    for ti in range(tstart[m], tstart[m + 1]):
+        for j in range(N_TSTATE_SAVED):
+            tstate[ti, j] = tstate[ti, Y_SAVE + j]
+
+
+@jit_inline
+def _step_error(m, dt, mpar, mstate):
+    """Error indicator of the step just taken by muscle m, in units of the local tolerances (> 1: the
+    step is checked by step doubling, :func:`_refine_muscle`). From the ROS2 embedded estimates S_ERR_L
+    (L0) and S_ERR_V (L0/s), the force error that the length error makes through the tendon (its
+    stiffness at the new state) and, for the motor units (advanced with L extrapolated by the start
+    velocity), the length that extrapolation missed, |L_new - L_n - V_n dt|, taken through the tendon
+    too."""
+    l0 = mpar[m, M_L0]
+    l0t = mpar[m, M_L0T]
+    lt = (mstate[m, S_PPREV] - mstate[m, S_L] * l0) / l0t
+    k_t = fse_slope(lt, mpar[m, M_CT], mpar[m, M_KT], mpar[m, M_LRT]) * l0 / l0t  # F0 per L0
+    miss = abs(mstate[m, S_L] - mstate[m, S_SAVE + S_L] - mstate[m, S_SAVE + S_V] * dt)
+    e_l = mstate[m, S_ERR_L]
+    e = (e_l + miss) * k_t / AUTO_TOL_F0
+    e_len = (e_l + miss) / AUTO_TOL_L0
+    e_vel = mstate[m, S_ERR_V] / AUTO_TOL_V
+    if e_len > e:
+        e = e_len
+    if e_vel > e:
+        e = e_vel
+    return e
+
+
+@jit
+def _refine_muscle(
+    m, dt, u1, p1_m, s1_pps, schemes, sub_in, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
+):
+    """Redo muscle m's step dt (its state at the step start in the save columns) in 2, 4, 8, ...
+    equal sub-steps of the same scheme, inputs linear over the step, until two successive results
+    differ by at most the local tolerances in force (AUTO_TOL_F0), length (AUTO_TOL_L0) and velocity
+    (AUTO_TOL_V), or AUTO_MAX_SUBSTEPS is reached; the last result stands. The single step's result is
+    in mstate on entry. X_AFPREV (Af one step back, for the mid-step extrapolation) is set to Af a
+    sub-step back at the start, and to Af at the step start after the last sub-step."""
+    f_prev = mstate[m, S_FORCE_F0]
+    l_prev = mstate[m, S_L]
+    v_prev = mstate[m, S_V]
+    u0 = mstate[m, S_SAVE + S_UPREV]
+    p0 = mstate[m, S_SAVE + S_PPREV]
+    s0 = mstate[m, S_SAVE + S_STIMPREV]
+    n_sub = 2
+    while True:
+        _restore_muscle(m, tstart, ustart, mstate, ustate, tstate)
+        inv_n = 1.0 / n_sub
+        for ku in range(ustart[m], ustart[m + 1]):
+            af_n = ustate[ku, X_AF]
+            ustate[ku, X_AFPREV] = af_n - (af_n - ustate[ku, X_AFPREV]) * inv_n
+        h = dt * inv_n
+        for j in range(n_sub):
+            if j == n_sub - 1:
+                sub_in[0, m] = u1
+                sub_in[1, m] = p1_m
+                sub_in[2, m] = s1_pps
+            else:
+                frac = (j + 1.0) * inv_n
+                sub_in[0, m] = u0 + frac * (u1 - u0)
+                sub_in[1, m] = p0 + frac * (p1_m - p0)
+                sub_in[2, m] = s0 + frac * (s1_pps - s0)
+            _ros2_step(
+                0, h, sub_in[0:1], sub_in[1:2], sub_in[2:3], False, schemes, m, m + 1,
+                mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
+            )  # fmt: skip
+        d_f = abs(mstate[m, S_FORCE_F0] - f_prev) / AUTO_TOL_F0
+        d_l = abs(mstate[m, S_L] - l_prev) / AUTO_TOL_L0
+        d_v = abs(mstate[m, S_V] - v_prev) / AUTO_TOL_V
+        if (d_f <= 1.0 and d_l <= 1.0 and d_v <= 1.0) or n_sub >= AUTO_MAX_SUBSTEPS:
+            break
+        f_prev = mstate[m, S_FORCE_F0]
+        l_prev = mstate[m, S_L]
+        v_prev = mstate[m, S_V]
+        n_sub *= 2
+    for ku in range(ustart[m], ustart[m + 1]):
+        ustate[ku, X_AFPREV] = ustate[ku, X_SAVE + X_AF]
+    mstate[m, S_NSUB] = n_sub
+
+
+@jit
+def _advance_ros2_family(
+    n, dt, act, path, stim, schemes, sub_in, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
+):
+    """One step dt of every muscle of the Rosenbrock family, inputs in row n: one vectorised
+    :func:`_ros2_step` for all of them; then each "auto" muscle whose error indicator
+    (:func:`_step_error`) exceeds 1 is redone by :func:`_refine_muscle`. Each muscle's result depends
+    on its own inputs and state only (batch = single, bit for bit)."""
+    n_m = mpar.shape[0]
+    for m in range(n_m):
+        if _is_auto(schemes[m]):
+            _save_muscle(m, tstart, ustart, mstate, ustate, tstate)
+    _ros2_step(
+        n, dt, act, path, stim, False, schemes, 0, n_m,
+        mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
+    )  # fmt: skip
+    for m in range(n_m):
+        if not _is_auto(schemes[m]):
+            continue
+        mstate[m, S_NSUB] = 1.0
+        if _step_error(m, dt, mpar, mstate) > AUTO_TRIGGER:
+            _refine_muscle(
+                m, dt, act[n, m], path[n, m], stim[n, m], schemes, sub_in,
+                mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
+            )  # fmt: skip
+
+
 @jit
 def _check_shapes(upar, ustate):
     """Refuse unit arrays with too few columns (numba does not bounds-check: the scratch columns of a
@@ -1347,9 +1521,9 @@ def step_batch(
     for m in range(n_m):
         any_ros2 = any_ros2 or schemes[m] >= SCHEME_ROS2
     if any_ros2:
-        _ros2_step(
-            0, dt, u1.reshape((1, n_m)), p1_m.reshape((1, n_m)), s1_pps.reshape((1, n_m)), False, schemes,
-            mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
+        _advance_ros2_family(
+            0, dt, u1.reshape((1, n_m)), p1_m.reshape((1, n_m)), s1_pps.reshape((1, n_m)), schemes,
+            np.zeros((3, n_m)), mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
         )  # fmt: skip
     for m in range(n_m):
         if schemes[m] < SCHEME_ROS2:
@@ -1372,11 +1546,12 @@ def run_batch(
     any_ros2 = False
     for m in range(n_m):
         any_ros2 = any_ros2 or schemes[m] >= SCHEME_ROS2
+    sub_in = np.zeros((3, n_m))
     for n in range(1, times_s.shape[0]):
         dt = times_s[n] - times_s[n - 1]
         if any_ros2:
-            _ros2_step(
-                n, dt, activation, path_m, stimulus_pps, False, schemes,
+            _advance_ros2_family(
+                n, dt, activation, path_m, stimulus_pps, schemes, sub_in,
                 mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
             )  # fmt: skip
         for m in range(n_m):
@@ -1484,7 +1659,7 @@ def auto_scheme_codes(mpar):
     """Per-muscle scheme codes of scheme "auto" (see AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0)."""
     stiffness = mpar[:, M_CT] * mpar[:, M_L0] / mpar[:, M_L0T]
     return np.where(
-        stiffness <= AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0, SCHEME_ROS2, SCHEME_ROS2_RESOLVED
+        stiffness <= AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0, SCHEME_AUTO_ROS2, SCHEME_AUTO_RESOLVED
     ).astype(np.int64)
 
 

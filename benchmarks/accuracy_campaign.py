@@ -1,0 +1,718 @@
+"""Seeded, resumable, randomised accuracy campaign of the fixed-step schemes against a tight reference.
+
+    python benchmarks/accuracy_campaign.py --muscles 300 --seed 1 --schemes auto,ros2,ros2_resolved,sdirk2 \\
+        --out benchmarks/results/campaign.csv [--resume] [--dt 0.001] [--workers N] [--limit-cases K]
+    python benchmarks/accuracy_campaign.py --out benchmarks/results/campaign.csv --report-only
+    python benchmarks/accuracy_campaign.py --out benchmarks/results/campaign.csv --report-only \\
+        --export-worst 10 benchmarks/results/worst
+
+Cases
+-----
+Case 0 is the built-in slack/re-engagement case (:func:`campaign_cases.slack_case_muscle` driven by
+:func:`campaign_cases.slack_builtin`); it is always included. Muscles 1..N are
+``campaign_cases.random_muscle(numpy.random.default_rng([seed, i]))``, each run through every scenario of
+:func:`campaign_cases.applicable_scenarios`; scenario ``s`` of muscle ``i`` draws its parameters from
+``default_rng([seed, i, code(s)])``, so a case's inputs depend only on (seed, i, s, dt). Time steps:
+with ``--dt a,b,...`` every case runs at exactly those steps; without it every case runs at 1 ms and a
+subset (each (muscle, scenario) pair with probability ``--multi-dt-fraction``, drawn from
+``default_rng([seed, i, code(s), 99])``; case 0 always) also at 0.5 and 2 ms. ``--limit-cases K`` keeps
+the first K cases of that list (so ``--limit-cases 40 --resume`` extends a ``--limit-cases 20`` run).
+
+Reference
+---------
+Radau (:func:`vm_studio.reference.radau.reference_simulate`, ``--rtol``/``--atol``, default 1e-8/1e-10)
+driven by ``np.interp`` of the same input samples the schemes get, with every sample time as a knot.
+The Radau reference does not cover natural_continuous recruitment; for those muscles the reference is
+scheme "sdirk2" at dt/64 on the same linearly interpolated inputs (kind ``sdirk2_dt/64``). A reference
+that raises RuntimeError is recorded (status ``reference_failed``, one row per scheme) and the campaign
+goes on. References are cached under ``--refs`` (default: ``refs/`` next to ``--out``) as .npz files
+named by a SHA-256 of the case (compiled parameters, input samples, reference kind, tolerances), so a
+resumed run or a later run with more schemes does not recompute them; the cache files also hold the
+inputs and the parameters (``params.to_literal()`` text) of the case.
+
+Conditioning
+------------
+Each reference is rerun with the initial fascicle length 1e-6 L0 longer and the same inputs:
+``reference_simulate`` takes its initial length from the path at the first time, so it is given a path
+callable whose value at exactly t0 is the path whose passive equilibrium is 1e-6 L0 longer, and the
+unperturbed samples at every t > t0 (Radau evaluates the vector field at t0 only for its first step
+size and error estimate). For the sdirk2 reference (no such hook) the first path sample itself is
+moved by that amount, which also changes the path input over the first step. ``ref_sensitivity_f0`` is
+max |F_perturbed - F_ref| over the rows after row 0 (row 0 is the perturbation itself); a case with
+sensitivity above 0.1 % F0 is ill-conditioned, and its force limit is 0.5 % F0 instead of 0.1 %.
+``--no-conditioning`` skips the rerun (sensitivity NaN, every case well-conditioned).
+
+Output
+------
+One CSV row per (case, scheme), appended and flushed when the case is done (the schemes of one case are
+written together, after its reference); ``--resume`` skips the (case, scheme) rows already in the CSV.
+Columns: case and scheme identity, ``muscle_scheme`` (what the block reports it integrates with),
+``status`` (ok / nonfinite / scheme_error / reference_failed), max |dF| (F0), |dL| (L0), |dV| (L0/s)
+over the trace, the time of the worst force error, the scheme's wall time, the reference's kind, wall
+time and sensitivity, a hash of the vm_studio/core sources at the worker's start, the muscle's
+parameters and the scenario's drawn parameters. A non-finite scheme output gets infinite errors.
+At the end (and with ``--report-only``) a summary per scheme is printed and written to
+``<out>_summary.csv``: median, 99th percentile (nearest rank above) and maximum of each error, the
+number of cases over the limits (0.1 % F0, 0.1 % L0, 0.03 L0/s; 0.5 % F0 for ill-conditioned cases), the
+ill-conditioned cases apart, and the 10 worst cases by force error with their parameters.
+``--export-worst K DIR`` writes the K worst cases of scheme "auto" (by force error) as .npz files
+readable by :func:`campaign_cases.load_exported_case` (inputs, dt, params, reference traces).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import contextlib
+import csv
+import hashlib
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import campaign_cases as cc  # noqa: E402
+
+from vm_studio.core import BlockParameters, MuscleBlock  # noqa: E402
+from vm_studio.core.initial import initial_length_l0  # noqa: E402
+from vm_studio.reference.radau import reference_simulate  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+DEFAULT_SCHEMES = ("auto", "ros2", "ros2_resolved", "sdirk2")
+ALL_DTS = (0.5e-3, 1e-3, 2e-3)
+BASE_DT = 1e-3
+LIMIT_FORCE_F0 = 1e-3
+LIMIT_FORCE_ILL_F0 = 5e-3
+LIMIT_LENGTH_L0 = 1e-3
+LIMIT_VELOCITY_L0_PER_S = 0.03
+ILL_CONDITIONED_F0 = 1e-3
+PERTURBATION_L0 = 1e-6
+FINE_FACTOR = 64
+#: Bumped when the content of a cached reference changes meaning (part of the cache key).
+REFERENCE_VERSION = 1
+MULTI_DT_SEED_TAG = 99
+
+CASE_FIELDS = ["case_id", "muscle_index", "scenario", "dt_s"]
+RESULT_FIELDS = [
+    "scheme", "muscle_scheme", "status", "finite", "max_df_f0", "max_dl_l0", "max_dv_l0_per_s",
+    "t_worst_f_s", "wall_s", "n_samples",
+    "ref_kind", "ref_status", "ref_wall_s", "ref_segments", "ref_sensitivity_f0", "ref_perturbation_l0",
+    "ill_conditioned", "ref_force_min_f0", "ref_force_max_f0", "ref_key", "core_hash", "message",
+]  # fmt: skip
+MUSCLE_FIELDS = [
+    "muscle", "fiber_db", "mode", "mass_g", "l0_cm", "l0t_cm", "l0t_over_l0", "path_lmax_cm",
+    "fascicle_lmax_l0", "ur", "types", "n_units", "f0_n", "tendon_stiffness_f0_per_l0", "draws",
+]  # fmt: skip
+CSV_FIELDS = CASE_FIELDS + RESULT_FIELDS + MUSCLE_FIELDS + ["scenario_info"]
+ERROR_KEYS = ("max_df_f0", "max_dl_l0", "max_dv_l0_per_s")
+
+
+# =============================================================================== cases
+@dataclass(frozen=True)
+class CaseSpec:
+    """One (muscle, scenario, dt) of the campaign; everything else is rebuilt from it."""
+
+    case_id: str
+    muscle_index: int
+    scenario: str
+    dt: float
+    seed: int
+
+
+def _dt_tag(dt: float) -> str:
+    return f"{dt * 1e3:g}ms"
+
+
+def _muscle(seed: int, index: int) -> tuple[dict, BlockParameters]:
+    if index == 0:
+        return cc.slack_case_muscle()
+    return cc.random_muscle(np.random.default_rng([seed, index]), name=f"m{index:04d}")
+
+
+def case_list(n_muscles: int, seed: int, dts=None, multi_dt_fraction: float = 0.25) -> list[CaseSpec]:
+    """The campaign's cases in order (see the module docstring); ``dts`` None = 1 ms + subset."""
+    out = []
+
+    def add(index, scenario, chosen):
+        for dt in chosen:
+            out.append(CaseSpec(f"m{index:04d}-{scenario}-{_dt_tag(dt)}", index, scenario, float(dt), seed))
+
+    add(0, "slack_builtin", ALL_DTS if dts is None else dts)
+    for index in range(1, n_muscles + 1):
+        _info, params = _muscle(seed, index)
+        for name in cc.applicable_scenarios(params):
+            if dts is not None:
+                chosen = dts
+            else:
+                code = cc.SCENARIOS[name][0]
+                multi = np.random.default_rng([seed, index, code, MULTI_DT_SEED_TAG]).random() < multi_dt_fraction
+                chosen = ALL_DTS if multi else (BASE_DT,)
+            add(index, name, chosen)
+    return out
+
+
+def build_case(spec: CaseSpec):
+    """(muscle info, params, Scenario) of a case."""
+    info, params = _muscle(spec.seed, spec.muscle_index)
+    if spec.scenario == "slack_builtin":
+        scenario = cc.slack_builtin(params, spec.dt)
+    else:
+        code, fn = cc.SCENARIOS[spec.scenario]
+        scenario = fn(params, spec.dt, np.random.default_rng([spec.seed, spec.muscle_index, code]))
+    return info, params, scenario
+
+
+# =============================================================================== reference
+def reference_kind(params: BlockParameters) -> str:
+    """"radau" for the modes reference_simulate covers, else "sdirk2_dt/64"."""
+    return "sdirk2_dt/64" if params.recruitment_mode == "natural_continuous" else "radau"
+
+
+def reference_key(params: BlockParameters, sc: cc.Scenario, kind: str, rtol: float, atol: float) -> str:
+    """SHA-256 (24 hex digits) of everything the reference traces depend on."""
+    h = hashlib.sha256()
+    h.update(json.dumps(params.to_literal(), sort_keys=True).encode())
+    for arr in (sc.t, sc.activation, sc.path_m, sc.stimulus_pps if sc.stimulus_pps is not None else np.zeros(0)):
+        h.update(np.ascontiguousarray(arr, dtype=np.float64).tobytes())
+        h.update(b"|")
+    h.update(f"{kind}|{rtol!r}|{atol!r}|{sc.dt!r}|{FINE_FACTOR}|{REFERENCE_VERSION}".encode())
+    return h.hexdigest()[:24]
+
+
+def _perturbed_initial_path(params: BlockParameters, p0: float, dl: float = PERTURBATION_L0) -> tuple[float, float]:
+    """(path, achieved dL): a path whose initial fascicle length is ``dl`` L0 above the one at ``p0``."""
+
+    def length(p):
+        return initial_length_l0(
+            params.initial_length_method, p, params.l0_m, params.l0t_m, params.fascicle_lmax_l0, params.globals
+        )
+
+    base = length(p0)
+    h = dl * params.l0_m
+    slope = (length(p0 + h) - base) / h
+    p1 = p0 + dl / slope
+    return p1, length(p1) - base
+
+
+def _radau(params, sc: cc.Scenario, rtol, atol, path_at_t0=None):
+    t = sc.t
+    act = cc.interpolant(t, sc.activation)
+    base_path = cc.interpolant(t, sc.path_m)
+    if path_at_t0 is None:
+        path = base_path
+    else:
+        t0 = float(t[0])
+
+        def path(x, _p=float(path_at_t0)):
+            return _p if x == t0 else base_path(x)
+
+    stim = None if sc.stimulus_pps is None else cc.interpolant(t, sc.stimulus_pps)
+    r = reference_simulate(params, t, act, path, stim, knots_s=t[1:-1], rtol=rtol, atol=atol)
+    return r.force_f0, r.fascicle_length_l0, r.fascicle_velocity_l0_per_s, r.n_segments
+
+
+def _fine(params, sc: cc.Scenario, path_samples=None):
+    block = MuscleBlock(params, dt=sc.dt / FINE_FACTOR, scheme="sdirk2")
+    r = block.simulate(sc.t, sc.activation, sc.path_m if path_samples is None else path_samples, sc.stimulus_pps)
+    return r.force_f0, r.fascicle_length_l0, r.fascicle_velocity_l0_per_s, 0
+
+
+def _save_npz_atomic(path: Path, **arrays) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez_compressed(f, **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def _load_ref(path: Path) -> dict | None:
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except Exception:
+        return None
+
+
+def get_reference(params, info, sc: cc.Scenario, spec: CaseSpec, ref_dir: Path, rtol, atol, conditioning):
+    """The case's reference record (cached on disk): a dict with ``status`` ("ok"/"failed"), ``message``,
+    ``kind``, ``force_f0``/``fascicle_length_l0``/``fascicle_velocity_l0_per_s``, ``wall_s``,
+    ``segments``, ``sensitivity_f0`` (NaN if not computed or failed), ``perturbation_l0``, ``key``."""
+    kind = reference_kind(params)
+    key = reference_key(params, sc, kind, rtol, atol)
+    path = ref_dir / f"{key}.npz"
+    rec = _load_ref(path) if path.exists() else None
+    changed = False
+    if rec is None:
+        t_start = time.perf_counter()
+        try:
+            f, length, v, segments = _radau(params, sc, rtol, atol) if kind == "radau" else _fine(params, sc)
+            status, message = "ok", ""
+        except RuntimeError as exc:
+            n = sc.t.shape[0]
+            f = length = v = np.full(n, np.nan)
+            segments, status, message = -1, "failed", f"{type(exc).__name__}: {exc}"
+        rec = {
+            "status": np.array(status),
+            "message": np.array(message),
+            "kind": np.array(kind),
+            "force_f0": f,
+            "fascicle_length_l0": length,
+            "fascicle_velocity_l0_per_s": v,
+            "wall_s": np.array(time.perf_counter() - t_start),
+            "segments": np.array(segments),
+            "sensitivity_f0": np.array(np.nan),
+            "sensitivity_status": np.array("not computed"),
+            "perturbation_l0": np.array(np.nan),
+            "sensitivity_wall_s": np.array(np.nan),
+            "case_id": np.array(spec.case_id),
+            "dt": np.array(sc.dt),
+            "t": sc.t,
+            "activation": sc.activation,
+            "path_m": sc.path_m,
+            "has_stimulus": np.array(sc.stimulus_pps is not None),
+            "stimulus_pps": sc.stimulus_pps if sc.stimulus_pps is not None else np.zeros(0),
+            "params_literal": np.array(repr(params.to_literal())),
+            "info_json": np.array(json.dumps({**info, "scenario": sc.name, **sc.info}, default=str)),
+            "rtol": np.array(rtol),
+            "atol": np.array(atol),
+        }
+        changed = True
+    if conditioning and str(rec["status"]) == "ok" and str(rec["sensitivity_status"]) == "not computed":
+        t_start = time.perf_counter()
+        p1, achieved = _perturbed_initial_path(params, float(sc.path_m[0]))
+        try:
+            if kind == "radau":
+                f1, _l, _v, _s = _radau(params, sc, rtol, atol, path_at_t0=p1)
+            else:
+                samples = sc.path_m.copy()
+                samples[0] = p1
+                f1, _l, _v, _s = _fine(params, sc, samples)
+            rec["sensitivity_f0"] = np.array(float(np.max(np.abs(f1[1:] - rec["force_f0"][1:]))))
+            rec["sensitivity_status"] = np.array("ok")
+        except RuntimeError as exc:
+            rec["sensitivity_status"] = np.array(f"failed: {exc}")
+        rec["perturbation_l0"] = np.array(achieved)
+        rec["sensitivity_wall_s"] = np.array(time.perf_counter() - t_start)
+        changed = True
+    if changed:
+        _save_npz_atomic(path, **rec)
+    out = {k: (v.item() if isinstance(v, np.ndarray) and v.ndim == 0 else v) for k, v in rec.items()}
+    out["key"] = key
+    return out
+
+
+# =============================================================================== schemes
+def core_hash() -> str:
+    """SHA-256 (12 hex digits) of the vm_studio/core sources as they are on disk now."""
+    h = hashlib.sha256()
+    for p in sorted((REPO / "vm_studio" / "core").glob("*.py")):
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:12]
+
+
+_CORE_HASH = None
+
+
+def _worker_init() -> None:
+    """Compile (numba) every scheme once so that wall times exclude compilation; note the core hash."""
+    global _CORE_HASH
+    _CORE_HASH = core_hash()
+    _info, params = cc.slack_case_muscle()
+    t = np.array([0.0, 1e-3, 2e-3])
+    path = np.full(3, cc.rest_path_m(params))
+    for scheme in ("auto", "ros2", "ros2_resolved", "sdirk2", "backward_euler"):
+        try:
+            MuscleBlock(params, dt=1e-3, scheme=scheme).simulate(t, np.array([0.0, 0.5, 1.0]), path)
+        except Exception:  # an unknown scheme name of another core version: reported per case
+            pass
+
+
+def run_scheme(params, sc: cc.Scenario, scheme: str, ref: dict) -> dict:
+    """Run one scheme on the case and compare with the reference traces; a dict of RESULT_FIELDS."""
+    row = {"scheme": scheme, "n_samples": int(sc.t.shape[0])}
+    try:
+        block = MuscleBlock(params, dt=sc.dt, scheme=scheme)
+        row["muscle_scheme"] = block.muscle_scheme
+        t_start = time.perf_counter()
+        r = block.simulate(sc.t, sc.activation, sc.path_m, sc.stimulus_pps)
+        row["wall_s"] = time.perf_counter() - t_start
+    except Exception as exc:  # a core failure is a result of the campaign, not a reason to stop it
+        row.update(status="scheme_error", finite=False, message=f"{type(exc).__name__}: {exc}")
+        for k in ERROR_KEYS:
+            row[k] = math.inf
+        return row
+    outs = (r.force_f0, r.fascicle_length_l0, r.fascicle_velocity_l0_per_s)
+    refs = (ref["force_f0"], ref["fascicle_length_l0"], ref["fascicle_velocity_l0_per_s"])
+    finite = all(bool(np.all(np.isfinite(o))) for o in outs)
+    row["finite"] = finite
+    for key, o, rf in zip(ERROR_KEYS, outs, refs, strict=True):
+        d = np.abs(o - rf)
+        row[key] = float(np.max(d)) if np.all(np.isfinite(d)) else math.inf
+    df = np.abs(outs[0] - refs[0])
+    bad = ~np.isfinite(df)
+    row["t_worst_f_s"] = float(sc.t[np.argmax(bad)] if bad.any() else sc.t[np.argmax(df)])
+    row["status"] = "ok" if finite else "nonfinite"
+    if not finite:
+        first = int(np.argmax(~np.isfinite(outs[0]) | ~np.isfinite(outs[1]) | ~np.isfinite(outs[2])))
+        row["message"] = f"first non-finite output at t = {sc.t[first]:.6g} s (row {first})"
+    return row
+
+
+def run_case(spec: CaseSpec, schemes, ref_dir: str, rtol: float, atol: float, conditioning: bool) -> list[dict]:
+    """Reference (cached) plus every scheme of ``schemes`` for one case: the CSV rows."""
+    if _CORE_HASH is None:
+        _worker_init()
+    info, params, sc = build_case(spec)
+    ref = get_reference(params, info, sc, spec, Path(ref_dir), rtol, atol, conditioning)
+    sens = float(ref["sensitivity_f0"])
+    common = {
+        "case_id": spec.case_id,
+        "muscle_index": spec.muscle_index,
+        "scenario": spec.scenario,
+        "dt_s": spec.dt,
+        "ref_kind": ref["kind"],
+        "ref_status": ref["status"],
+        "ref_wall_s": float(ref["wall_s"]) + (0.0 if math.isnan(ref["sensitivity_wall_s"]) else float(ref["sensitivity_wall_s"])),
+        "ref_segments": int(ref["segments"]),
+        "ref_sensitivity_f0": sens,
+        "ref_perturbation_l0": float(ref["perturbation_l0"]),
+        "ill_conditioned": bool(sens > ILL_CONDITIONED_F0),
+        "ref_key": ref["key"],
+        "core_hash": _CORE_HASH,
+        **{k: info.get(k, "") for k in MUSCLE_FIELDS},
+        "scenario_info": json.dumps(sc.info, sort_keys=True),
+    }
+    if ref["status"] == "ok":
+        common["ref_force_min_f0"] = float(np.min(ref["force_f0"]))
+        common["ref_force_max_f0"] = float(np.max(ref["force_f0"]))
+    rows = []
+    for scheme in schemes:
+        if ref["status"] != "ok":
+            row = {"scheme": scheme, "status": "reference_failed", "message": ref["message"]}
+        else:
+            row = run_scheme(params, sc, scheme, ref)
+        rows.append({**common, **row})
+    return rows
+
+
+# =============================================================================== CSV
+def read_rows(path: Path) -> list[dict]:
+    if not path.exists() or path.stat().st_size == 0:
+        return []
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _fmt(value):
+    if isinstance(value, float):
+        return repr(value)
+    return value
+
+
+def _num(row: dict, key: str) -> float:
+    try:
+        return float(row.get(key, "nan"))
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _true(value) -> bool:
+    return str(value) in ("True", "true", "1")
+
+
+# =============================================================================== summary
+def _stats(values: np.ndarray) -> tuple[float, float, float]:
+    if values.size == 0:
+        return (math.nan,) * 3
+    return (
+        float(np.percentile(values, 50, method="higher")),
+        float(np.percentile(values, 99, method="higher")),
+        float(np.max(values)),
+    )
+
+
+def summarize(rows: list[dict], schemes=None, worst: int = 10, out=sys.stdout) -> list[dict]:
+    """Print the per-scheme summary of CSV ``rows``; return the summary-CSV rows."""
+    schemes = schemes or sorted({r["scheme"] for r in rows}, key=lambda s: (s not in DEFAULT_SCHEMES, s))
+    cases = {r["case_id"] for r in rows}
+    failed = {r["case_id"] for r in rows if r["status"] == "reference_failed"}
+    ill = {r["case_id"] for r in rows if _true(r.get("ill_conditioned"))}
+    p = lambda *a: print(*a, file=out)  # noqa: E731
+    p(f"\n{len(cases)} cases ({len(failed)} reference-failed, {len(ill)} ill-conditioned: reference moves "
+      f"> {ILL_CONDITIONED_F0:.1%} F0 for a {PERTURBATION_L0:g} L0 initial-length perturbation)")  # fmt: skip
+    ref_walls = {r["case_id"]: _num(r, "ref_wall_s") for r in rows if r["status"] != "reference_failed"}
+    rw = np.array([w for w in ref_walls.values() if math.isfinite(w)])
+    if rw.size:
+        p(f"reference wall time per case (incl. the conditioning rerun, as computed; cached ones keep their "
+          f"time): median {np.median(rw):.1f} s, max {rw.max():.1f} s, total {rw.sum() / 60:.1f} min")  # fmt: skip
+    summary = []
+    header = (f"{'scheme':<15}{'group':<6}{'n':>5} | {'dF F0 med':>10}{'p99':>10}{'max':>10} | {'dL L0 med':>10}"
+              f"{'p99':>10}{'max':>10} | {'dV L0/s med':>11}{'p99':>10}{'max':>10} | {'>F':>4}{'>L':>4}{'>V':>4}"
+              f"{'any':>4}{'nan':>4}{'err':>4} | {'wall ms':>8}")  # fmt: skip
+    p("\n" + header)
+    p("-" * len(header))
+    for scheme in schemes:
+        srows = [r for r in rows if r["scheme"] == scheme and r["status"] in ("ok", "nonfinite", "scheme_error")]
+        for group, sel in (("well", lambda r: not _true(r.get("ill_conditioned"))), ("ill", lambda r: _true(r.get("ill_conditioned")))):
+            g = [r for r in srows if sel(r)]
+            if not g and group == "ill":
+                continue
+            limit_f = LIMIT_FORCE_ILL_F0 if group == "ill" else LIMIT_FORCE_F0
+            e = {k: np.array([_num(r, k) for r in g]) for k in ERROR_KEYS}
+            over_f = e["max_df_f0"] > limit_f
+            over_l = e["max_dl_l0"] > LIMIT_LENGTH_L0
+            over_v = e["max_dv_l0_per_s"] > LIMIT_VELOCITY_L0_PER_S
+            walls = np.array([_num(r, "wall_s") for r in g if math.isfinite(_num(r, "wall_s"))])
+            rec = {"scheme": scheme, "group": group, "n": len(g), "limit_force_f0": limit_f}
+            for k in ERROR_KEYS:
+                rec[f"{k}_median"], rec[f"{k}_p99"], rec[f"{k}_max"] = _stats(e[k])
+            rec.update(
+                over_force=int(over_f.sum()), over_length=int(over_l.sum()), over_velocity=int(over_v.sum()),
+                over_any=int((over_f | over_l | over_v).sum()),
+                nonfinite=sum(r["status"] == "nonfinite" for r in g),
+                scheme_errors=sum(r["status"] == "scheme_error" for r in g),
+                wall_ms_median=float(np.median(walls) * 1e3) if walls.size else math.nan,
+            )  # fmt: skip
+            summary.append(rec)
+            p(f"{scheme:<15}{group:<6}{len(g):>5} | {rec['max_df_f0_median']:>10.2e}{rec['max_df_f0_p99']:>10.2e}"
+              f"{rec['max_df_f0_max']:>10.2e} | {rec['max_dl_l0_median']:>10.2e}{rec['max_dl_l0_p99']:>10.2e}"
+              f"{rec['max_dl_l0_max']:>10.2e} | {rec['max_dv_l0_per_s_median']:>11.2e}"
+              f"{rec['max_dv_l0_per_s_p99']:>10.2e}{rec['max_dv_l0_per_s_max']:>10.2e} | {rec['over_force']:>4}"
+              f"{rec['over_length']:>4}{rec['over_velocity']:>4}{rec['over_any']:>4}{rec['nonfinite']:>4}"
+              f"{rec['scheme_errors']:>4} | {rec['wall_ms_median']:>8.2f}")  # fmt: skip
+    p(f"limits: force {LIMIT_FORCE_F0:.1%} F0 ({LIMIT_FORCE_ILL_F0:.1%} ill-conditioned), length "
+      f"{LIMIT_LENGTH_L0:.1%} L0, velocity {LIMIT_VELOCITY_L0_PER_S:g} L0/s; nan = non-finite output, "
+      f"err = exception")  # fmt: skip
+    # per scenario: max force error and count over the force limit
+    scen = sorted({r["scenario"] for r in rows})
+    p("\nmax |dF| (F0) by scenario [cases over the force limit]")
+    p(f"{'scenario':<24}" + "".join(f"{s:>24}" for s in schemes))
+    for s in scen:
+        cells = []
+        for scheme in schemes:
+            g = [r for r in rows if r["scheme"] == scheme and r["scenario"] == s and r["status"] != "reference_failed"]
+            if not g:
+                cells.append(f"{'-':>24}")
+                continue
+            df = np.array([_num(r, "max_df_f0") for r in g])
+            lim = np.array([LIMIT_FORCE_ILL_F0 if _true(r.get("ill_conditioned")) else LIMIT_FORCE_F0 for r in g])
+            cells.append(f"{df.max():>14.2e} [{int((df > lim).sum()):>3}/{len(g):>3}]")
+        p(f"{s:<24}" + "".join(cells))
+    if ill:
+        p("\nill-conditioned cases (their force limit is 0.5 % F0)")
+        for cid in sorted(ill):
+            r0 = next(r for r in rows if r["case_id"] == cid)
+            errs = ", ".join(
+                f"{r['scheme']} {_num(r, 'max_df_f0'):.2e}" for r in rows if r["case_id"] == cid and r["status"] != "reference_failed"
+            )  # fmt: skip
+            p(f"  {cid}: sensitivity {_num(r0, 'ref_sensitivity_f0'):.2e} F0; dF {errs}")
+    if failed:
+        p("\nreference-failed cases")
+        for cid in sorted(failed):
+            r0 = next(r for r in rows if r["case_id"] == cid)
+            p(f"  {cid}: {r0.get('message', '')[:200]}")
+    for scheme in schemes:
+        g = [r for r in rows if r["scheme"] == scheme and r["status"] != "reference_failed"]
+        g.sort(key=lambda r: -_num(r, "max_df_f0"))
+        if not g:
+            continue
+        p(f"\nworst {min(worst, len(g))} cases of {scheme} by force error")
+        for r in g[:worst]:
+            p(f"  {r['case_id']:<36} dF {_num(r, 'max_df_f0'):.2e} at {_num(r, 't_worst_f_s'):.3f} s, "
+              f"dL {_num(r, 'max_dl_l0'):.2e}, dV {_num(r, 'max_dv_l0_per_s'):.2e}, {r['status']}"
+              f"{', ILL' if _true(r.get('ill_conditioned')) else ''}, ran {r.get('muscle_scheme', '')}")  # fmt: skip
+            p(f"      {r['mode']}, {r['fiber_db']} {r['types']} ({r['n_units']} units), mass {_num(r, 'mass_g'):.3g} g, "
+              f"L0 {_num(r, 'l0_cm'):.3g} cm, L0T/L0 {_num(r, 'l0t_over_l0'):.3g}, Lmax {_num(r, 'fascicle_lmax_l0'):.3f}, "
+              f"Ur {_num(r, 'ur'):.3f}, tendon {_num(r, 'tendon_stiffness_f0_per_l0'):.3g} F0/L0, ref {r['ref_kind']}; "
+              f"{r.get('scenario_info', '')}")  # fmt: skip
+    return summary
+
+
+def write_summary_csv(path: Path, summary: list[dict]) -> None:
+    if not summary:
+        return
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(summary[0]))
+        w.writeheader()
+        for rec in summary:
+            w.writerow({k: _fmt(v) for k, v in rec.items()})
+
+
+def summary_path(out: Path) -> Path:
+    return out.with_name(out.stem + "_summary.csv")
+
+
+# =============================================================================== export
+def export_worst(rows: list[dict], k: int, directory: Path, ref_dir: Path, scheme: str = "auto") -> list[Path]:
+    """Write the ``k`` worst cases of ``scheme`` (by force error) as ExportedCase .npz files."""
+    g = [r for r in rows if r["scheme"] == scheme and r["status"] in ("ok", "nonfinite", "scheme_error")]
+    g.sort(key=lambda r: -_num(r, "max_df_f0"))
+    directory.mkdir(parents=True, exist_ok=True)
+    written = []
+    for r in g[:k]:
+        rec = _load_ref(ref_dir / f"{r['ref_key']}.npz")
+        if rec is None:
+            print(f"export: no cached reference for {r['case_id']} ({r['ref_key']}), skipped", file=sys.stderr)
+            continue
+        errors = {
+            o["scheme"]: {key: _num(o, key) for key in ERROR_KEYS}
+            for o in rows
+            if o["case_id"] == r["case_id"] and o["status"] != "reference_failed"
+        }
+        params = BlockParameters.from_literal(ast.literal_eval(str(rec["params_literal"])))
+        case = cc.ExportedCase(
+            case_id=r["case_id"],
+            dt=float(rec["dt"]),
+            t=rec["t"],
+            activation=rec["activation"],
+            path_m=rec["path_m"],
+            stimulus_pps=rec["stimulus_pps"] if bool(rec["has_stimulus"]) else None,
+            params=params,
+            reference={k2: rec[k2] for k2 in ("force_f0", "fascicle_length_l0", "fascicle_velocity_l0_per_s")},
+            reference_kind=str(rec["kind"]),
+            info={**json.loads(str(rec["info_json"])), "ref_sensitivity_f0": float(rec["sensitivity_f0"])},
+            errors=errors,
+        )
+        target = directory / f"{r['case_id']}.npz"
+        cc.save_exported_case(target, case)
+        written.append(target)
+    return written
+
+
+# =============================================================================== main
+def _progress(done: int, total: int, started: float, extra: str = "") -> None:
+    elapsed = time.time() - started
+    eta = elapsed / done * (total - done) if done else math.nan
+    fmt = lambda s: "?" if not math.isfinite(s) else f"{int(s // 60)}m{int(s % 60):02d}s"  # noqa: E731
+    sys.stderr.write(f"\rcases {done}/{total}  elapsed {fmt(elapsed)}  ETA {fmt(eta)}  {extra[:60]:<60}")
+    sys.stderr.flush()
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--muscles", type=int, default=300, help="number of random muscles (default 300)")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--schemes", default=",".join(DEFAULT_SCHEMES))
+    ap.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results" / "campaign.csv")
+    ap.add_argument("--refs", type=Path, default=None, help="reference cache folder (default: refs/ next to --out)")
+    ap.add_argument("--resume", action="store_true", help="skip (case, scheme) rows already in --out")
+    ap.add_argument("--overwrite", action="store_true", help="start --out afresh if it exists")
+    ap.add_argument("--dt", default=None, help="comma list of steps (s) for every case (default: 1 ms + subset)")
+    ap.add_argument("--multi-dt-fraction", type=float, default=0.25,
+                    help="without --dt: fraction of (muscle, scenario) pairs also run at 0.5 and 2 ms")  # fmt: skip
+    ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--limit-cases", type=int, default=None, help="keep only the first K cases of the list")
+    ap.add_argument("--rtol", type=float, default=1e-8)
+    ap.add_argument("--atol", type=float, default=1e-10)
+    ap.add_argument("--no-conditioning", action="store_true", help="skip the perturbed reference rerun")
+    ap.add_argument("--report-only", action="store_true", help="read --out and print the summary")
+    ap.add_argument("--export-worst", nargs=2, metavar=("K", "DIR"), default=None)
+    ap.add_argument("--worst", type=int, default=10, help="worst cases listed per scheme (default 10)")
+    args = ap.parse_args(argv)
+    out: Path = args.out
+    ref_dir: Path = args.refs or out.parent / "refs"
+    schemes = [s.strip() for s in args.schemes.split(",") if s.strip()]
+
+    if not args.report_only:
+        dts = None if args.dt is None else tuple(float(x) for x in args.dt.split(","))
+        cases = case_list(args.muscles, args.seed, dts, args.multi_dt_fraction)
+        if args.limit_cases is not None:
+            cases = cases[: args.limit_cases]
+        existing = read_rows(out)
+        if existing and not (args.resume or args.overwrite):
+            print(f"{out} exists: use --resume to continue it or --overwrite to start afresh", file=sys.stderr)
+            return 2
+        if args.overwrite:
+            existing = []
+        done = {(r["case_id"], r["scheme"]) for r in existing}
+        todo = []
+        for spec in cases:
+            missing = [s for s in schemes if (spec.case_id, s) not in done]
+            if missing:
+                todo.append((spec, missing))
+        out.parent.mkdir(parents=True, exist_ok=True)
+        ref_dir.mkdir(parents=True, exist_ok=True)
+        fieldnames = CSV_FIELDS
+        if existing:
+            with open(out, newline="") as f:
+                fieldnames = next(csv.reader(f))
+        mode = "a" if existing else "w"
+        print(f"{len(cases)} cases, {len(todo)} to run ({len(cases) - len(todo)} done), schemes {schemes}, "
+              f"workers {args.workers}, references in {ref_dir}", file=sys.stderr)  # fmt: skip
+        started = time.time()
+        with open(out, mode, newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=fieldnames, extrasaction="ignore")
+            if mode == "w":
+                writer.writeheader()
+                f.flush()
+
+            def write(rows):
+                for row in rows:
+                    writer.writerow({k: _fmt(v) for k, v in row.items()})
+                f.flush()
+                os.fsync(f.fileno())
+
+            job_args = (str(ref_dir), args.rtol, args.atol, not args.no_conditioning)
+            n_done = 0
+            _progress(0, len(todo), started)
+            if args.workers <= 1:
+                _worker_init()
+                for spec, missing in todo:
+                    write(run_case(spec, missing, *job_args))
+                    n_done += 1
+                    _progress(n_done, len(todo), started, spec.case_id)
+            else:
+                with ProcessPoolExecutor(max_workers=args.workers, initializer=_worker_init) as pool:
+                    futures = {pool.submit(run_case, spec, missing, *job_args): spec for spec, missing in todo}
+                    try:
+                        for fut in as_completed(futures):
+                            spec = futures[fut]
+                            try:
+                                rows = fut.result()
+                            except Exception as exc:  # a worker crash: report it and carry on
+                                rows = [
+                                    {"case_id": spec.case_id, "muscle_index": spec.muscle_index,
+                                     "scenario": spec.scenario, "dt_s": spec.dt, "scheme": s,
+                                     "status": "scheme_error", "message": f"worker: {type(exc).__name__}: {exc}"}
+                                    for s in schemes
+                                ]  # fmt: skip
+                            write(rows)
+                            n_done += 1
+                            _progress(n_done, len(todo), started, spec.case_id)
+                    except KeyboardInterrupt:
+                        pool.shutdown(wait=False, cancel_futures=True)
+                        raise
+            sys.stderr.write("\n")
+        print(f"campaign: {len(todo)} cases in {time.time() - started:.1f} s wall", file=sys.stderr)
+
+    rows = read_rows(out)
+    if not rows:
+        print(f"no rows in {out}", file=sys.stderr)
+        return 1
+    summary = summarize(rows, worst=args.worst)
+    write_summary_csv(summary_path(out), summary)
+    print(f"\nsummary written to {summary_path(out)}")
+    if args.export_worst:
+        k, directory = int(args.export_worst[0]), Path(args.export_worst[1])
+        written = export_worst(rows, k, directory, ref_dir)
+        print(f"exported {len(written)} worst 'auto' cases to {directory}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
