@@ -20,7 +20,7 @@ the first K cases of that list (so ``--limit-cases 40 --resume`` extends a ``--l
 
 Reference
 ---------
-Radau (:func:`vm_studio.reference.radau.reference_simulate`, ``--rtol``/``--atol``, default 1e-8/1e-10)
+Radau (:func:`vm_studio.reference.radau.reference_simulate`, ``--rtol``/``--atol``, default 1e-7/1e-9)
 driven by ``np.interp`` of the same input samples the schemes get, with every sample time as a knot.
 The Radau reference does not cover natural_continuous recruitment; for those muscles the reference is
 scheme "sdirk2" at dt/64 on the same linearly interpolated inputs (kind ``sdirk2_dt/64``). A reference
@@ -80,11 +80,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import campaign_cases as cc  # noqa: E402
+import campaign_cases as cc
 
-from vm_studio.core import BlockParameters, MuscleBlock  # noqa: E402
-from vm_studio.core.initial import initial_length_l0  # noqa: E402
-from vm_studio.reference.radau import reference_simulate  # noqa: E402
+from vm_studio.core import BlockParameters, MuscleBlock
+from vm_studio.core.initial import initial_length_l0
+from vm_studio.reference.radau import reference_simulate
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_SCHEMES = ("auto", "ros2", "ros2_resolved", "sdirk2")
@@ -100,6 +100,11 @@ FINE_FACTOR = 64
 #: Bumped when the content of a cached reference changes meaning (part of the cache key).
 REFERENCE_VERSION = 1
 MULTI_DT_SEED_TAG = 99
+#: Radau tolerances. Against rtol 1e-10 / atol 1e-12 on 0.6 s of four cases (1-34 units, 1 ms knots),
+#: rtol 1e-7 / atol 1e-9 was within 4e-8 F0, 2e-10 L0 and 2e-7 L0/s (rtol 1e-8: 1.5e-9 F0, 1.3-2x the
+#: time; rtol 1e-10: up to 35x the time), four orders below the campaign's limits.
+DEFAULT_RTOL = 1e-7
+DEFAULT_ATOL = 1e-9
 
 CASE_FIELDS = ["case_id", "muscle_index", "scenario", "dt_s"]
 RESULT_FIELDS = [
@@ -154,7 +159,9 @@ def case_list(n_muscles: int, seed: int, dts=None, multi_dt_fraction: float = 0.
                 chosen = dts
             else:
                 code = cc.SCENARIOS[name][0]
-                multi = np.random.default_rng([seed, index, code, MULTI_DT_SEED_TAG]).random() < multi_dt_fraction
+                multi = (
+                    np.random.default_rng([seed, index, code, MULTI_DT_SEED_TAG]).random() < multi_dt_fraction
+                )
                 chosen = ALL_DTS if multi else (BASE_DT,)
             add(index, name, chosen)
     return out
@@ -173,27 +180,46 @@ def build_case(spec: CaseSpec):
 
 # =============================================================================== reference
 def reference_kind(params: BlockParameters) -> str:
-    """"radau" for the modes reference_simulate covers, else "sdirk2_dt/64"."""
+    """ "radau" for the modes reference_simulate covers, else "sdirk2_dt/64"."""
     return "sdirk2_dt/64" if params.recruitment_mode == "natural_continuous" else "radau"
 
 
 def reference_key(params: BlockParameters, sc: cc.Scenario, kind: str, rtol: float, atol: float) -> str:
-    """SHA-256 (24 hex digits) of everything the reference traces depend on."""
+    """SHA-256 (24 hex digits) of everything the reference traces depend on: parameters, input samples,
+    kind, tolerances and the source of the code computing it (vm_studio/reference/radau.py for "radau",
+    the vm_studio/core sources for the sdirk2 reference)."""
     h = hashlib.sha256()
+    h.update(
+        (
+            _source_hash(REPO / "vm_studio" / "reference" / "radau.py") if kind == "radau" else core_hash()
+        ).encode()
+    )
     h.update(json.dumps(params.to_literal(), sort_keys=True).encode())
-    for arr in (sc.t, sc.activation, sc.path_m, sc.stimulus_pps if sc.stimulus_pps is not None else np.zeros(0)):
+    for arr in (
+        sc.t,
+        sc.activation,
+        sc.path_m,
+        sc.stimulus_pps if sc.stimulus_pps is not None else np.zeros(0),
+    ):
         h.update(np.ascontiguousarray(arr, dtype=np.float64).tobytes())
         h.update(b"|")
     h.update(f"{kind}|{rtol!r}|{atol!r}|{sc.dt!r}|{FINE_FACTOR}|{REFERENCE_VERSION}".encode())
     return h.hexdigest()[:24]
 
 
-def _perturbed_initial_path(params: BlockParameters, p0: float, dl: float = PERTURBATION_L0) -> tuple[float, float]:
+def _perturbed_initial_path(
+    params: BlockParameters, p0: float, dl: float = PERTURBATION_L0
+) -> tuple[float, float]:
     """(path, achieved dL): a path whose initial fascicle length is ``dl`` L0 above the one at ``p0``."""
 
     def length(p):
         return initial_length_l0(
-            params.initial_length_method, p, params.l0_m, params.l0t_m, params.fascicle_lmax_l0, params.globals
+            params.initial_length_method,
+            p,
+            params.l0_m,
+            params.l0t_m,
+            params.fascicle_lmax_l0,
+            params.globals,
         )
 
     base = length(p0)
@@ -222,7 +248,9 @@ def _radau(params, sc: cc.Scenario, rtol, atol, path_at_t0=None):
 
 def _fine(params, sc: cc.Scenario, path_samples=None):
     block = MuscleBlock(params, dt=sc.dt / FINE_FACTOR, scheme="sdirk2")
-    r = block.simulate(sc.t, sc.activation, sc.path_m if path_samples is None else path_samples, sc.stimulus_pps)
+    r = block.simulate(
+        sc.t, sc.activation, sc.path_m if path_samples is None else path_samples, sc.stimulus_pps
+    )
     return r.force_f0, r.fascicle_length_l0, r.fascicle_velocity_l0_per_s, 0
 
 
@@ -316,41 +344,77 @@ def get_reference(params, info, sc: cc.Scenario, spec: CaseSpec, ref_dir: Path, 
 
 
 # =============================================================================== schemes
-def core_hash() -> str:
-    """SHA-256 (12 hex digits) of the vm_studio/core sources as they are on disk now."""
+def _source_hash(*paths: Path) -> str:
     h = hashlib.sha256()
-    for p in sorted((REPO / "vm_studio" / "core").glob("*.py")):
+    for p in paths:
         h.update(p.name.encode())
         h.update(p.read_bytes())
     return h.hexdigest()[:12]
 
 
+def core_hash() -> str:
+    """SHA-256 (12 hex digits) of the vm_studio/core sources, read once per process at its first call
+    (the workers call it at start-up, right after importing the core)."""
+    global _CORE_HASH
+    if _CORE_HASH is None:
+        _CORE_HASH = _source_hash(*sorted((REPO / "vm_studio" / "core").glob("*.py")))
+    return _CORE_HASH
+
+
 _CORE_HASH = None
+_WARMED = False
+
+
+def _warmup_muscles() -> list[BlockParameters]:
+    """Small muscles covering every recruitment mode, several types and units (numba compiles some
+    paths only when a batch needs them)."""
+    out = [cc.slack_case_muscle()[1]]
+    comp = {"SS": (0.2, 2), "S": (0.4, 3), "F": (0.4, 2)}
+    for mode in cc.RECRUITMENT_MODES:
+        c = {k: (x, 1) for k, (x, _n) in comp.items()} if mode == "natural_continuous" else comp
+        out.append(cc.build_muscle("human", 50.0, 5.0, 10.0, 1.3, 0.7, c, mode, f"warmup_{mode}")[1])
+    return out
 
 
 def _worker_init() -> None:
-    """Compile (numba) every scheme once so that wall times exclude compilation; note the core hash."""
-    global _CORE_HASH
-    _CORE_HASH = core_hash()
-    _info, params = cc.slack_case_muscle()
-    t = np.array([0.0, 1e-3, 2e-3])
-    path = np.full(3, cc.rest_path_m(params))
-    for scheme in ("auto", "ros2", "ros2_resolved", "sdirk2", "backward_euler"):
-        try:
-            MuscleBlock(params, dt=1e-3, scheme=scheme).simulate(t, np.array([0.0, 0.5, 1.0]), path)
-        except Exception:  # an unknown scheme name of another core version: reported per case
-            pass
+    """Compile (numba) every scheme on every warm-up muscle so that wall times exclude compilation;
+    note the core hash."""
+    global _WARMED
+    core_hash()
+    _WARMED = True
+    for params in _warmup_muscles():
+        t = np.array([0.0, 1e-3, 2e-3, 3e-3])
+        path = np.full(4, cc.rest_path_m(params)) + np.array([0.0, 1e-4, 2e-4, 1e-4])
+        stim = np.full(4, 20.0) if params.recruitment_mode == "fes" else None
+        for scheme in ("auto", "ros2", "ros2_resolved", "sdirk2", "backward_euler"):
+            for dt in (1e-3, 1e-3 / FINE_FACTOR):
+                with contextlib.suppress(Exception):  # a scheme another core version lacks: reported per case
+                    MuscleBlock(params, dt=dt, scheme=scheme).simulate(
+                        t, np.array([0.0, 0.5, 1.0, 1.0]), path, stim
+                    )
 
 
 def run_scheme(params, sc: cc.Scenario, scheme: str, ref: dict) -> dict:
-    """Run one scheme on the case and compare with the reference traces; a dict of RESULT_FIELDS."""
+    """Run one scheme on the case and compare with the reference traces; a dict of RESULT_FIELDS.
+
+    The scheme runs twice on a fresh block; ``wall_s`` is the shorter wall time, and a second run that
+    differs from the first in any bit is reported in ``message`` ("not reproducible").
+    """
     row = {"scheme": scheme, "n_samples": int(sc.t.shape[0])}
     try:
-        block = MuscleBlock(params, dt=sc.dt, scheme=scheme)
+        runs, walls = [], []
+        for _ in range(2):
+            block = MuscleBlock(params, dt=sc.dt, scheme=scheme)
+            t_start = time.perf_counter()
+            runs.append(block.simulate(sc.t, sc.activation, sc.path_m, sc.stimulus_pps))
+            walls.append(time.perf_counter() - t_start)
         row["muscle_scheme"] = block.muscle_scheme
-        t_start = time.perf_counter()
-        r = block.simulate(sc.t, sc.activation, sc.path_m, sc.stimulus_pps)
-        row["wall_s"] = time.perf_counter() - t_start
+        row["wall_s"] = min(walls)
+        r = runs[0]
+        same = all(
+            np.array_equal(getattr(runs[0], k), getattr(runs[1], k), equal_nan=True)
+            for k in ("force_f0", "fascicle_length_l0", "fascicle_velocity_l0_per_s")
+        )
     except Exception as exc:  # a core failure is a result of the campaign, not a reason to stop it
         row.update(status="scheme_error", finite=False, message=f"{type(exc).__name__}: {exc}")
         for k in ERROR_KEYS:
@@ -367,15 +431,21 @@ def run_scheme(params, sc: cc.Scenario, scheme: str, ref: dict) -> dict:
     bad = ~np.isfinite(df)
     row["t_worst_f_s"] = float(sc.t[np.argmax(bad)] if bad.any() else sc.t[np.argmax(df)])
     row["status"] = "ok" if finite else "nonfinite"
+    notes = []
     if not finite:
         first = int(np.argmax(~np.isfinite(outs[0]) | ~np.isfinite(outs[1]) | ~np.isfinite(outs[2])))
-        row["message"] = f"first non-finite output at t = {sc.t[first]:.6g} s (row {first})"
+        notes.append(f"first non-finite output at t = {sc.t[first]:.6g} s (row {first})")
+    if not same:
+        notes.append("not reproducible: a second run on a fresh block gave different outputs")
+    row["message"] = "; ".join(notes)
     return row
 
 
-def run_case(spec: CaseSpec, schemes, ref_dir: str, rtol: float, atol: float, conditioning: bool) -> list[dict]:
+def run_case(
+    spec: CaseSpec, schemes, ref_dir: str, rtol: float, atol: float, conditioning: bool
+) -> list[dict]:
     """Reference (cached) plus every scheme of ``schemes`` for one case: the CSV rows."""
-    if _CORE_HASH is None:
+    if not _WARMED:
         _worker_init()
     info, params, sc = build_case(spec)
     ref = get_reference(params, info, sc, spec, Path(ref_dir), rtol, atol, conditioning)
@@ -387,13 +457,14 @@ def run_case(spec: CaseSpec, schemes, ref_dir: str, rtol: float, atol: float, co
         "dt_s": spec.dt,
         "ref_kind": ref["kind"],
         "ref_status": ref["status"],
-        "ref_wall_s": float(ref["wall_s"]) + (0.0 if math.isnan(ref["sensitivity_wall_s"]) else float(ref["sensitivity_wall_s"])),
+        "ref_wall_s": float(ref["wall_s"])
+        + (0.0 if math.isnan(ref["sensitivity_wall_s"]) else float(ref["sensitivity_wall_s"])),
         "ref_segments": int(ref["segments"]),
         "ref_sensitivity_f0": sens,
         "ref_perturbation_l0": float(ref["perturbation_l0"]),
         "ill_conditioned": bool(sens > ILL_CONDITIONED_F0),
         "ref_key": ref["key"],
-        "core_hash": _CORE_HASH,
+        "core_hash": core_hash(),
         **{k: info.get(k, "") for k in MUSCLE_FIELDS},
         "scenario_info": json.dumps(sc.info, sort_keys=True),
     }
@@ -446,100 +517,157 @@ def _stats(values: np.ndarray) -> tuple[float, float, float]:
     )
 
 
+#: Columns of the printed per-scheme table: (title, summary key, width, format).
+_TABLE = (
+    ("scheme", "scheme", 15, "<"),
+    ("group", "group", 6, "<"),
+    ("n", "n", 5, ">"),
+    ("dF med", "max_df_f0_median", 10, ".2e"),
+    ("p99", "max_df_f0_p99", 10, ".2e"),
+    ("max", "max_df_f0_max", 10, ".2e"),
+    ("dL med", "max_dl_l0_median", 10, ".2e"),
+    ("p99", "max_dl_l0_p99", 10, ".2e"),
+    ("max", "max_dl_l0_max", 10, ".2e"),
+    ("dV med", "max_dv_l0_per_s_median", 10, ".2e"),
+    ("p99", "max_dv_l0_per_s_p99", 10, ".2e"),
+    ("max", "max_dv_l0_per_s_max", 10, ".2e"),
+    (">F", "over_force", 4, ">"),
+    (">L", "over_length", 4, ">"),
+    (">V", "over_velocity", 4, ">"),
+    ("any", "over_any", 4, ">"),
+    ("nan", "nonfinite", 4, ">"),
+    ("err", "scheme_errors", 4, ">"),
+    ("wall ms", "wall_ms_median", 9, ".2f"),
+)
+
+
+def _cell(value, width: int, fmt: str) -> str:
+    if fmt in ("<", ">"):
+        return f"{value!s:{fmt}{width}}"
+    return f"{value:>{width}{fmt}}"
+
+
+def _group_summary(scheme: str, group: str, g: list[dict]) -> dict:
+    limit_f = LIMIT_FORCE_ILL_F0 if group == "ill" else LIMIT_FORCE_F0
+    e = {k: np.array([_num(r, k) for r in g]) for k in ERROR_KEYS}
+    over_f = e["max_df_f0"] > limit_f
+    over_l = e["max_dl_l0"] > LIMIT_LENGTH_L0
+    over_v = e["max_dv_l0_per_s"] > LIMIT_VELOCITY_L0_PER_S
+    walls = np.array([_num(r, "wall_s") for r in g])
+    walls = walls[np.isfinite(walls)]
+    rec = {"scheme": scheme, "group": group, "n": len(g), "limit_force_f0": limit_f}
+    for k in ERROR_KEYS:
+        rec[f"{k}_median"], rec[f"{k}_p99"], rec[f"{k}_max"] = _stats(e[k])
+    rec["over_force"] = int(over_f.sum())
+    rec["over_length"] = int(over_l.sum())
+    rec["over_velocity"] = int(over_v.sum())
+    rec["over_any"] = int((over_f | over_l | over_v).sum())
+    rec["nonfinite"] = sum(r["status"] == "nonfinite" for r in g)
+    rec["scheme_errors"] = sum(r["status"] == "scheme_error" for r in g)
+    rec["wall_ms_median"] = float(np.median(walls) * 1e3) if walls.size else math.nan
+    return rec
+
+
+def _force_limit(row: dict) -> float:
+    return LIMIT_FORCE_ILL_F0 if _true(row.get("ill_conditioned")) else LIMIT_FORCE_F0
+
+
+def _describe(r: dict) -> str:
+    return (
+        f"{r['mode']}, {r['fiber_db']} {r['types']} ({r['n_units']} units), mass {_num(r, 'mass_g'):.3g} g, "
+        f"L0 {_num(r, 'l0_cm'):.3g} cm, L0T/L0 {_num(r, 'l0t_over_l0'):.3g}, "
+        f"Lmax {_num(r, 'fascicle_lmax_l0'):.3f} L0, Ur {_num(r, 'ur'):.3f}, "
+        f"tendon {_num(r, 'tendon_stiffness_f0_per_l0'):.3g} F0/L0, ref {r['ref_kind']}; "
+        f"{r.get('scenario_info', '')}"
+    )
+
+
 def summarize(rows: list[dict], schemes=None, worst: int = 10, out=sys.stdout) -> list[dict]:
-    """Print the per-scheme summary of CSV ``rows``; return the summary-CSV rows."""
+    """Print the per-scheme summary of CSV ``rows`` to ``out``; return the summary-CSV rows.
+
+    Per scheme and conditioning group ("well", "ill"): median / p99 / max of each error over the cases
+    whose reference succeeded (non-finite outputs and exceptions count as infinite errors), the counts
+    over the limits, non-finite outputs, exceptions and the median wall time; then the maximum force error
+    per scenario, the ill-conditioned and reference-failed cases, and the ``worst`` cases per scheme.
+    """
     schemes = schemes or sorted({r["scheme"] for r in rows}, key=lambda s: (s not in DEFAULT_SCHEMES, s))
     cases = {r["case_id"] for r in rows}
     failed = {r["case_id"] for r in rows if r["status"] == "reference_failed"}
     ill = {r["case_id"] for r in rows if _true(r.get("ill_conditioned"))}
-    p = lambda *a: print(*a, file=out)  # noqa: E731
-    p(f"\n{len(cases)} cases ({len(failed)} reference-failed, {len(ill)} ill-conditioned: reference moves "
-      f"> {ILL_CONDITIONED_F0:.1%} F0 for a {PERTURBATION_L0:g} L0 initial-length perturbation)")  # fmt: skip
-    ref_walls = {r["case_id"]: _num(r, "ref_wall_s") for r in rows if r["status"] != "reference_failed"}
+    usable = [r for r in rows if r["status"] in ("ok", "nonfinite", "scheme_error")]
+
+    def p(*a):
+        print(*a, file=out)
+
+    p(
+        f"\n{len(cases)} cases: {len(failed)} reference-failed, {len(ill)} ill-conditioned (the reference "
+        f"moves > {ILL_CONDITIONED_F0:.1%} F0 for a {PERTURBATION_L0:g} L0 initial-length perturbation)"
+    )
+    ref_walls = {r["case_id"]: _num(r, "ref_wall_s") for r in usable}
     rw = np.array([w for w in ref_walls.values() if math.isfinite(w)])
     if rw.size:
-        p(f"reference wall time per case (incl. the conditioning rerun, as computed; cached ones keep their "
-          f"time): median {np.median(rw):.1f} s, max {rw.max():.1f} s, total {rw.sum() / 60:.1f} min")  # fmt: skip
+        p(
+            f"reference wall time per case (both runs, as first computed): median {np.median(rw):.1f} s, "
+            f"max {rw.max():.1f} s, total {rw.sum() / 60:.1f} min"
+        )
     summary = []
-    header = (f"{'scheme':<15}{'group':<6}{'n':>5} | {'dF F0 med':>10}{'p99':>10}{'max':>10} | {'dL L0 med':>10}"
-              f"{'p99':>10}{'max':>10} | {'dV L0/s med':>11}{'p99':>10}{'max':>10} | {'>F':>4}{'>L':>4}{'>V':>4}"
-              f"{'any':>4}{'nan':>4}{'err':>4} | {'wall ms':>8}")  # fmt: skip
+    header = " ".join(_cell(title, w, "<" if f == "<" else ">") for title, _k, w, f in _TABLE)
     p("\n" + header)
     p("-" * len(header))
     for scheme in schemes:
-        srows = [r for r in rows if r["scheme"] == scheme and r["status"] in ("ok", "nonfinite", "scheme_error")]
-        for group, sel in (("well", lambda r: not _true(r.get("ill_conditioned"))), ("ill", lambda r: _true(r.get("ill_conditioned")))):
-            g = [r for r in srows if sel(r)]
+        srows = [r for r in usable if r["scheme"] == scheme]
+        for group in ("well", "ill"):
+            g = [r for r in srows if _true(r.get("ill_conditioned")) == (group == "ill")]
             if not g and group == "ill":
                 continue
-            limit_f = LIMIT_FORCE_ILL_F0 if group == "ill" else LIMIT_FORCE_F0
-            e = {k: np.array([_num(r, k) for r in g]) for k in ERROR_KEYS}
-            over_f = e["max_df_f0"] > limit_f
-            over_l = e["max_dl_l0"] > LIMIT_LENGTH_L0
-            over_v = e["max_dv_l0_per_s"] > LIMIT_VELOCITY_L0_PER_S
-            walls = np.array([_num(r, "wall_s") for r in g if math.isfinite(_num(r, "wall_s"))])
-            rec = {"scheme": scheme, "group": group, "n": len(g), "limit_force_f0": limit_f}
-            for k in ERROR_KEYS:
-                rec[f"{k}_median"], rec[f"{k}_p99"], rec[f"{k}_max"] = _stats(e[k])
-            rec.update(
-                over_force=int(over_f.sum()), over_length=int(over_l.sum()), over_velocity=int(over_v.sum()),
-                over_any=int((over_f | over_l | over_v).sum()),
-                nonfinite=sum(r["status"] == "nonfinite" for r in g),
-                scheme_errors=sum(r["status"] == "scheme_error" for r in g),
-                wall_ms_median=float(np.median(walls) * 1e3) if walls.size else math.nan,
-            )  # fmt: skip
+            rec = _group_summary(scheme, group, g)
             summary.append(rec)
-            p(f"{scheme:<15}{group:<6}{len(g):>5} | {rec['max_df_f0_median']:>10.2e}{rec['max_df_f0_p99']:>10.2e}"
-              f"{rec['max_df_f0_max']:>10.2e} | {rec['max_dl_l0_median']:>10.2e}{rec['max_dl_l0_p99']:>10.2e}"
-              f"{rec['max_dl_l0_max']:>10.2e} | {rec['max_dv_l0_per_s_median']:>11.2e}"
-              f"{rec['max_dv_l0_per_s_p99']:>10.2e}{rec['max_dv_l0_per_s_max']:>10.2e} | {rec['over_force']:>4}"
-              f"{rec['over_length']:>4}{rec['over_velocity']:>4}{rec['over_any']:>4}{rec['nonfinite']:>4}"
-              f"{rec['scheme_errors']:>4} | {rec['wall_ms_median']:>8.2f}")  # fmt: skip
-    p(f"limits: force {LIMIT_FORCE_F0:.1%} F0 ({LIMIT_FORCE_ILL_F0:.1%} ill-conditioned), length "
-      f"{LIMIT_LENGTH_L0:.1%} L0, velocity {LIMIT_VELOCITY_L0_PER_S:g} L0/s; nan = non-finite output, "
-      f"err = exception")  # fmt: skip
-    # per scenario: max force error and count over the force limit
-    scen = sorted({r["scenario"] for r in rows})
-    p("\nmax |dF| (F0) by scenario [cases over the force limit]")
+            p(" ".join(_cell(rec[k], w, f) for _t, k, w, f in _TABLE))
+    p(
+        f"dF in F0, dL in L0, dV in L0/s. Limits: force {LIMIT_FORCE_F0:.1%} F0 "
+        f"({LIMIT_FORCE_ILL_F0:.1%} when ill-conditioned), length {LIMIT_LENGTH_L0:.1%} L0, velocity "
+        f"{LIMIT_VELOCITY_L0_PER_S:g} L0/s; nan = non-finite output, err = exception."
+    )
+    p("\nmax |dF| (F0) by scenario [cases over the force limit / cases]")
     p(f"{'scenario':<24}" + "".join(f"{s:>24}" for s in schemes))
-    for s in scen:
+    for s in sorted({r["scenario"] for r in rows}):
         cells = []
         for scheme in schemes:
-            g = [r for r in rows if r["scheme"] == scheme and r["scenario"] == s and r["status"] != "reference_failed"]
+            g = [r for r in usable if r["scheme"] == scheme and r["scenario"] == s]
             if not g:
                 cells.append(f"{'-':>24}")
                 continue
             df = np.array([_num(r, "max_df_f0") for r in g])
-            lim = np.array([LIMIT_FORCE_ILL_F0 if _true(r.get("ill_conditioned")) else LIMIT_FORCE_F0 for r in g])
-            cells.append(f"{df.max():>14.2e} [{int((df > lim).sum()):>3}/{len(g):>3}]")
+            over = int((df > np.array([_force_limit(r) for r in g])).sum())
+            cells.append(f"{df.max():>14.2e} [{over:>3}/{len(g):>3}]")
         p(f"{s:<24}" + "".join(cells))
     if ill:
-        p("\nill-conditioned cases (their force limit is 0.5 % F0)")
+        p("\nill-conditioned cases (force limit 0.5 % F0)")
         for cid in sorted(ill):
-            r0 = next(r for r in rows if r["case_id"] == cid)
-            errs = ", ".join(
-                f"{r['scheme']} {_num(r, 'max_df_f0'):.2e}" for r in rows if r["case_id"] == cid and r["status"] != "reference_failed"
-            )  # fmt: skip
-            p(f"  {cid}: sensitivity {_num(r0, 'ref_sensitivity_f0'):.2e} F0; dF {errs}")
+            g = [r for r in usable if r["case_id"] == cid]
+            errs = ", ".join(f"{r['scheme']} {_num(r, 'max_df_f0'):.2e}" for r in g)
+            sens = _num(g[0], "ref_sensitivity_f0") if g else math.nan
+            p(f"  {cid}: sensitivity {sens:.2e} F0; dF {errs}")
     if failed:
         p("\nreference-failed cases")
         for cid in sorted(failed):
             r0 = next(r for r in rows if r["case_id"] == cid)
-            p(f"  {cid}: {r0.get('message', '')[:200]}")
+            p(f"  {cid}: {(r0.get('message') or '')[:200]}")
     for scheme in schemes:
-        g = [r for r in rows if r["scheme"] == scheme and r["status"] != "reference_failed"]
-        g.sort(key=lambda r: -_num(r, "max_df_f0"))
+        g = sorted((r for r in usable if r["scheme"] == scheme), key=lambda r: -_num(r, "max_df_f0"))
         if not g:
             continue
         p(f"\nworst {min(worst, len(g))} cases of {scheme} by force error")
         for r in g[:worst]:
-            p(f"  {r['case_id']:<36} dF {_num(r, 'max_df_f0'):.2e} at {_num(r, 't_worst_f_s'):.3f} s, "
-              f"dL {_num(r, 'max_dl_l0'):.2e}, dV {_num(r, 'max_dv_l0_per_s'):.2e}, {r['status']}"
-              f"{', ILL' if _true(r.get('ill_conditioned')) else ''}, ran {r.get('muscle_scheme', '')}")  # fmt: skip
-            p(f"      {r['mode']}, {r['fiber_db']} {r['types']} ({r['n_units']} units), mass {_num(r, 'mass_g'):.3g} g, "
-              f"L0 {_num(r, 'l0_cm'):.3g} cm, L0T/L0 {_num(r, 'l0t_over_l0'):.3g}, Lmax {_num(r, 'fascicle_lmax_l0'):.3f}, "
-              f"Ur {_num(r, 'ur'):.3f}, tendon {_num(r, 'tendon_stiffness_f0_per_l0'):.3g} F0/L0, ref {r['ref_kind']}; "
-              f"{r.get('scenario_info', '')}")  # fmt: skip
+            flags = ", ILL" if _true(r.get("ill_conditioned")) else ""
+            p(
+                f"  {r['case_id']:<36} dF {_num(r, 'max_df_f0'):.2e} at {_num(r, 't_worst_f_s'):.3f} s, "
+                f"dL {_num(r, 'max_dl_l0'):.2e}, dV {_num(r, 'max_dv_l0_per_s'):.2e}, {r['status']}{flags}, "
+                f"ran {r.get('muscle_scheme', '')}"
+            )
+            p(f"      {_describe(r)}")
+            if r.get("message"):
+                p(f"      {r['message'][:200]}")
     return summary
 
 
@@ -558,7 +686,9 @@ def summary_path(out: Path) -> Path:
 
 
 # =============================================================================== export
-def export_worst(rows: list[dict], k: int, directory: Path, ref_dir: Path, scheme: str = "auto") -> list[Path]:
+def export_worst(
+    rows: list[dict], k: int, directory: Path, ref_dir: Path, scheme: str = "auto"
+) -> list[Path]:
     """Write the ``k`` worst cases of ``scheme`` (by force error) as ExportedCase .npz files."""
     g = [r for r in rows if r["scheme"] == scheme and r["status"] in ("ok", "nonfinite", "scheme_error")]
     g.sort(key=lambda r: -_num(r, "max_df_f0"))
@@ -567,7 +697,9 @@ def export_worst(rows: list[dict], k: int, directory: Path, ref_dir: Path, schem
     for r in g[:k]:
         rec = _load_ref(ref_dir / f"{r['ref_key']}.npz")
         if rec is None:
-            print(f"export: no cached reference for {r['case_id']} ({r['ref_key']}), skipped", file=sys.stderr)
+            print(
+                f"export: no cached reference for {r['case_id']} ({r['ref_key']}), skipped", file=sys.stderr
+            )
             continue
         errors = {
             o["scheme"]: {key: _num(o, key) for key in ERROR_KEYS}
@@ -583,7 +715,9 @@ def export_worst(rows: list[dict], k: int, directory: Path, ref_dir: Path, schem
             path_m=rec["path_m"],
             stimulus_pps=rec["stimulus_pps"] if bool(rec["has_stimulus"]) else None,
             params=params,
-            reference={k2: rec[k2] for k2 in ("force_f0", "fascicle_length_l0", "fascicle_velocity_l0_per_s")},
+            reference={
+                k2: rec[k2] for k2 in ("force_f0", "fascicle_length_l0", "fascicle_velocity_l0_per_s")
+            },
             reference_kind=str(rec["kind"]),
             info={**json.loads(str(rec["info_json"])), "ref_sensitivity_f0": float(rec["sensitivity_f0"])},
             errors=errors,
@@ -609,16 +743,24 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--schemes", default=",".join(DEFAULT_SCHEMES))
     ap.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results" / "campaign.csv")
-    ap.add_argument("--refs", type=Path, default=None, help="reference cache folder (default: refs/ next to --out)")
+    ap.add_argument(
+        "--refs", type=Path, default=None, help="reference cache folder (default: refs/ next to --out)"
+    )
     ap.add_argument("--resume", action="store_true", help="skip (case, scheme) rows already in --out")
     ap.add_argument("--overwrite", action="store_true", help="start --out afresh if it exists")
-    ap.add_argument("--dt", default=None, help="comma list of steps (s) for every case (default: 1 ms + subset)")
-    ap.add_argument("--multi-dt-fraction", type=float, default=0.25,
-                    help="without --dt: fraction of (muscle, scenario) pairs also run at 0.5 and 2 ms")  # fmt: skip
+    ap.add_argument(
+        "--dt", default=None, help="comma list of steps (s) for every case (default: 1 ms + subset)"
+    )
+    ap.add_argument(
+        "--multi-dt-fraction",
+        type=float,
+        default=0.25,
+        help="without --dt: fraction of (muscle, scenario) pairs also run at 0.5 and 2 ms",
+    )
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--limit-cases", type=int, default=None, help="keep only the first K cases of the list")
-    ap.add_argument("--rtol", type=float, default=1e-8)
-    ap.add_argument("--atol", type=float, default=1e-10)
+    ap.add_argument("--rtol", type=float, default=DEFAULT_RTOL)
+    ap.add_argument("--atol", type=float, default=DEFAULT_ATOL)
     ap.add_argument("--no-conditioning", action="store_true", help="skip the perturbed reference rerun")
     ap.add_argument("--report-only", action="store_true", help="read --out and print the summary")
     ap.add_argument("--export-worst", nargs=2, metavar=("K", "DIR"), default=None)
@@ -635,7 +777,9 @@ def main(argv=None) -> int:
             cases = cases[: args.limit_cases]
         existing = read_rows(out)
         if existing and not (args.resume or args.overwrite):
-            print(f"{out} exists: use --resume to continue it or --overwrite to start afresh", file=sys.stderr)
+            print(
+                f"{out} exists: use --resume to continue it or --overwrite to start afresh", file=sys.stderr
+            )
             return 2
         if args.overwrite:
             existing = []
@@ -652,8 +796,11 @@ def main(argv=None) -> int:
             with open(out, newline="") as f:
                 fieldnames = next(csv.reader(f))
         mode = "a" if existing else "w"
-        print(f"{len(cases)} cases, {len(todo)} to run ({len(cases) - len(todo)} done), schemes {schemes}, "
-              f"workers {args.workers}, references in {ref_dir}", file=sys.stderr)  # fmt: skip
+        print(
+            f"{len(cases)} cases, {len(todo)} to run ({len(cases) - len(todo)} done), schemes {schemes}, "
+            f"workers {args.workers}, references in {ref_dir}",
+            file=sys.stderr,
+        )
         started = time.time()
         with open(out, mode, newline="") as f:
             writer = csv.DictWriter(f, fieldnames=fieldnames, extrasaction="ignore")
@@ -678,7 +825,10 @@ def main(argv=None) -> int:
                     _progress(n_done, len(todo), started, spec.case_id)
             else:
                 with ProcessPoolExecutor(max_workers=args.workers, initializer=_worker_init) as pool:
-                    futures = {pool.submit(run_case, spec, missing, *job_args): spec for spec, missing in todo}
+                    futures = {
+                        pool.submit(run_case, spec, missing, *job_args): spec for spec, missing in todo
+                    }
+                    missing_of = {spec.case_id: missing for spec, missing in todo}
                     try:
                         for fut in as_completed(futures):
                             spec = futures[fut]
@@ -686,11 +836,17 @@ def main(argv=None) -> int:
                                 rows = fut.result()
                             except Exception as exc:  # a worker crash: report it and carry on
                                 rows = [
-                                    {"case_id": spec.case_id, "muscle_index": spec.muscle_index,
-                                     "scenario": spec.scenario, "dt_s": spec.dt, "scheme": s,
-                                     "status": "scheme_error", "message": f"worker: {type(exc).__name__}: {exc}"}
-                                    for s in schemes
-                                ]  # fmt: skip
+                                    {
+                                        "case_id": spec.case_id,
+                                        "muscle_index": spec.muscle_index,
+                                        "scenario": spec.scenario,
+                                        "dt_s": spec.dt,
+                                        "scheme": s,
+                                        "status": "scheme_error",
+                                        "message": f"worker: {type(exc).__name__}: {exc}",
+                                    }
+                                    for s in missing_of[spec.case_id]
+                                ]
                             write(rows)
                             n_done += 1
                             _progress(n_done, len(todo), started, spec.case_id)

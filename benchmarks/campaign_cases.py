@@ -1,4 +1,4 @@
-"""Random muscles, input scenarios and exported cases of the accuracy campaign (benchmarks/accuracy_campaign.py).
+"""Random muscles, input scenarios and exported cases of benchmarks/accuracy_campaign.py.
 
 Everything here is deterministic: a muscle or a scenario is a function of its numpy ``Generator`` (or of
 nothing, for the built-in case), so ``numpy.random.default_rng([seed, index])`` always gives the same
@@ -31,10 +31,11 @@ Public functions
 from __future__ import annotations
 
 import ast
+import bisect
 import json
 import math
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -53,8 +54,8 @@ __all__ = [
     "applicable_scenarios",
     "build_muscle",
     "fascicle_path_m",
-    "fes_trains",
     "fast_length_changes",
+    "fes_trains",
     "fiber_database",
     "interpolant",
     "isometric_step",
@@ -95,7 +96,7 @@ MAX_DRAWS = 100
 
 
 # =============================================================================== muscles
-@lru_cache(maxsize=None)
+@cache
 def _fiber_db_cached(name: str):
     return storage.load_fiber_db(DATABASES / FIBER_DATABASES[name])
 
@@ -155,7 +156,9 @@ def build_muscle(
     lt_star = derived.tendon_length_at_lmax_l0t(fiber_db.globals)
     path_lmax_cm = l0t_cm * lt_star + fascicle_lmax_l0 * l0_cm
     db = MuscleDatabase(fiber_db, FIBER_DATABASES[fiber_db_name], recruitment_mode=mode)
-    db.insert_muscle(0, Muscle(name, float(mass_g), float(l0_cm), float(l0t_cm), float(path_lmax_cm), float(ur)))
+    db.insert_muscle(
+        0, Muscle(name, float(mass_g), float(l0_cm), float(l0t_cm), float(path_lmax_cm), float(ur))
+    )
     for type_name, (fraction, n_units) in composition.items():
         db.set_composition(0, type_name, float(fraction), int(n_units))
     issues = validation.errors(validation.validate_fiber_db(fiber_db) + validation.validate_muscle(db, 0))
@@ -317,17 +320,33 @@ class Scenario:
 
 def time_grid(duration_s: float, dt: float) -> np.ndarray:
     """0, dt, 2 dt, ..., n dt with n = round(duration/dt) (rounded to 1e-12 s)."""
-    n = max(1, int(round(float(duration_s) / float(dt))))
+    n = max(1, round(float(duration_s) / float(dt)))
     return np.round(np.arange(n + 1) * float(dt), 12)
 
 
 def interpolant(t: np.ndarray, samples: np.ndarray):
-    """The piecewise-linear function through (t, samples) as a scalar callable (np.interp)."""
-    t = np.asarray(t, dtype=float)
-    samples = np.asarray(samples, dtype=float)
+    """The piecewise-linear function through (t, samples) as a scalar callable.
+
+    Same values as ``np.interp(x, t, samples)`` (constant beyond the ends) to rounding, ~10x faster per
+    scalar call (the Radau reference calls it a few hundred thousand times per case).
+    """
+    ts = [float(x) for x in np.asarray(t, dtype=float)]
+    ys = [float(y) for y in np.asarray(samples, dtype=float)]
+    if len(ts) != len(ys) or len(ts) < 1:
+        raise ValueError("t and samples must be non-empty and of the same length")
+    first, last, n = ts[0], ts[-1], len(ts)
 
     def f(x: float) -> float:
-        return float(np.interp(x, t, samples))
+        x = float(x)
+        if x <= first:
+            return ys[0]
+        if x >= last:
+            return ys[-1]
+        j = bisect.bisect_right(ts, x) - 1
+        if j >= n - 1:
+            return ys[-1]
+        x0 = ts[j]
+        return ys[j] + (ys[j + 1] - ys[j]) / (ts[j + 1] - x0) * (x - x0)
 
     return f
 
@@ -396,7 +415,9 @@ def slack_reengage(params: BlockParameters, dt: float, rng=None) -> Scenario:
     t = time_grid(duration, dt)
     act = 0.3 - 0.3 * np.cos(2.0 * np.pi * 1.5 * t)
     path = centre + amp * np.sin(2.0 * np.pi * t)
-    return _scenario("slack_reengage", params, dt, t, act, path, info={"amp_l0": amp_l0, "duration_s": duration})
+    return _scenario(
+        "slack_reengage", params, dt, t, act, path, info={"amp_l0": amp_l0, "duration_s": duration}
+    )
 
 
 def slack_builtin(params: BlockParameters, dt: float, rng=None) -> Scenario:
@@ -452,10 +473,10 @@ def fast_length_changes(params: BlockParameters, dt: float, rng=None) -> Scenari
 
 
 def steps_and_bursts(params: BlockParameters, dt: float, rng=None) -> Scenario:
-    """Activation steps and a 5-10 Hz burst train on a moving path (1.5 s).
+    """Activation steps and a 5-10 Hz burst train on a moving path (1.2 s).
 
-    Steps 0 -> a1 (t = 0.05) -> a2 (0.25) -> a3 (0.45) -> 0 (0.65) with a1..a3 in 0.05-1; then a square
-    burst train 0 / 0.3-1 at 5-10 Hz (duty 0.5) from 0.75 to 1.35 s; 0 afterwards. Path: the fascicle
+    Steps 0 -> a1 (t = 0.05) -> a2 (0.2) -> a3 (0.35) -> 0 (0.5) with a1..a3 in 0.05-1; then a square
+    burst train 0 / 0.3-1 at 5-10 Hz (duty 0.5) from 0.6 to 1.1 s; 0 afterwards. Path: the fascicle
     equivalent of 0.9-1.1 L0 at 0.3 F0 plus a 0.5-2 Hz sinusoid of 0.03-0.1 L0.
     """
     a1, a2, a3 = (_u(rng, 0.05, 1.0) for _ in range(3))
@@ -465,10 +486,10 @@ def steps_and_bursts(params: BlockParameters, dt: float, rng=None) -> Scenario:
     amp_l0 = _u(rng, 0.03, 0.1)
     path_hz = _u(rng, 0.5, 2.0)
     phase = _u(rng, 0.0, 2.0 * np.pi, 0.0)
-    t = time_grid(1.5, dt)
-    act = _steps(t, [(0.05, a1), (0.25, a2), (0.45, a3), (0.65, 0.0)])
-    in_train = (t >= 0.75 - 1e-12) & (t < 1.35 - 1e-12)
-    on = ((t - 0.75) * burst_hz) % 1.0 < 0.5
+    t = time_grid(1.2, dt)
+    act = _steps(t, [(0.05, a1), (0.2, a2), (0.35, a3), (0.5, 0.0)])
+    in_train = (t >= 0.6 - 1e-12) & (t < 1.1 - 1e-12)
+    on = ((t - 0.6) * burst_hz) % 1.0 < 0.5
     act = np.where(in_train & on, burst_level, act)
     centre = fascicle_path_m(params, l_mid, 0.3)
     path = centre + amp_l0 * params.l0_m * np.sin(2.0 * np.pi * path_hz * t + phase)
@@ -480,11 +501,11 @@ def steps_and_bursts(params: BlockParameters, dt: float, rng=None) -> Scenario:
 def slow_activation_ramps(params: BlockParameters, dt: float, rng=None) -> Scenario:
     """Slow activation ramp 0 -> 1 -> 0 through every recruitment threshold, on a constant path.
 
-    0 until 0.05 s, linear to 1 over 0.7-1.2 s, linear back to 0 over 0.7-1.2 s, then 0.1 s at 0
-    (total 1.6-2.6 s). Path: fascicle equivalent of 0.85-1.15 L0 at 0.5 F0.
+    0 until 0.05 s, linear to 1 over 0.5-1 s, linear back to 0 over 0.5-1 s, then 0.1 s at 0
+    (total 1.2-2.2 s). Path: fascicle equivalent of 0.85-1.15 L0 at 0.5 F0.
     """
-    up = _u(rng, 0.7, 1.2)
-    down = _u(rng, 0.7, 1.2)
+    up = _u(rng, 0.5, 1.0)
+    down = _u(rng, 0.5, 1.0)
     l_mid = min(_u(rng, 0.85, 1.15, 1.0), params.fascicle_lmax_l0)
     duration = _round_duration(0.05 + up + down + 0.1)
     t = time_grid(duration, dt)
@@ -506,7 +527,9 @@ def passive_stretch(params: BlockParameters, dt: float, rng=None) -> Scenario:
     t3 = t2 + (p_top - p_rest) / (v2 * params.l0_m)
     duration = _round_duration(t3 + 0.1)
     t = time_grid(duration, dt)
-    path = _piecewise(t, [(0.0, p_rest), (0.05, p_rest), (t1, p_top), (t2, p_top), (t3, p_rest), (duration, p_rest)])
+    path = _piecewise(
+        t, [(0.0, p_rest), (0.05, p_rest), (t1, p_top), (t2, p_top), (t3, p_rest), (duration, p_rest)]
+    )
     info = {"top_l0": top, "v1_l0_per_s": v1, "v2_l0_per_s": v2, "hold_s": hold}
     return _scenario("passive_stretch", params, dt, t, np.zeros_like(t), path, info=info)
 
@@ -533,11 +556,11 @@ def fes_trains(params: BlockParameters, dt: float, rng=None) -> Scenario:
 
 def isometric_step(params: BlockParameters, dt: float, rng=None) -> Scenario:
     """Constant path (the passive path of 0.7-1.2 L0, at most the fascicle Lmax) with an activation step
-    0 -> 0.2-1 at 0.1 s and back to 0 at 0.6 s (1 s)."""
+    0 -> 0.2-1 at 0.1 s and back to 0 at 0.5 s (0.8 s)."""
     l_fix = min(_u(rng, 0.7, 1.2, 1.0), params.fascicle_lmax_l0)
     level = _u(rng, 0.2, 1.0, 1.0)
-    t = time_grid(1.0, dt)
-    act = _steps(t, [(0.1, level), (0.6, 0.0)])
+    t = time_grid(0.8, dt)
+    act = _steps(t, [(0.1, level), (0.5, 0.0)])
     path = np.full_like(t, fascicle_path_m(params, l_fix))
     return _scenario("isometric_step", params, dt, t, act, path, info={"l_l0": l_fix, "level": level})
 

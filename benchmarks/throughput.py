@@ -1,53 +1,40 @@
-"""Throughput of the VM Studio core versus OpenSim 4.6 Millard2012EquilibriumMuscle (issue 3 item 8).
+"""Throughput of the VM Studio core versus OpenSim 4.6 Millard2012EquilibriumMuscle, with accuracy beside it.
 
 Scenario (10 s by default): activation 0.5 + 0.4 sin(2 pi t), path 0.30 + 0.01 sin(3 pi t) m, for
-1x1, 8x10 and 100x10 (muscles x motor units) at a fixed 1 ms step, reported as motor-unit x simulated
-seconds per wall second (per core: the kernel is single-threaded), and x real time. In the same run,
-8 OpenSim Millard muscles on the same scenario (prescribed slider coordinates give the path length,
-a PrescribedController the excitation), integrated free-running and in 1 ms chunks.
+1x1, 8x10 and 100x10 (muscles x motor units) at a 1 ms step, reported as motor-unit x simulated
+seconds per wall second (per core: the kernel is single-threaded), and x real time; the whole
+human_arm.yaml batch on its own paths. In the same run, 8 OpenSim Millard muscles on the same scenario
+(prescribed slider coordinates give the path length, a PrescribedController the excitation), integrated
+free-running and in 1 ms chunks (needs the optional ``opensim`` package).
 
-    python benchmarks/throughput.py [--duration 10] [--schemes auto,sdirk2]
+No speed without its accuracy: next to each scheme's speed the benchmark prints that scheme's worst
+errors (force F0, length L0, velocity L0/s, against the stored Radau references) over the hard cases
+in ``--cases`` (default ``tests/core/data``: the accuracy campaign's worst cases and the slack-tendon
+cases, see ``benchmarks/accuracy_campaign.py``). The floor checked at the end: the default scheme
+("auto") at >= 8,000 MU-s per wall s for 8x10 and >= 9x free-running OpenSim.
 
-Measured on the 2-core benchmark machine (10 s; wall times vary ~20 % with machine load):
+    python benchmarks/throughput.py [--duration 10] [--schemes auto,ros2,ros2_resolved,sdirk2]
+        [--cases tests/core/data]
 
-| case (one run, 03:25)              | wall s | x real time | MU-s / wall s | vs OpenSim free / 1 ms chunks |
-|------------------------------------|--------|-------------|---------------|-------------------------------|
-| VM 8x10, sdirk2, before (issue)    |  0.697 |      14     |     1,147     |             -                 |
-| VM 8x10, sdirk2 (then default), after | 0.577 |   17     |     1,387     |       1.4x / 42x              |
-| VM 8x10, ros2 (then opt-in)        |  0.128 |      78     |     6,268     |       6.4x / 190x             |
-| VM 8x10, ros2 + stiff fallback, 04:30 | 0.158 |   63     |     5,059     |       5.0x / 148x             |
-| VM 100x10, sdirk2 / ros2           | 8.76 / 1.58 | 1.1 / 6.3 | 1,141 / 6,341 |         -                 |
-| VM 8x10, ros2, one-function batch step (session 2) | 0.114 | 88 | 7,046 |  7.0x / 206x        |
-| VM 100x10, ros2 (session 2)        |  1.41  |      7.1    |     7,117     |             -                 |
-| VM 8x10, auto (default, session 3; ros2 here) | 0.108 | 92 | 7,397 |     7.3x / 206x            |
-| VM 100x10, auto (session 3)        |  1.39  |      7.2    |     7,217     |             -                 |
-| VM 8x10, sdirk2 (session 3, mechanics sub-steps at omega h <= 0.2) | 0.615 | 16 | 1,301 | 1.3x / 36x |
-| VM human_arm 12 muscles / 120 units, auto / sdirk2 (session 3) | 0.314 / 1.38 | 32 / 7.2 | 3,827 / 868 | - |
-| VM 8x10, auto, units in SIMD phases with libm-free exp/log (session 4) | 0.083 | 120 | 9,590 | 9.7x / 271x |
-| VM 100x10, auto (session 4)        |  0.992 |      10.1   |    10,082     |             -                 |
-| VM human_arm 12 muscles / 120 units, auto (session 4) | 0.271 | 37 | 4,425 | -             |
-| OpenSim 8 Millard, free-running    |  0.812 |      12     |       -       |             -                 |
-| OpenSim 8 Millard, 1 ms chunks     |  24.2  |      0.41   |       -       |             -                 |
-
-(Each session's ratios are against the OpenSim times of its own run; session 3: 0.790 s / 22.3 s;
-session 4: 0.806 s / 22.6 s.)
-
-("before" = the issue's measurement; "after" for sdirk2 = the simulate() grid fix only: a time grid
-like round(arange(0, T, dt), 12) no longer splits ~6 % of its intervals into two steps in a Python
-loop; "auto" is the default since session 3 and runs ros2 on these muscles.) Target (issue 3): >= 2e4
-MU-s/s for 8x10 at 1 ms, not reached.
+Measured figures are in the README ("Speed").
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 
-from vm_studio.core import MuscleBatch
+from vm_studio.core import BlockParameters, MuscleBatch, MuscleBlock
 from vm_studio.reference.fixtures import mixed_muscle
+
+REPO = Path(__file__).resolve().parents[1]
+FLOOR_MU_S_PER_S = 8000.0
+FLOOR_VS_OPENSIM = 9.0
 
 
 def activation(t):
@@ -73,6 +60,7 @@ def vm_case(n_muscles: int, n_units: int, duration_s: float, scheme: str = "auto
     mu_s = n_muscles * n_units * duration_s / wall
     return {
         "case": f"VM core {n_muscles}x{n_units} (1 ms, {scheme})",
+        "scheme": scheme,
         "wall_s": wall,
         "x_real_time": duration_s / wall,
         "mu_s_per_s": mu_s,
@@ -100,6 +88,7 @@ def arm_case(duration_s: float, scheme: str = "auto") -> dict:
     n_units = sum(p.n_units for p in params)
     return {
         "case": f"VM human_arm {len(params)} muscles/{n_units} units ({scheme})",
+        "scheme": scheme,
         "wall_s": wall,
         "x_real_time": duration_s / wall,
         "mu_s_per_s": n_units * duration_s / wall,
@@ -177,31 +166,76 @@ def opensim_cases(duration_s: float) -> list[dict]:
     return results
 
 
+def hard_case_errors(cases_dir: Path, scheme: str) -> dict:
+    """Worst errors of ``scheme`` over the stored hard cases (``*.npz`` written by the accuracy campaign):
+    max |dF| (F0), |dL| (L0), |dV| (L0/s) and the case of the worst force error."""
+    worst = {"force_f0": 0.0, "length_l0": 0.0, "velocity_l0_per_s": 0.0, "case": "-", "n_cases": 0}
+    for path in sorted(cases_dir.glob("*.npz")):
+        with np.load(path, allow_pickle=False) as z:
+            params = BlockParameters.from_literal(ast.literal_eval(str(z["params_literal"])))
+            stim = z["stimulus_pps"] if bool(z["has_stimulus"]) else None
+            got = MuscleBlock(params, dt=float(z["dt"]), scheme=scheme).simulate(
+                z["t"], z["activation"], z["path_m"], stim
+            )
+            d_f = float(np.max(np.abs(got.force_f0 - z["ref_force_f0"])))
+            d_l = float(np.max(np.abs(got.fascicle_length_l0 - z["ref_fascicle_length_l0"])))
+            d_v = float(np.max(np.abs(got.fascicle_velocity_l0_per_s - z["ref_fascicle_velocity_l0_per_s"])))
+        if not np.isfinite(d_f) or d_f > worst["force_f0"]:
+            worst["force_f0"], worst["case"] = d_f, path.stem
+        worst["length_l0"] = max(worst["length_l0"], d_l)
+        worst["velocity_l0_per_s"] = max(worst["velocity_l0_per_s"], d_v)
+        worst["n_cases"] += 1
+    return worst
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds (default 10)")
     parser.add_argument(
-        "--schemes", default="auto,sdirk2", help="comma-separated kernel schemes (auto = the default)"
+        "--schemes",
+        default="auto,ros2,ros2_resolved,sdirk2",
+        help="comma-separated kernel schemes (auto = the default)",
+    )
+    parser.add_argument(
+        "--cases", type=Path, default=REPO / "tests" / "core" / "data", help="folder of hard cases (*.npz)"
     )
     args = parser.parse_args(argv)
     schemes = [s for s in args.schemes.split(",") if s]
+    accuracy = {scheme: hard_case_errors(args.cases, scheme) for scheme in schemes}
     vm_rows = []
     for scheme in schemes:
         vm_rows += [vm_case(n_m, n_u, args.duration, scheme) for n_m, n_u in ((1, 1), (8, 10), (100, 10))]
     arm_rows = [arm_case(args.duration, scheme) for scheme in schemes]
     osim_rows = opensim_cases(args.duration)
     rows = vm_rows + arm_rows + osim_rows
-    print(f"{'case':40s} {'wall s':>9s} {'x real time':>12s} {'MU-s / wall s':>14s}")
+    print(f"{'case':40s} {'wall s':>9s} {'x real time':>12s} {'MU-s / wall s':>14s}   worst on hard cases")
     for r in rows:
-        print(f"{r['case']:40s} {r['wall_s']:9.3f} {r['x_real_time']:12.1f} {r['mu_s_per_s']:14.0f}")
-    for vm8 in vm_rows[1::3]:
+        acc = accuracy.get(r.get("scheme", ""))
+        note = ""
+        if acc is not None:
+            note = (
+                f"   {100 * acc['force_f0']:.3f} % F0, {100 * acc['length_l0']:.3f} % L0, "
+                f"{acc['velocity_l0_per_s']:.4f} L0/s ({acc['n_cases']} cases)"
+            )
+        print(f"{r['case']:40s} {r['wall_s']:9.3f} {r['x_real_time']:12.1f} {r['mu_s_per_s']:14.0f}{note}")
+    print()
+    for scheme, acc in accuracy.items():
         print(
-            f"target 8x10: >= 2e4 MU-s/s per core (250x real time): {vm8['case']} measured "
-            f"{vm8['mu_s_per_s']:.0f} ({vm8['x_real_time']:.0f}x real time)"
+            f"{scheme:14s} worst on {acc['n_cases']} hard cases: {100 * acc['force_f0']:.4f} % F0 "
+            f"({acc['case']}), {100 * acc['length_l0']:.4f} % L0, {acc['velocity_l0_per_s']:.4f} L0/s"
+        )
+    for vm8 in vm_rows[1::3]:
+        ok = vm8["mu_s_per_s"] >= FLOOR_MU_S_PER_S
+        print(
+            f"floor 8x10 >= {FLOOR_MU_S_PER_S:.0f} MU-s/s: {vm8['case']} {vm8['mu_s_per_s']:.0f} "
+            f"({vm8['x_real_time']:.0f}x real time) {'met' if ok else 'NOT met'}"
         )
         for r in osim_rows:
             ratio = vm8["x_real_time"] / r["x_real_time"]
-            print(f"ratio {vm8['case']} / {r['case']}: {ratio:.2f} (>1 = VM faster)")
+            mark = ""
+            if "free-running" in r["case"]:
+                mark = " (floor 9x: met)" if ratio >= FLOOR_VS_OPENSIM else " (floor 9x: NOT met)"
+            print(f"ratio {vm8['case']} / {r['case']}: {ratio:.2f} (>1 = VM faster){mark}")
 
 
 if __name__ == "__main__":

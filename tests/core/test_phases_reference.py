@@ -2,7 +2,7 @@
 kernel._ros2_step) against a per-unit reference, and the whole kernel in numba against plain Python.
 
 Batch: natural, FES, natural-continuous and no-L_eff muscles, pectoralis_major_clavicular (ros2_resolved)
-and sdirk2 / backward_euler muscles between the ros2 ones; dt changes every step (1, 0.7, 2, 0.3 ms) so
+and sdirk2 muscles between the ros2 ones; dt changes every step (1, 0.7, 2, 0.3 ms) so
 the per-type decay factors are recomputed; activation and FES stimulus swing so that units are recruited,
 de-recruited, flip between rise and fall and switch sag.
 """
@@ -26,7 +26,7 @@ SCHEMES = np.array(
         K.SCHEME_ROS2,
         K.SCHEME_SDIRK2,
         K.SCHEME_ROS2,
-        K.SCHEME_BACKWARD_EULER,
+        K.SCHEME_SDIRK2,
         K.SCHEME_ROS2_RESOLVED,
         K.SCHEME_ROS2,
     ],
@@ -156,7 +156,7 @@ def test_plain_python_mixed_batch_raises_no_floating_point_warning(run_python):
         " mixed_muscle(mode='natural_continuous', name='c')];"
         "b = MuscleBatch(ms, dt=1e-3);"
         "b._scheme_codes = np.array("
-        " [kernel.SCHEME_SDIRK2, kernel.SCHEME_ROS2, kernel.SCHEME_BACKWARD_EULER]);"
+        " [kernel.SCHEME_SDIRK2, kernel.SCHEME_ROS2, kernel.SCHEME_AUTO_ROS2]);"
         "t = np.round(np.arange(0, 0.1, 1e-3), 12);"
         "print(b.simulate(t, np.clip(t * 10, 0, 1), 0.3, stimulus_pps=20.0).force_n[-1])"
     )

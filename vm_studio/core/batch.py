@@ -27,7 +27,6 @@ _SCHEMES = {
     "ros2": kern.SCHEME_ROS2,
     "ros2_resolved": kern.SCHEME_ROS2_RESOLVED,
     "sdirk2": kern.SCHEME_SDIRK2,
-    "backward_euler": kern.SCHEME_BACKWARD_EULER,
 }
 UNIT_FIELDS = ("f_int", "f_eff", "l_eff", "sag", "af", "f_env", "yield_")
 _UNIT_COLUMNS = (kern.X_FINT, kern.X_FEFF, kern.X_LEFF, kern.X_SAG, kern.X_AF, kern.X_FENV, kern.X_YIELD)
@@ -68,16 +67,16 @@ class MuscleBatch:
         One entry per muscle (any mix of sizes, unit counts and recruitment modes).
     dt : float, optional
         Maximal step in s used by :meth:`simulate` (default 1 ms) and the default of :meth:`step`.
-    scheme : {"auto", "ros2", "ros2_resolved", "sdirk2", "backward_euler"}
-        Integration scheme (see :mod:`vm_studio.core.kernel`): "ros2" = exponential motor-unit update +
-        linearly implicit Rosenbrock mechanics; "ros2_resolved" = the same with gamma = 1 - 1/sqrt 2 and
-        the mechanics always resolved by sub-steps (both modes of the tendon-mass system; for very stiff
-        tendons); "sdirk2" /
-        "backward_euler" = RK4 motor units + Newton-iterated implicit mechanics (~5x slower than
-        "ros2"). "auto" (default): "ros2" for each muscle unless its tendon is very stiff relative to its
-        fascicle (c_T L0/L0T above kernel.AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0, only
-        pectoralis_major_clavicular among the shipped muscles), then "ros2_resolved", which is far more
-        accurate there; :attr:`muscle_schemes` tells which.
+    scheme : {"auto", "ros2", "ros2_resolved", "sdirk2"}
+        Integration scheme (see :mod:`vm_studio.core.kernel`). "auto" (default, the accurate one): error
+        controlled; each muscle's step is one "ros2" step ("ros2_resolved" when its tendon is very stiff
+        relative to its fascicle, c_T L0/L0T above kernel.AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0),
+        redone in 2, 4, ... 64 equal sub-steps inside the step where its error indicator asks for it
+        (slack-tendon flights, impacts, path kinks, fast transients); outputs stay on the step grid.
+        Fixed-step schemes, fast but not accurate under slack-tendon transients: "ros2" = exponential
+        motor-unit update + linearly implicit Rosenbrock mechanics; "ros2_resolved" = the same with
+        gamma = 1 - 1/sqrt 2 and the mechanics always resolved by sub-steps; "sdirk2" = RK4 motor units +
+        Newton-iterated SDIRK2 mechanics (~5x slower than "ros2"). :attr:`muscle_schemes` tells which.
 
     Notes
     -----

@@ -73,10 +73,10 @@ class MuscleBlock:
     params : BlockParameters
     dt : float
         Default / maximal step in s (1 ms).
-    scheme : {"auto", "ros2", "ros2_resolved", "sdirk2", "backward_euler"}
-        Integration scheme (see :class:`~vm_studio.core.batch.MuscleBatch`); "auto" (default) is "ros2"
-        unless the tendon is very stiff relative to the fascicle, then "ros2_resolved"; :attr:`muscle_scheme`
-        tells which.
+    scheme : {"auto", "ros2", "ros2_resolved", "sdirk2"}
+        Integration scheme (see :class:`~vm_studio.core.batch.MuscleBatch`); "auto" (default) is error
+        controlled on a "ros2" base ("ros2_resolved" when the tendon is very stiff relative to the
+        fascicle); :attr:`muscle_scheme` tells which.
 
     Examples
     --------
@@ -97,7 +97,8 @@ class MuscleBlock:
 
     @property
     def muscle_scheme(self) -> str:
-        """The scheme of this muscle: "ros2", "ros2_resolved", "sdirk2" or "backward_euler"."""
+        """The scheme of this muscle: "auto(ros2)", "auto(ros2_resolved)", "ros2", "ros2_resolved" or
+        "sdirk2"."""
         return self._batch.muscle_schemes[0]
 
     def reset(self, path_length_m: float, activation: float = 0.0, stimulus_pps: float = 0.0) -> None:

@@ -187,7 +187,7 @@ MODE_CODES = {"natural": 0, "natural_no_leff": 1, "natural_continuous": 2, "fes"
 
 #: Per-muscle scheme codes. Codes >= SCHEME_ROS2 are the Rosenbrock family stepped by _ros2_step, codes
 #: below it the Newton-iterated ones stepped by _step_muscle_implicit (step_batch / run_batch test that).
-SCHEME_BACKWARD_EULER, SCHEME_SDIRK2, SCHEME_ROS2, SCHEME_ROS2_RESOLVED = 0, 1, 2, 3
+SCHEME_SDIRK2, SCHEME_ROS2, SCHEME_ROS2_RESOLVED = 1, 2, 3
 #: Scheme "auto" (error-controlled, see :func:`_advance_ros2_family`) on a "ros2" / "ros2_resolved" base.
 SCHEME_AUTO_ROS2, SCHEME_AUTO_RESOLVED = 4, 5
 #: Scheme "auto" (the default of MuscleBatch/MuscleBlock): "ros2" for every muscle whose tendon, at high
@@ -1242,9 +1242,9 @@ def prime_batch(mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate)
 
 @jit
 def _step_muscle_implicit(
-    m, dt, u1, p1_m, s1_pps, scheme, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
+    m, dt, u1, p1_m, s1_pps, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
 ):
-    """Schemes "sdirk2" and "backward_euler": RK4 motor units + Newton-iterated implicit mechanics."""
+    """Scheme "sdirk2": RK4 motor units + Newton-iterated SDIRK2 mechanics."""
     l_n = mstate[m, S_L]
     v_n = mstate[m, S_V]
     u0 = mstate[m, S_UPREV]
@@ -1327,28 +1327,24 @@ def _step_muscle_implicit(
     for ti in range(t_lo, t_hi):
         eh = tstate[ti, Y_EHALF]
         tstate[ti, Y_YIELD] = tstate[ti, Y_TARGET] + (tstate[ti, Y_YIELD] - tstate[ti, Y_TARGET]) * (eh * eh)
-    # implicit mechanics (spec 5.3) with the path at the end of the step
-    if scheme == SCHEME_BACKWARD_EULER:
-        v_new = _solve_stage(m, l_n, v_n, dt, p1_m, 0.0, 1.0, v_n, mpar, tpar, tstate, t_lo, t_hi)
-        l_new = l_n + dt * v_new
-    else:
-        k = mpar[m, M_K]
-        # stiffness: the previous step's end state, or the tendon at the predicted end of this step if stiffer
-        # (a slack tendon pulled taut within the step)
-        lt_end = (p1_m - l_end * mpar[m, M_L0]) / mpar[m, M_L0T]
-        jl_pred = (
-            -k
-            * fse_slope(lt_end, mpar[m, M_CT], mpar[m, M_KT], mpar[m, M_LRT])
-            * mpar[m, M_L0]
-            / mpar[m, M_L0T]
-        )
-        jl = k * mstate[m, S_GL]
-        if jl_pred < jl:
-            jl = jl_pred
-        n_mech = _mech_substeps(dt, jl, k * mstate[m, S_GV], MECH_OMEGA_H, MECH_ZETA_MAX)
-        l_new, v_new = _sdirk2_steps(
-            m, n_mech, dt, 0.0, 1.0, l_n, v_n, p0, p1_m, mpar, tpar, tstate, t_lo, t_hi
-        )
+    # SDIRK2 mechanics (spec 5.3) in n_mech sub-steps with the path at the end of the step
+    k = mpar[m, M_K]
+    # stiffness: the previous step's end state, or the tendon at the predicted end of this step if stiffer
+    # (a slack tendon pulled taut within the step)
+    lt_end = (p1_m - l_end * mpar[m, M_L0]) / mpar[m, M_L0T]
+    jl_pred = (
+        -k
+        * fse_slope(lt_end, mpar[m, M_CT], mpar[m, M_KT], mpar[m, M_LRT])
+        * mpar[m, M_L0]
+        / mpar[m, M_L0T]
+    )
+    jl = k * mstate[m, S_GL]
+    if jl_pred < jl:
+        jl = jl_pred
+    n_mech = _mech_substeps(dt, jl, k * mstate[m, S_GV], MECH_OMEGA_H, MECH_ZETA_MAX)
+    l_new, v_new = _sdirk2_steps(
+        m, n_mech, dt, 0.0, 1.0, l_n, v_n, p0, p1_m, mpar, tpar, tstate, t_lo, t_hi
+    )
     _g, _gl, _gv, f_se, f_ce = mechanics_residual(
         m, l_new, v_new, p1_m, 0.0, 1.0, mpar, tpar, tstate, t_lo, t_hi
     )
@@ -1367,7 +1363,7 @@ def _step_muscle_implicit(
 
 @jit_inline
 def _is_auto(code):
-    return code == SCHEME_AUTO_ROS2 or code == SCHEME_AUTO_RESOLVED
+    return code >= SCHEME_AUTO_ROS2  # SCHEME_AUTO_ROS2 or SCHEME_AUTO_RESOLVED
 
 
 @jit
@@ -1528,7 +1524,7 @@ def step_batch(
     for m in range(n_m):
         if schemes[m] < SCHEME_ROS2:
             _step_muscle_implicit(
-                m, dt, u1[m], p1_m[m], s1_pps[m], schemes[m], mpar, tpar, upar, utype, tstart, ustart, mstate,
+                m, dt, u1[m], p1_m[m], s1_pps[m], mpar, tpar, upar, utype, tstart, ustart, mstate,
                 ustate, tstate,
             )  # fmt: skip
 
@@ -1557,7 +1553,7 @@ def run_batch(
         for m in range(n_m):
             if schemes[m] < SCHEME_ROS2:
                 _step_muscle_implicit(
-                    m, dt, activation[n, m], path_m[n, m], stimulus_pps[n, m], schemes[m],
+                    m, dt, activation[n, m], path_m[n, m], stimulus_pps[n, m],
                     mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
                 )  # fmt: skip
         for m in range(n_m):

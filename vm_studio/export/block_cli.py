@@ -164,7 +164,7 @@ def _positive_float(text):
 
 #: The --scheme choices: the scheme names of vm_studio.core.batch (this file cannot import it; a test
 #: checks that the two lists agree).
-SCHEMES = ("auto", "ros2", "ros2_resolved", "sdirk2", "backward_euler")
+SCHEMES = ("auto", "ros2", "ros2_resolved", "sdirk2")
 
 
 def add_signal_arguments(parser):
@@ -182,8 +182,10 @@ def add_signal_arguments(parser):
         "--scheme",
         choices=SCHEMES,
         default="auto",
-        help="integration scheme (default auto: ros2, or ros2_resolved for a tendon very stiff relative to "
-        "the fascicle)",
+        help="integration scheme. auto (default): error-controlled, sub-steps inside a step where the "
+        "error estimate asks (slack tendons, impacts, kinks), within 0.1 %% F0 of a tight reference at 1 ms "
+        "on the accuracy campaign; ros2, ros2_resolved, sdirk2: fixed steps, fast but not accurate under "
+        "slack-tendon transients (README, 'Speed and accuracy')",
     )
     parser.add_argument("--output", metavar="FILE.csv", help="output CSV (default: standard output)")
     return parser

@@ -1,0 +1,100 @@
+"""The default scheme ("auto", error-controlled) against stored Radau references of hard cases.
+
+Each ``tests/core/data/*.npz`` holds one case of the accuracy campaign (``benchmarks/accuracy_campaign.py
+--export-worst``; the two ``slack_reengage_*`` cases by ``benchmarks/accuracy_campaign.py --slack-cases``):
+the input samples on the user's grid (linear in between, the core's convention), the compiled
+``BlockParameters`` and the reference traces, so that no Radau integration runs here.
+
+Limits (max over the trace): |dF| <= 0.1 % F0, |dL| <= 0.1 % L0, |dV| <= 0.03 L0/s at the stored step
+(1 ms unless the case says otherwise), and no worse at dt = 0.5, 0.25 and 0.1 ms. A case whose reference is
+ill-conditioned (``info["sensitivity_f0"]``: the reference force moves by more than 0.1 % F0 when the
+initial state is perturbed by 1e-6) is held to 0.5 % F0 and is exempt from the length/velocity limits.
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from vm_studio.core import BlockParameters, MuscleBlock
+
+DATA = Path(__file__).resolve().parent / "data"
+CASES = sorted(DATA.glob("*.npz"))
+LIMIT_F0, LIMIT_L0, LIMIT_V, LIMIT_ILL_F0 = 1e-3, 1e-3, 0.03, 5e-3
+
+
+def _load(path: Path) -> dict:
+    with np.load(path, allow_pickle=False) as z:
+        case = {key: z[key].copy() for key in z.files}
+    case["params"] = BlockParameters.from_literal(ast.literal_eval(str(case["params_literal"])))
+    case["info"] = json.loads(str(case["info_json"]))
+    case["stimulus"] = case["stimulus_pps"] if bool(case["has_stimulus"]) else None
+    return case
+
+
+def _errors(case: dict, dt: float, scheme: str = "auto", stride: int = 1) -> tuple[float, float, float]:
+    t = case["t"][::stride]
+    stim = case["stimulus"][::stride] if case["stimulus"] is not None else None
+    got = MuscleBlock(case["params"], dt=dt, scheme=scheme).simulate(
+        t, case["activation"][::stride], case["path_m"][::stride], stim
+    )
+    for name in ("force_f0", "fascicle_length_l0", "fascicle_velocity_l0_per_s"):
+        assert np.all(np.isfinite(getattr(got, name))), name
+    return (
+        float(np.max(np.abs(got.force_f0 - case["ref_force_f0"][::stride]))),
+        float(np.max(np.abs(got.fascicle_length_l0 - case["ref_fascicle_length_l0"][::stride]))),
+        float(
+            np.max(np.abs(got.fascicle_velocity_l0_per_s - case["ref_fascicle_velocity_l0_per_s"][::stride]))
+        ),
+    )
+
+
+def _ill_conditioned(case: dict) -> bool:
+    return float(case["info"].get("sensitivity_f0", 0.0)) > LIMIT_F0
+
+
+def test_the_stored_cases_are_there():
+    names = {p.stem for p in CASES}
+    assert {"slack_reengage_natural", "slack_reengage_natural_no_leff"} <= names
+
+
+@pytest.mark.parametrize("path", CASES, ids=[p.stem for p in CASES])
+def test_default_scheme_within_the_limits_at_the_stored_step(path):
+    case = _load(path)
+    d_f, d_l, d_v = _errors(case, float(case["dt"]))
+    if _ill_conditioned(case):
+        assert d_f <= LIMIT_ILL_F0, (d_f, case["info"])
+    else:
+        assert d_f <= LIMIT_F0, (d_f, d_l, d_v, case["info"])
+        assert d_l <= LIMIT_L0 and d_v <= LIMIT_V, (d_f, d_l, d_v, case["info"])
+
+
+@pytest.mark.parametrize("fraction", [0.5, 0.25, 0.1])
+@pytest.mark.parametrize("path", CASES[:4], ids=[p.stem for p in CASES[:4]])
+def test_default_scheme_at_smaller_steps_is_no_worse(path, fraction):
+    case = _load(path)
+    dt = float(case["dt"])
+    d_f, d_l, d_v = _errors(case, dt * fraction)
+    limit_f = LIMIT_ILL_F0 if _ill_conditioned(case) else LIMIT_F0
+    assert d_f <= limit_f, (fraction, d_f)
+    if not _ill_conditioned(case):
+        assert d_l <= LIMIT_L0 and d_v <= LIMIT_V, (fraction, d_l, d_v)
+
+
+@pytest.mark.parametrize("mode", ["natural", "natural_no_leff"])
+def test_slack_tendon_reengagement_needs_the_error_control(mode):
+    """The small slow muscle whose tendon goes slack under activation on each shortening half-cycle:
+    the fixed-step "ros2" (the former default for it) misses the re-engagement by more than 1 % F0, the
+    error-controlled default stays within the limits at 1 ms and within 0.3 % F0 at 2 ms."""
+    case = _load(DATA / f"slack_reengage_{mode}.npz")
+    assert float(np.min(case["ref_force_f0"][500:])) < 1e-6  # the tendon really goes slack
+    fixed = _errors(case, 1e-3, scheme="ros2")
+    assert fixed[0] > 1e-2, fixed
+    d_f, d_l, d_v = _errors(case, 1e-3)
+    assert d_f <= LIMIT_F0 and d_l <= LIMIT_L0 and d_v <= LIMIT_V, (d_f, d_l, d_v)
+    d_f2, _d_l2, _d_v2 = _errors(case, 2e-3, stride=2)
+    assert d_f2 <= 3e-3, d_f2
