@@ -376,9 +376,9 @@ def _warmup_muscles() -> list[BlockParameters]:
     return out
 
 
-def _worker_init() -> None:
-    """Compile (numba) every scheme on every warm-up muscle so that wall times exclude compilation;
-    note the core hash."""
+def _worker_init(schemes=DEFAULT_SCHEMES) -> None:
+    """Compile (numba) ``schemes`` and the sdirk2 reference on every warm-up muscle, so that wall times
+    exclude compilation; note the core hash."""
     global _WARMED
     core_hash()
     _WARMED = True
@@ -386,12 +386,12 @@ def _worker_init() -> None:
         t = np.array([0.0, 1e-3, 2e-3, 3e-3])
         path = np.full(4, cc.rest_path_m(params)) + np.array([0.0, 1e-4, 2e-4, 1e-4])
         stim = np.full(4, 20.0) if params.recruitment_mode == "fes" else None
-        for scheme in ("auto", "ros2", "ros2_resolved", "sdirk2", "backward_euler"):
-            for dt in (1e-3, 1e-3 / FINE_FACTOR):
-                with contextlib.suppress(Exception):  # a scheme another core version lacks: reported per case
-                    MuscleBlock(params, dt=dt, scheme=scheme).simulate(
-                        t, np.array([0.0, 0.5, 1.0, 1.0]), path, stim
-                    )
+        for scheme in dict.fromkeys([*schemes, "sdirk2"]):
+            # an unknown scheme is reported by each case, not here
+            with contextlib.suppress(Exception):
+                MuscleBlock(params, dt=1e-3, scheme=scheme).simulate(
+                    t, np.array([0.0, 0.5, 1.0, 1.0]), path, stim
+                )
 
 
 def run_scheme(params, sc: cc.Scenario, scheme: str, ref: dict) -> dict:
@@ -446,7 +446,7 @@ def run_case(
 ) -> list[dict]:
     """Reference (cached) plus every scheme of ``schemes`` for one case: the CSV rows."""
     if not _WARMED:
-        _worker_init()
+        _worker_init(schemes)
     info, params, sc = build_case(spec)
     ref = get_reference(params, info, sc, spec, Path(ref_dir), rtol, atol, conditioning)
     sens = float(ref["sensitivity_f0"])
@@ -818,13 +818,16 @@ def main(argv=None) -> int:
             n_done = 0
             _progress(0, len(todo), started)
             if args.workers <= 1:
-                _worker_init()
+                _worker_init(schemes)
                 for spec, missing in todo:
                     write(run_case(spec, missing, *job_args))
                     n_done += 1
                     _progress(n_done, len(todo), started, spec.case_id)
             else:
-                with ProcessPoolExecutor(max_workers=args.workers, initializer=_worker_init) as pool:
+                pool = ProcessPoolExecutor(
+                    max_workers=args.workers, initializer=_worker_init, initargs=(tuple(schemes),)
+                )
+                with pool:
                     futures = {
                         pool.submit(run_case, spec, missing, *job_args): spec for spec, missing in todo
                     }

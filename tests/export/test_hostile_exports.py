@@ -44,6 +44,8 @@ HOSTILE_NAMES = [
     "\\N{BULLET} \\x41 \\u0041",
     "{__import__('os').system('touch PWNED')}",
     "\t\x1b[31mred",
+    "evil # @@CLASS@@ x",
+    "sur\ud800rogate",
 ]
 
 
@@ -70,7 +72,7 @@ def _tree(root: Path) -> dict[str, bytes]:
 def test_docstring_text_cannot_leave_the_docstring(text):
     source = '"""block "' + docstring_text(text) + '" (exported)"""'
     code = compile(source, "<generated>", "eval")
-    assert eval(code) == f'block "{text}" (exported)'
+    assert eval(code) == f'block "{printable_text(text)}" (exported)'
     assert "\n" not in printable_text(text) and "\x00" not in printable_text(text)
 
 
@@ -86,7 +88,7 @@ def test_hostile_names_export_to_blocks_that_import_and_run(tmp_path):
         "for name in p.BLOCKS:\n"
         "    cls = p.get_block(name); b = cls(); b.reset(path_length_m=0.14)\n"
         "    f = b.step(0.001, 0.5, 0.14)\n"
-        "    rows.append([name, cls.muscle_name, f, name in (cls.__doc__ or '')])\n"
+        "    rows.append([name, cls.muscle_name, f, cls.__doc__ or ''])\n"
         "print(json.dumps(rows))\n"
     )
     env = dict(os.environ, VM_STUDIO_NO_NUMBA="1", PYTHONPATH=str(tmp_path))
@@ -95,11 +97,40 @@ def test_hostile_names_export_to_blocks_that_import_and_run(tmp_path):
     assert done.returncode == 0, done.stderr
     rows = json.loads(done.stdout)
     assert sorted(r[0] for r in rows) == sorted(HOSTILE_NAMES)
-    for name, muscle_name, force, in_doc in rows:
+    for name, muscle_name, force, doc in rows:
         assert muscle_name == name
         assert force > 0.0
-        assert in_doc, f"the class docstring of {name!r} does not read back as the name"
+        assert printable_text(name) in doc, f"the class docstring of {name!r} does not show the name"
     assert not list(tmp_path.rglob("PWNED")), "a muscle name ran code"
+
+
+def test_a_too_long_name_is_refused_at_export_not_at_update(tmp_path):
+    db = load_muscle_db(_hostile_db(tmp_path, ["a" * 230]))
+    with pytest.raises(ExportError, match="longer than 200 characters"):
+        export_blocks(db, tmp_path / "long_blocks")
+    assert not (tmp_path / "long_blocks").exists()
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_warnings_with_control_characters_reach_the_terminal_escaped(tmp_path):
+    data = yaml.safe_load(ARM_DB.read_text(encoding="utf-8"))
+    base = next(m for m in data["muscles"] if m["name"] == "brachialis")
+    evil = copy.deepcopy(base)
+    evil["name"] = "\x1b[2J\x1b[31mEVIL\x1b]0;pwn\x07"
+    for comp in evil["composition"].values() if isinstance(evil["composition"], dict) else evil["composition"]:
+        comp["fraction"] = comp["fraction"] * 0.9
+    data["muscles"] = [evil]
+    data["fiber_type_database"] = str(FIBER_DB)
+    path = tmp_path / "warn.yaml"
+    path.write_text(yaml.safe_dump(data, allow_unicode=True), encoding="utf-8")
+    db = load_muscle_db(path)
+    try:
+        report = export_blocks(db, tmp_path / "warn_blocks", force=True)
+        text = report.summary()
+    except ExportError as exc:
+        text = str(exc)
+    assert "\x1b" not in text and "\x07" not in text
+    assert "\\x1b" in text
 
 
 def test_update_with_hostile_names_runs_nothing(tmp_path):
@@ -178,11 +209,13 @@ MANIFEST_ATTACKS = {
     "key is a keyword": (_rename_key("class"), "not a plain block module name"),
     "key is reserved": (_rename_key("__init__"), "not a plain block module name"),
     "file climbs": (_set_entry(file="../../../victim_deep.py"), "expected 'brachialis.py'"),
-    "class is a number": (_set_entry(**{"class": "123"}), "is not a Python class name"),
-    "class is code": (_set_entry(**{"class": "A(object): pass\nimport os#"}), "is not a Python class name"),
-    "class is a keyword": (_set_entry(**{"class": "None"}), "is not a Python class name"),
-    "class is reserved": (_set_entry(**{"class": "PARAMETERS"}), "is not a Python class name"),
-    "class is a list": (_set_entry(**{"class": ["A"]}), "is not a Python class name"),
+    "class is a number": (_set_entry(**{"class": "123"}), "expected 'Brachialis'"),
+    "class is code": (_set_entry(**{"class": "A(object): pass\nimport os#"}), "expected 'Brachialis'"),
+    "class is a keyword": (_set_entry(**{"class": "None"}), "expected 'Brachialis'"),
+    "class is reserved": (_set_entry(**{"class": "PARAMETERS"}), "expected 'Brachialis'"),
+    "class shadows a module name": (_set_entry(**{"class": "parameters"}), "expected 'Brachialis'"),
+    "class is a dunder": (_set_entry(**{"class": "__spec__"}), "expected 'Brachialis'"),
+    "class is a list": (_set_entry(**{"class": ["A"]}), "expected 'Brachialis'"),
     "muscle is a number": (_set_entry(muscle=7), "is not a muscle name"),
     "f0 is text": (_set_entry(f0_n="big"), "expected a number"),
     "n_units is a float": (_set_entry(n_units=2.5), "expected an integer"),

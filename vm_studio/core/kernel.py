@@ -14,7 +14,6 @@ One step of length dt advances every muscle of a batch:
    Newton solve in V with the analytic Jacobian, safeguarded by bisection. The path length at the
    end of the step is used in the last stage (the first at t_n + gamma dt uses the interpolated path),
    and the per-type activation sums A_t = sum_u p_u Af_u are interpolated between step start and end.
-   ``scheme = 0`` selects backward Euler instead (kept for comparison).
    Mechanics sub-stepping: while the tendon-mass oscillation is underdamped (damping ratio < 1) and
    unresolved (omega dt > MECH_OMEGA_H = 0.2, omega = sqrt(-K dG/dL) from the previous step's end state or
    from the tendon at the predicted step end, whichever is stiffer), the mechanics take
@@ -64,10 +63,22 @@ full-activation shortening by 0.3 L0 ("sdirk2" 0.22 %), 0.06 % in 5 Hz activatio
 was resolved: the slack-tendon steps at damping rate x dt = 0.29 left a 1e-4 L0/s velocity error that
 the free flight turned into a shifted impact); ~16.6 us per step for that muscle ("sdirk2" ~51 us).
 
-Scheme ``"auto"`` (the default of MuscleBatch / MuscleBlock; the kernel gets one code per muscle,
-:func:`auto_scheme_codes`): "ros2" for every muscle whose tendon is at most
-AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0 = 300 F0 per L0 of fascicle stiff at high force (c_T L0/L0T),
-"ros2_resolved" otherwise. Shipped muscles: 28-100 F0/L0, except pectoralis_major_clavicular (1336).
+Scheme ``"auto"`` (the default of MuscleBatch / MuscleBlock; codes SCHEME_AUTO_ROS2 / SCHEME_AUTO_RESOLVED,
+:func:`auto_scheme_codes`): error-controlled steps on a base scheme, "ros2" for every muscle whose tendon
+is at most AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0 = 300 F0 per L0 of fascicle stiff at high force
+(c_T L0/L0T), "ros2_resolved" otherwise (shipped muscles: 28-100 F0/L0, except
+pectoralis_major_clavicular, 1336). Every step is first taken once with the base scheme, in the
+vectorised batch pass (:func:`_advance_ros2_family`); its error indicator (:func:`_step_error`) combines
+the ROS2 embedded estimate (the difference to the first-order solution y_n + h k1, summed over the
+mechanics sub-steps) with the fascicle motion the motor-unit update did not foresee (it extrapolates L
+with the start velocity: |L_new - L_n - V_n dt|), both as a force through the tendon stiffness at the
+new state, and as length and velocity, each over its local tolerance (AUTO_TOL_F0 = 2e-4 F0,
+AUTO_TOL_L0 = 2e-4 L0, AUTO_TOL_V = 5e-3 L0/s). Above AUTO_TRIGGER the muscle's step is redone from its
+saved state (:func:`_refine_muscle`) in 2, 4, 8, ... equal sub-steps of the base scheme, inputs linear
+over the step, until two successive results agree within the local tolerances (or 64 sub-steps); the
+outputs stay on the caller's grid. A step that is never refined gives the base scheme's bits. The
+decision and the sub-steps of a muscle depend on its own state and inputs only, so a batch gives each
+muscle's trace alone bit for bit, and plain Python gives numba's bits.
 
    Speed: the whole batch step is one compiled function (:func:`_ros2_step`); the motor units run in
    phases over all units of the batch (see the comment at its top) so that the common case and Af are
@@ -150,7 +161,7 @@ N_MSTATE_SAVED = 15
 # ROS2 embedded error estimate of the last step (sum over its mechanics sub-steps of |y2 - y1|, the
 # difference of the 2nd-order result and the embedded 1st-order one y_n + h k1): in L0 and L0/s
 S_ERR_L, S_ERR_V = 15, 16
-# error control ("auto"): number of equal sub-steps the last step took (1 = not refined)
+# error control ("auto" muscles only; 0 for others): equal sub-steps the last step took (1 = not refined)
 S_NSUB = 17
 # error control ("auto"): copy of columns 0..N_MSTATE_SAVED-1 at the start of the step
 S_SAVE = 18
@@ -1394,8 +1405,8 @@ def _restore_muscle(m, tstart, ustart, mstate, ustate, tstate):
 
 @jit_inline
 def _step_error(m, dt, mpar, mstate):
-    """Error indicator of the step just taken by muscle m, in units of the local tolerances (> 1: the
-    step is checked by step doubling, :func:`_refine_muscle`). From the ROS2 embedded estimates S_ERR_L
+    """Error indicator of the step just taken by muscle m, in units of the local tolerances (above
+    AUTO_TRIGGER, or NaN, the step is redone by :func:`_refine_muscle`). From the ROS2 embedded estimates S_ERR_L
     (L0) and S_ERR_V (L0/s), the force error that the length error makes through the tendon (its
     stiffness at the new state) and, for the motor units (advanced with L extrapolated by the start
     velocity), the length that extrapolation missed, |L_new - L_n - V_n dt|, taken through the tendon
@@ -1488,7 +1499,7 @@ def _advance_ros2_family(
         if not _is_auto(schemes[m]):
             continue
         mstate[m, S_NSUB] = 1.0
-        if _step_error(m, dt, mpar, mstate) > AUTO_TRIGGER:
+        if not _step_error(m, dt, mpar, mstate) <= AUTO_TRIGGER:  # NaN too
             _refine_muscle(
                 m, dt, act[n, m], path[n, m], stim[n, m], schemes, sub_in,
                 mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
@@ -1496,11 +1507,13 @@ def _advance_ros2_family(
 
 
 @jit
-def _check_shapes(upar, ustate):
-    """Refuse unit arrays with too few columns (numba does not bounds-check: the scratch columns of a
-    short ustate would overwrite the next unit's state)."""
+def _check_shapes(upar, ustate, mstate, tstate):
+    """Refuse state arrays with too few columns (numba does not bounds-check: the scratch and save
+    columns of a short array would overwrite the next row's state)."""
     if upar.shape[1] < N_UPAR or ustate.shape[1] < N_USTATE_ALL:
         raise ValueError("kernel: upar needs N_UPAR columns and ustate N_USTATE_ALL (see empty_state)")
+    if mstate.shape[1] < N_MSTATE or tstate.shape[1] < N_TSTATE:
+        raise ValueError("kernel: mstate needs N_MSTATE columns and tstate N_TSTATE (see empty_state)")
     if upar.shape[0] != ustate.shape[0]:
         raise ValueError("kernel: upar and ustate need one row per motor unit")
 
@@ -1511,7 +1524,7 @@ def step_batch(
 ):
     """Advance every muscle of the batch by dt (inputs are per-muscle arrays at the end of the step);
     muscle m with the scheme code schemes[m]."""
-    _check_shapes(upar, ustate)
+    _check_shapes(upar, ustate, mstate, tstate)
     n_m = mpar.shape[0]
     any_ros2 = False
     for m in range(n_m):
@@ -1537,7 +1550,7 @@ def run_batch(
     """Step through whole input arrays (rows = sample times, columns = muscles), muscle m with the
     scheme code schemes[m]. Row 0 of the outputs must already hold the initial state; row n holds the
     state after the step to times_s[n]."""
-    _check_shapes(upar, ustate)
+    _check_shapes(upar, ustate, mstate, tstate)
     n_m = mpar.shape[0]
     any_ros2 = False
     for m in range(n_m):

@@ -176,14 +176,14 @@ def _slave_source(config: dict[str, Any], class_name: str) -> str:
     template = TEMPLATE_PATH.read_text(encoding="utf-8")
     start = template.index("CONFIG = {")
     end = template.index("\n}\n", start) + 3
-    source = template[:start] + "CONFIG = " + format_literal(config) + "\n" + template[end:]
-    marker = source.index("# @@CLASS@@")
+    marker = template.index("# @@CLASS@@", end)  # in the template: the CONFIG literal holds user text
+    source = template[:start] + "CONFIG = " + format_literal(config) + "\n" + template[end:marker]
     tail = (
         f"class {class_name}(VMMuscleSlave):\n"
         f'    """FMU model class of the muscle "{docstring_text(config["muscle"])}" (exported by '
         'VM Studio)."""\n'
     )
-    return source[:marker] + tail
+    return source + tail
 
 
 def _safe_model_class(module: str) -> str:

@@ -73,7 +73,8 @@ class ExportError(Exception):
     def __init__(self, message: str, problems: Sequence[str] = ()):
         self.problems = list(problems)
         text = message if not self.problems else message + "\n" + "\n".join(f"  - {p}" for p in self.problems)
-        super().__init__(text)
+        # user text (names, paths) is shown as printable text: no control characters reach a terminal
+        super().__init__("\n".join(templates.printable_text(line) for line in text.split("\n")))
         self.message = message
 
 
@@ -114,7 +115,7 @@ class ExportReport:
         ]
         if self.warnings:
             lines.append(f"  warnings ({len(self.warnings)}):")
-            lines.extend(f"    {w}" for w in self.warnings)
+            lines.extend(f"    {templates.printable_text(w)}" for w in self.warnings)
         return "\n".join(lines)
 
 
@@ -171,7 +172,6 @@ MANIFEST_MAX_BYTES = 16 * 1024 * 1024
 #: Longest text kept from a manifest value in an error message.
 _EXCERPT = 60
 _MODULE_NAME = re.compile(r"[a-z_][a-z0-9_]*\Z")
-_CLASS_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 _NUMBER_FIELDS = ("f0_n", "pcsa_cm2", "fascicle_lmax_l0", "mass_g", "l0_cm", "l0t_cm")
 _TEXT_FIELDS = ("muscle", "sha256", "recruitment_mode", "source", "source_sha256", "exported")
 
@@ -221,13 +221,11 @@ def _manifest_problems(manifest: Any) -> list[str]:
             problems.append(f"{where}: expected an object, found {type(entry).__name__}")
             continue
         cls = entry.get("class")
-        if not (
-            isinstance(cls, str)
-            and _CLASS_NAME.match(cls)
-            and not keyword.iskeyword(cls)
-            and cls not in naming.RESERVED_CLASS_NAMES
-        ):
-            problems.append(f"{where}.class: {_excerpt(cls)} is not a Python class name")
+        if cls != naming.class_name(module):
+            problems.append(
+                f"{where}.class: {_excerpt(cls)}, expected {naming.class_name(module)!r} (the class name "
+                "the exporter derives from the module name)"
+            )
         if entry.get("file", f"{module}.py") != f"{module}.py":
             problems.append(f"{where}.file: {_excerpt(entry.get('file'))}, expected {module + '.py'!r}")
         if not isinstance(entry.get("muscle"), str):
@@ -472,6 +470,9 @@ def _plan(
         module = names[m.name][0]
         if m.name in by_muscle:
             continue
+        if not is_block_module_name(module):
+            problems.append(f"muscle {m.name!r} gives a module name longer than 200 characters; shorten it")
+            continue
         if module in taken:
             problems.append(f"muscle {m.name!r} would be module {module!r}, already used by {taken[module]}")
             continue
@@ -611,7 +612,8 @@ def _manifest(
 
 
 def _json(data: dict[str, Any]) -> str:
-    return json.dumps(data, indent=2, ensure_ascii=False, allow_nan=True) + "\n"
+    # ASCII escapes: any text (lone surrogates of undecodable file names included) can be written
+    return json.dumps(data, indent=2, ensure_ascii=True, allow_nan=True) + "\n"
 
 
 # ---------------------------------------------------------------------------------------------- writing
@@ -764,6 +766,11 @@ def export_blocks(
     except ExportError:
         shutil.rmtree(staging, ignore_errors=True)
         raise
+    except UnicodeError as exc:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise ExportError(
+            f"Cannot write the export to {output_dir}: text that cannot be encoded ({exc})."
+        ) from exc
     except OSError as exc:
         shutil.rmtree(staging, ignore_errors=True)
         raise ExportError(f"Cannot write the export to {output_dir}: {exc.strerror or exc}") from exc
@@ -875,6 +882,9 @@ def update_export(
     except ExportError:
         _cleanup(staged, core_staging)
         raise
+    except UnicodeError as exc:
+        _cleanup(staged, core_staging)
+        raise ExportError(f"Cannot rebuild {output_dir}: text that cannot be encoded ({exc}).") from exc
     except OSError as exc:
         _cleanup(staged, core_staging)
         raise ExportError(

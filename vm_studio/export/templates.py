@@ -76,11 +76,12 @@ def docstring_text(text: str) -> str:
     Guarantee: the result contains no unescaped ``"``, no unescaped backslash and only printable
     characters, so it can neither end the docstring (a ``"`` of the text next to a quote of the template
     cannot form ``\"\"\"``) nor start an escape, a line break or an invalid character in the source. The
-    docstring reads back as ``text``: ``\\`` -> ``\\\\``, ``"`` -> ``\\"``, the rest as
-    :func:`printable_text`. User text enters generated code only through this function (docstrings) or
-    ``repr`` (data).
+    docstring reads back as :func:`printable_text` of ``text`` (``\\`` -> ``\\\\``, ``"`` -> ``\\"``, and
+    the backslash of each escape of a non-printable character doubled, so the docstring shows the escape
+    and holds no lone surrogate). User text enters generated code only through this function
+    (docstrings) or ``repr`` (data).
     """
-    return printable_text(str(text).replace("\\", "\\\\").replace('"', '\\"'))
+    return printable_text(str(text)).replace("\\", "\\\\").replace('"', '\\"')
 
 
 def block_module(info: BlockInfo, parameters_source: str, vm_studio_version: str) -> str:
@@ -225,7 +226,7 @@ def readme(
 ) -> str:
     """Text of the generated README.md (usage, block table, rebuild rules)."""
     rows = "\n".join(
-        f"| {_table_cell(b.muscle)} | `{b.module}` | `{b.class_name}` | {b.recruitment_mode} | "
+        f"| {_table_cell(b.muscle)} | `{b.module}` | `{b.class_name}` | {_table_cell(b.recruitment_mode)} | "
         f"{_fmt(b.f0_n)} | {_fmt(b.pcsa_cm2)} | {_fmt(b.fascicle_lmax_l0)} |"
         for b in blocks
     )
