@@ -25,10 +25,12 @@ driven by ``np.interp`` of the same input samples the schemes get, with every sa
 The Radau reference does not cover natural_continuous recruitment; for those muscles the reference is
 scheme "sdirk2" at dt/64 on the same linearly interpolated inputs (kind ``sdirk2_dt/64``). A reference
 that raises RuntimeError is recorded (status ``reference_failed``, one row per scheme) and the campaign
-goes on. References are cached under ``--refs`` (default: ``refs/`` next to ``--out``) as .npz files
-named by a SHA-256 of the case (compiled parameters, input samples, reference kind, tolerances), so a
-resumed run or a later run with more schemes does not recompute them; the cache files also hold the
-inputs and the parameters (``params.to_literal()`` text) of the case.
+goes on; so does a Radau run over its wall-time budget (``--ref-budget``, default 900 s, enforced from
+inside the input callable). References are cached under ``--refs`` (default: ``refs/`` next to
+``--out``) as .npz files named by a SHA-256 of the case (compiled parameters, input samples, reference
+kind, tolerances, source of the reference code), so a resumed run or a later run with more schemes does
+not recompute them; the cache files also hold the inputs and the parameters (``params.to_literal()``
+text) of the case. A cached failure is recomputed only if it was a budget failure and the budget grew.
 
 Conditioning
 ------------
@@ -229,9 +231,30 @@ def _perturbed_initial_path(
     return p1, length(p1) - base
 
 
-def _radau(params, sc: cc.Scenario, rtol, atol, path_at_t0=None):
+class ReferenceBudgetError(RuntimeError):
+    """A reference run took longer than its wall-time budget (raised from inside the input callable)."""
+
+
+def _budgeted(f, budget_s: float):
+    """``f`` raising ReferenceBudgetError once ``budget_s`` wall seconds have passed since this call."""
+    start = time.perf_counter()
+    reached = [-math.inf]
+
+    def g(x):
+        if x > reached[0]:
+            reached[0] = x
+        if time.perf_counter() - start > budget_s:
+            raise ReferenceBudgetError(
+                f"reference wall-time budget of {budget_s:g} s exceeded at t = {reached[0]:.6g} s"
+            )
+        return f(x)
+
+    return g
+
+
+def _radau(params, sc: cc.Scenario, rtol, atol, path_at_t0=None, budget_s=math.inf):
     t = sc.t
-    act = cc.interpolant(t, sc.activation)
+    act = _budgeted(cc.interpolant(t, sc.activation), budget_s)
     base_path = cc.interpolant(t, sc.path_m)
     if path_at_t0 is None:
         path = base_path
@@ -275,21 +298,41 @@ def _load_ref(path: Path) -> dict | None:
         return None
 
 
-def get_reference(params, info, sc: cc.Scenario, spec: CaseSpec, ref_dir: Path, rtol, atol, conditioning):
+def _retry(rec: dict | None, budget_s: float) -> bool:
+    """A cached record is recomputed if missing or unreadable, or if it failed on a smaller budget."""
+    if rec is None:
+        return True
+    return (
+        str(rec["status"]) == "failed" and bool(rec["budget_failure"]) and float(rec["budget_s"]) < budget_s
+    )
+
+
+def get_reference(
+    params, info, sc: cc.Scenario, spec: CaseSpec, ref_dir: Path, rtol, atol, conditioning, budget_s=math.inf
+):
     """The case's reference record (cached on disk): a dict with ``status`` ("ok"/"failed"), ``message``,
     ``kind``, ``force_f0``/``fascicle_length_l0``/``fascicle_velocity_l0_per_s``, ``wall_s``,
-    ``segments``, ``sensitivity_f0`` (NaN if not computed or failed), ``perturbation_l0``, ``key``."""
+    ``segments``, ``sensitivity_f0`` (NaN if not computed or failed), ``perturbation_l0``, ``key``.
+
+    Each Radau run gets ``budget_s`` wall seconds; a run over budget fails like a Radau failure (cached,
+    recomputed by a later call with a larger budget).
+    """
     kind = reference_kind(params)
     key = reference_key(params, sc, kind, rtol, atol)
     path = ref_dir / f"{key}.npz"
     rec = _load_ref(path) if path.exists() else None
     changed = False
-    if rec is None:
+    if _retry(rec, budget_s):
         t_start = time.perf_counter()
+        over_budget = False
         try:
-            f, length, v, segments = _radau(params, sc, rtol, atol) if kind == "radau" else _fine(params, sc)
+            if kind == "radau":
+                f, length, v, segments = _radau(params, sc, rtol, atol, budget_s=budget_s)
+            else:
+                f, length, v, segments = _fine(params, sc)
             status, message = "ok", ""
         except RuntimeError as exc:
+            over_budget = isinstance(exc, ReferenceBudgetError)
             n = sc.t.shape[0]
             f = length = v = np.full(n, np.nan)
             segments, status, message = -1, "failed", f"{type(exc).__name__}: {exc}"
@@ -317,6 +360,8 @@ def get_reference(params, info, sc: cc.Scenario, spec: CaseSpec, ref_dir: Path, 
             "info_json": np.array(json.dumps({**info, "scenario": sc.name, **sc.info}, default=str)),
             "rtol": np.array(rtol),
             "atol": np.array(atol),
+            "budget_s": np.array(budget_s),
+            "budget_failure": np.array(over_budget),
         }
         changed = True
     if conditioning and str(rec["status"]) == "ok" and str(rec["sensitivity_status"]) == "not computed":
@@ -324,7 +369,7 @@ def get_reference(params, info, sc: cc.Scenario, spec: CaseSpec, ref_dir: Path, 
         p1, achieved = _perturbed_initial_path(params, float(sc.path_m[0]))
         try:
             if kind == "radau":
-                f1, _l, _v, _s = _radau(params, sc, rtol, atol, path_at_t0=p1)
+                f1, _l, _v, _s = _radau(params, sc, rtol, atol, path_at_t0=p1, budget_s=budget_s)
             else:
                 samples = sc.path_m.copy()
                 samples[0] = p1
@@ -442,13 +487,19 @@ def run_scheme(params, sc: cc.Scenario, scheme: str, ref: dict) -> dict:
 
 
 def run_case(
-    spec: CaseSpec, schemes, ref_dir: str, rtol: float, atol: float, conditioning: bool
+    spec: CaseSpec,
+    schemes,
+    ref_dir: str,
+    rtol: float,
+    atol: float,
+    conditioning: bool,
+    budget_s: float = math.inf,
 ) -> list[dict]:
     """Reference (cached) plus every scheme of ``schemes`` for one case: the CSV rows."""
     if not _WARMED:
         _worker_init(schemes)
     info, params, sc = build_case(spec)
-    ref = get_reference(params, info, sc, spec, Path(ref_dir), rtol, atol, conditioning)
+    ref = get_reference(params, info, sc, spec, Path(ref_dir), rtol, atol, conditioning, budget_s)
     sens = float(ref["sensitivity_f0"])
     common = {
         "case_id": spec.case_id,
@@ -762,6 +813,12 @@ def main(argv=None) -> int:
     ap.add_argument("--rtol", type=float, default=DEFAULT_RTOL)
     ap.add_argument("--atol", type=float, default=DEFAULT_ATOL)
     ap.add_argument("--no-conditioning", action="store_true", help="skip the perturbed reference rerun")
+    ap.add_argument(
+        "--ref-budget",
+        type=float,
+        default=900.0,
+        help="wall seconds per Radau run before the case counts as reference-failed (default 900)",
+    )
     ap.add_argument("--report-only", action="store_true", help="read --out and print the summary")
     ap.add_argument("--export-worst", nargs=2, metavar=("K", "DIR"), default=None)
     ap.add_argument("--worst", type=int, default=10, help="worst cases listed per scheme (default 10)")
@@ -814,7 +871,7 @@ def main(argv=None) -> int:
                 f.flush()
                 os.fsync(f.fileno())
 
-            job_args = (str(ref_dir), args.rtol, args.atol, not args.no_conditioning)
+            job_args = (str(ref_dir), args.rtol, args.atol, not args.no_conditioning, args.ref_budget)
             n_done = 0
             _progress(0, len(todo), started)
             if args.workers <= 1:

@@ -12,6 +12,13 @@ Scenario inputs are samples on a uniform grid of step ``dt`` starting at t = 0; 
 linear (the core's convention), so a reference must be driven by ``np.interp`` of the same samples with
 the sample times as knots (:func:`interpolant`).
 
+The path of every randomised scenario carries a dither of :data:`PATH_DITHER_L0` (1e-6 L0) at
+:data:`PATH_DITHER_HZ` (3.7 Hz). With exactly constant inputs the state becomes stationary to rounding,
+and scipy's Radau then declares most of its Newton solves non-converged (the successive increments are
+rounding noise, so their ratio is >= 1) and halves its step again and again: a 0.1 s passive hold could
+take hours. The dither keeps the solution moving; it is part of the input that both the schemes and the
+reference see.
+
 Public functions
 ----------------
 - :func:`fiber_database` (name) -> FiberTypeDatabase
@@ -383,9 +390,16 @@ def _fes_stimulus(params: BlockParameters, t: np.ndarray) -> np.ndarray | None:
     return np.full_like(t, float(np.max(params.types["f_half_pps"])))
 
 
-def _scenario(name, params, dt, t, act, path, stim=None, info=None) -> Scenario:
+#: Amplitude (L0) and frequency (Hz) of the path dither of the randomised scenarios (module docstring).
+PATH_DITHER_L0 = 1e-6
+PATH_DITHER_HZ = 3.7
+
+
+def _scenario(name, params, dt, t, act, path, stim=None, info=None, dither=True) -> Scenario:
     if stim is None:
         stim = _fes_stimulus(params, t)
+    if dither:
+        path = path + PATH_DITHER_L0 * params.l0_m * np.sin(2.0 * np.pi * PATH_DITHER_HZ * t)
     return Scenario(
         name=name,
         dt=float(dt),
@@ -426,12 +440,13 @@ def slack_builtin(params: BlockParameters, dt: float, rng=None) -> Scenario:
 
     With the built-in muscle, on each shortening half-cycle the tendon goes slack (force ~0) while the
     unit is recruited, the fascicle shortens freely at ~2 L0/s and then re-engages the tendon.
-    ``rng`` is ignored.
+    The path has no dither (it never holds still). ``rng`` is ignored.
     """
     t = time_grid(3.0, dt)
     act = 0.3 - 0.3 * np.cos(2.0 * np.pi * 1.5 * t)
     path = rest_path_m(params) + SLACK_BUILTIN_AMPLITUDE_M * np.sin(2.0 * np.pi * t)
-    return _scenario("slack_builtin", params, dt, t, act, path, info={"amp_m": SLACK_BUILTIN_AMPLITUDE_M})
+    info = {"amp_m": SLACK_BUILTIN_AMPLITUDE_M}
+    return _scenario("slack_builtin", params, dt, t, act, path, info=info, dither=False)
 
 
 #: Path amplitude of :func:`slack_builtin` (m).

@@ -72,8 +72,8 @@ vectorised batch pass (:func:`_advance_ros2_family`); its error indicator (:func
 the ROS2 embedded estimate (the difference to the first-order solution y_n + h k1, summed over the
 mechanics sub-steps) with the fascicle motion the motor-unit update did not foresee (it extrapolates L
 with the start velocity: |L_new - L_n - V_n dt|), both as a force through the tendon stiffness at the
-new state, and as length and velocity, each over its local tolerance (AUTO_TOL_F0 = 2e-4 F0,
-AUTO_TOL_L0 = 2e-4 L0, AUTO_TOL_V = 5e-3 L0/s). Above AUTO_TRIGGER the muscle's step is redone from its
+new state, and as length and velocity, each over its local tolerance (AUTO_TOL_F0 = 5e-5 F0,
+AUTO_TOL_L0 = 2e-5 L0, AUTO_TOL_V = 5e-4 L0/s). Above AUTO_TRIGGER the muscle's step is redone from its
 saved state (:func:`_refine_muscle`) in 2, 4, 8, ... equal sub-steps of the base scheme, inputs linear
 over the step, until two successive results agree within the local tolerances (or 64 sub-steps); the
 outputs stay on the caller's grid. A step that is never refined gives the base scheme's bits. The
@@ -230,9 +230,9 @@ MECH_ZETA_MAX = 1.0
 MECH_MAX_SUBSTEPS = 64
 #: Scheme "auto": local tolerances of one step (force in F0, fascicle length in L0, velocity in L0/s)
 #: and the most sub-steps a step is split into (:func:`_refine_muscle`).
-AUTO_TOL_F0 = 2e-4
-AUTO_TOL_L0 = 2e-4
-AUTO_TOL_V = 5e-3
+AUTO_TOL_F0 = 5e-5
+AUTO_TOL_L0 = 2e-5
+AUTO_TOL_V = 5e-4
 AUTO_MAX_SUBSTEPS = 64
 AUTO_TRIGGER = 4.0
 
