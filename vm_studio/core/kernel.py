@@ -1407,10 +1407,10 @@ def _restore_muscle(m, tstart, ustart, mstate, ustate, tstate):
 def _step_error(m, dt, mpar, mstate):
     """Error indicator of the step just taken by muscle m, in units of the local tolerances (above
     AUTO_TRIGGER, or NaN, the step is redone by :func:`_refine_muscle`). From the ROS2 embedded
-    estimates S_ERR_L (L0) and S_ERR_V (L0/s), the force error that the length error makes through the tendon (its
-    stiffness at the new state) and, for the motor units (advanced with L extrapolated by the start
-    velocity), the length that extrapolation missed, |L_new - L_n - V_n dt|, taken through the tendon
-    too."""
+    estimates S_ERR_L (L0) and S_ERR_V (L0/s), the force error that the length error makes through
+    the tendon (its stiffness at the new state) and, for the motor units (advanced with L extrapolated
+    by the start velocity), the length that extrapolation missed, |L_new - L_n - V_n dt|, taken
+    through the tendon too."""
     l0 = mpar[m, M_L0]
     l0t = mpar[m, M_L0T]
     lt = (mstate[m, S_PPREV] - mstate[m, S_L] * l0) / l0t
