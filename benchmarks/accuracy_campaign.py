@@ -654,6 +654,12 @@ def summarize(rows: list[dict], schemes=None, worst: int = 10, out=sys.stdout) -
         f"\n{len(cases)} cases: {len(failed)} reference-failed, {len(ill)} ill-conditioned (the reference "
         f"moves > {ILL_CONDITIONED_F0:.1%} F0 for a {PERTURBATION_L0:g} L0 initial-length perturbation)"
     )
+    hashes = {}
+    for r in rows:
+        hashes[r.get("core_hash") or "?"] = hashes.get(r.get("core_hash") or "?", 0) + 1
+    p("core sources (hash: rows): " + ", ".join(f"{h}: {n}" for h, n in hashes.items()))
+    if len(hashes) > 1:
+        p("WARNING: rows from different core versions are mixed (use --core-hash to select one)")
     ref_walls = {r["case_id"]: _num(r, "ref_wall_s") for r in usable}
     rw = np.array([w for w in ref_walls.values() if math.isfinite(w)])
     if rw.size:
@@ -822,6 +828,7 @@ def main(argv=None) -> int:
     ap.add_argument("--report-only", action="store_true", help="read --out and print the summary")
     ap.add_argument("--export-worst", nargs=2, metavar=("K", "DIR"), default=None)
     ap.add_argument("--worst", type=int, default=10, help="worst cases listed per scheme (default 10)")
+    ap.add_argument("--core-hash", default=None, help="summarise only the rows of this core_hash")
     args = ap.parse_args(argv)
     out: Path = args.out
     ref_dir: Path = args.refs or out.parent / "refs"
@@ -917,8 +924,13 @@ def main(argv=None) -> int:
         print(f"campaign: {len(todo)} cases in {time.time() - started:.1f} s wall", file=sys.stderr)
 
     rows = read_rows(out)
+    if args.core_hash:
+        rows = [r for r in rows if r.get("core_hash") == args.core_hash]
     if not rows:
-        print(f"no rows in {out}", file=sys.stderr)
+        print(
+            f"no rows in {out}" + (f" with core hash {args.core_hash}" if args.core_hash else ""),
+            file=sys.stderr,
+        )
         return 1
     summary = summarize(rows, worst=args.worst)
     write_summary_csv(summary_path(out), summary)
