@@ -33,7 +33,7 @@ KNOWN_GAPS = {
     "m0001-fast_length_changes-1ms": "0.23 % F0, 0.014 % L0, 0.17 L0/s: full-activation shortening at "
     "~2.4 L0/s with the tendon slack; a steady 6e-4 L0/s velocity bias of the flight (no step's error "
     "estimate is large) becomes 1.4e-4 L0 before the tendon re-engages at a path kink",
-    "m0001-passive_stretch-1ms": "0.032 % F0, 0.007 % L0, 0.086 L0/s: the velocity limit fails only within "
+    "m0001-passive_stretch-1ms": "0.041 % F0, 0.009 % L0, 0.11 L0/s: the velocity limit fails only within "
     "the 2 ms of a tendon impact after a free flight (velocity jumps by ~2 L0/s there)",
 }
 

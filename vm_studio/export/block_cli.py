@@ -183,9 +183,8 @@ def add_signal_arguments(parser):
         choices=SCHEMES,
         default="auto",
         help="integration scheme. auto (default): error-controlled, sub-steps inside a step where the "
-        "error estimate asks (slack tendons, impacts, kinks), within 0.1 %% F0 of a tight reference at 1 ms "
-        "on the accuracy campaign; ros2, ros2_resolved, sdirk2: fixed steps, fast but not accurate under "
-        "slack-tendon transients (README, 'Speed and accuracy')",
+        "error estimate asks (slack tendons, impacts, kinks, fast transients); ros2, ros2_resolved, sdirk2: "
+        "fixed steps, fast but not accurate under slack-tendon transients (README, 'Speed and accuracy')",
     )
     parser.add_argument("--output", metavar="FILE.csv", help="output CSV (default: standard output)")
     return parser
