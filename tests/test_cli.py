@@ -1,4 +1,4 @@
-"""The vm-studio command line: simulate, fiber-test, check and clear errors (issue 3 item 7)."""
+"""The vm-studio command line: simulate, fiber-test, check and clear errors."""
 
 import csv
 from pathlib import Path

@@ -1,4 +1,4 @@
-"""Fidelity guarantee (issue 6 item 4): an exported block, run by a fresh interpreter in a virtual
+"""Fidelity guarantee: an exported block, run by a fresh interpreter in a virtual
 environment where vm_studio is NOT installed (numpy only, so also no numba), writes a CSV byte-identical
 to ``vm-studio simulate`` for the same inputs - for every muscle of both example databases and every
 recruitment mode. CSV numbers are written with repr, so equal bytes mean equal float64 traces.

@@ -117,7 +117,8 @@ def test_warnings_with_control_characters_reach_the_terminal_escaped(tmp_path):
     base = next(m for m in data["muscles"] if m["name"] == "brachialis")
     evil = copy.deepcopy(base)
     evil["name"] = "\x1b[2J\x1b[31mEVIL\x1b]0;pwn\x07"
-    for comp in evil["composition"].values() if isinstance(evil["composition"], dict) else evil["composition"]:
+    compositions = evil["composition"]
+    for comp in compositions.values() if isinstance(compositions, dict) else compositions:
         comp["fraction"] = comp["fraction"] * 0.9
     data["muscles"] = [evil]
     data["fiber_type_database"] = str(FIBER_DB)

@@ -1,4 +1,4 @@
-"""Command line of one exported block, and the simulation CSV format (issue 6 item 2).
+"""Command line of one exported block, and the simulation CSV format.
 
 This module is copied verbatim into every export as ``DIR/_vm_cli.py`` and must stay self-contained:
 standard library and numpy only, no ``vm_studio`` import. It follows ``vm-studio simulate`` (``cli.py``)

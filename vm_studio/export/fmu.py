@@ -1,6 +1,6 @@
-"""Export muscles as FMI 2.0 co-simulation FMUs (issue 7 item 1).
+"""Export muscles as FMI 2.0 co-simulation FMUs.
 
-One FMU per muscle, built with PyPI ``pythonfmu`` around the standalone exported block (issue 6):
+One FMU per muscle, built with PyPI ``pythonfmu`` around the standalone exported block:
 
     <module>.fmu
         modelDescription.xml        FMI 2.0 co-simulation; units declared (UnitDefinitions)

@@ -1,4 +1,4 @@
-"""Export muscles as a self-contained Python block package, and rebuild one in place (issue 6).
+"""Export muscles as a self-contained Python block package, and rebuild one in place.
 
 ``export_blocks`` writes a new package folder ``DIR``; ``update_export`` rebuilds an existing one.
 The generated package (see :mod:`vm_studio.export.templates`)::
@@ -10,7 +10,7 @@ The generated package (see :mod:`vm_studio.export.templates`)::
     DIR/vm_studio_manifest.json   versions, hashes, sources, per-block numbers, warnings
     DIR/README.md                 usage
 
-Safety rules (issue 6 items 3 and 5):
+Safety rules:
 
 - Everything is computed and checked before anything is written: validation (errors refuse unless
   ``force``), compilation, exact round trip of every parameter literal, names and clashes, the
@@ -695,7 +695,7 @@ def export_blocks(
     muscle_names: Iterable[str] | None = None,
     force: bool = False,
 ) -> ExportReport:
-    """Export muscles of ``muscle_db`` as a new block package in ``output_dir`` (issue 6 item 1).
+    """Export muscles of ``muscle_db`` as a new block package in ``output_dir``.
 
     Parameters
     ----------
@@ -789,7 +789,7 @@ def update_export(
     muscle_names: Iterable[str] | None = None,
     force: bool = False,
 ) -> ExportReport:
-    """Rebuild an existing export in place (issue 6 item 3).
+    """Rebuild an existing export in place.
 
     Blocks whose muscle names are in ``muscle_db`` (or in ``muscle_names``) are regenerated: added if
     new, replaced if their content changed, unchanged (not rewritten) otherwise. Blocks of other muscles

@@ -1,4 +1,4 @@
-"""Text templates of the generated block package (issue 6): block module, ``__init__``, README.
+"""Text templates of the generated block package: block module, ``__init__``, README.
 
 Plain ``str.format``-free templates built with f-strings inside functions, so no package data is
 needed. Nothing written here imports ``vm_studio``: generated code imports only its sibling ``_vm_core``
