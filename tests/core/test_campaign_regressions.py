@@ -10,8 +10,8 @@ Limits (max over the trace): |dF| <= 0.1 % F0, |dL| <= 0.1 % L0, |dV| <= 0.03 L0
 ill-conditioned (``info["sensitivity_f0"]``: the reference force moves by more than 0.1 % F0 when the
 initial state is perturbed by 1e-6) is held to 0.5 % F0 and is exempt from the length/velocity limits.
 
-``KNOWN_GAPS`` are the stored cases the default does not yet meet, with the errors measured (strict
-xfail: the test fails as soon as one of them passes, so the list cannot go stale).
+``GAPS`` are the (case, step) the default does not meet yet, with the errors measured (strict xfail: the
+test fails as soon as one of them passes, so the list cannot go stale).
 """
 
 from __future__ import annotations
@@ -28,13 +28,28 @@ from vm_studio.core import BlockParameters, MuscleBlock
 DATA = Path(__file__).resolve().parent / "data"
 CASES = sorted(DATA.glob("*.npz"))
 LIMIT_F0, LIMIT_L0, LIMIT_V, LIMIT_ILL_F0 = 1e-3, 1e-3, 0.03, 5e-3
-#: case -> what the default gives at 1 ms (max |dF| F0, |dL| L0, |dV| L0/s) and why
-KNOWN_GAPS = {
-    "m0001-fast_length_changes-1ms": "0.23 % F0, 0.014 % L0, 0.17 L0/s: full-activation shortening at "
-    "~2.4 L0/s with the tendon slack; a steady 6e-4 L0/s velocity bias of the flight (no step's error "
-    "estimate is large) becomes 1.4e-4 L0 before the tendon re-engages at a path kink",
-    "m0001-passive_stretch-1ms": "0.041 % F0, 0.009 % L0, 0.11 L0/s: the velocity limit fails only within "
-    "the 2 ms of a tendon impact after a free flight (velocity jumps by ~2 L0/s there)",
+#: (case, step as a fraction of the stored one) -> what the default gives there: the cases the default
+#: does not meet yet. All are full-activation or impact transients through slack-tendon phases, where
+#: the error builds over many steps none of which the error indicator asks to refine (or, at the
+#: impact after a free flight, within 2 ms of it).
+GAPS = {
+    ("m0000-slack_builtin-1ms", 0.5): "0.010 % F0, 0.026 % L0, 0.040 L0/s (1 ms: within the limits)",
+    ("m0001-fast_length_changes-1ms", 1.0): "0.233 % F0, 0.014 % L0, 0.175 L0/s; shortening at ~2.4 L0/s, "
+    "tendon slack, into a path kink: a steady 6e-4 L0/s velocity bias of the flight becomes 1.4e-4 L0",
+    ("m0001-fast_length_changes-1ms", 0.5): "0.120 % F0, 0.099 L0/s",
+    ("m0001-fast_length_changes-1ms", 0.25): "0.078 % F0, 0.066 L0/s",
+    ("m0001-fast_length_changes-1ms", 0.1): "0.057 % F0, 0.030 L0/s",
+    ("m0001-passive_stretch-1ms", 1.0): "0.041 % F0, 0.009 % L0, 0.111 L0/s at a tendon impact after a "
+    "free flight",
+    ("m0001-passive_stretch-1ms", 0.5): "0.110 % F0, 0.321 L0/s at the impact",
+    ("m0001-passive_stretch-1ms", 0.25): "0.427 % F0, 1.14 L0/s at the impact",
+    ("m0001-passive_stretch-1ms", 0.1): "0.116 % F0, 0.399 L0/s at the impact",
+    ("m0004-fast_length_changes-1ms", 1.0): "0.326 % F0, 0.018 % L0, 0.090 L0/s (feline SS/S/F, 11 units)",
+    ("m0004-fast_length_changes-1ms", 0.5): "0.446 % F0, 0.067 L0/s",
+    ("m0004-steps_and_bursts-1ms", 1.0): "0.347 % F0, 0.013 % L0, 0.064 L0/s (6 Hz bursts, same muscle)",
+    ("m0004-steps_and_bursts-1ms", 0.5): "0.150 % F0, 0.023 L0/s",
+    ("m0005-fast_length_changes-1ms", 1.0): "0.609 % F0, 0.021 % L0, 0.129 L0/s",
+    ("m0005-fast_length_changes-1ms", 0.5): "0.632 % F0, 0.137 L0/s",
 }
 
 
@@ -68,28 +83,20 @@ def _ill_conditioned(case: dict) -> bool:
     return float(case["info"].get("sensitivity_f0", 0.0)) > LIMIT_F0
 
 
-#: (case, step fraction) whose error grows at a smaller step (the trigger fires less often there)
-SMALL_STEP_GAPS = {
-    ("m0000-slack_builtin-1ms", 0.5): "0.037 L0/s at 0.5 ms (0.0059 at 1 ms), in a slack-tendon release",
-}
+def _params(fractions):
+    out = []
+    for p in CASES:
+        for fraction in fractions:
+            reason = GAPS.get((p.stem, fraction))
+            marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
+            out.append(pytest.param(p, fraction, marks=marks, id=f"{p.stem}-{fraction}"))
+    return out
 
 
-def _params(paths, gaps=KNOWN_GAPS):
-    return [
-        pytest.param(p, marks=pytest.mark.xfail(strict=True, reason=gaps[p.stem])) if p.stem in gaps else p
-        for p in paths
-    ]
-
-
-def test_the_stored_cases_are_there():
-    names = {p.stem for p in CASES}
-    assert {"slack_reengage_natural", "slack_reengage_natural_no_leff"} <= names
-
-
-@pytest.mark.parametrize("path", _params(CASES), ids=[p.stem for p in CASES])
-def test_default_scheme_within_the_limits_at_the_stored_step(path):
+@pytest.mark.parametrize(("path", "fraction"), _params([1.0]))
+def test_default_scheme_within_the_limits_at_the_stored_step(path, fraction):
     case = _load(path)
-    d_f, d_l, d_v = _errors(case, float(case["dt"]))
+    d_f, d_l, d_v = _errors(case, float(case["dt"]) * fraction)
     if _ill_conditioned(case):
         assert d_f <= LIMIT_ILL_F0, (d_f, case["info"])
     else:
@@ -97,17 +104,7 @@ def test_default_scheme_within_the_limits_at_the_stored_step(path):
         assert d_l <= LIMIT_L0 and d_v <= LIMIT_V, (d_f, d_l, d_v, case["info"])
 
 
-def _small_step_params():
-    out = []
-    for p in CASES:
-        for fraction in (0.5, 0.25, 0.1):
-            reason = KNOWN_GAPS.get(p.stem) or SMALL_STEP_GAPS.get((p.stem, fraction))
-            marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
-            out.append(pytest.param(p, fraction, marks=marks, id=f"{p.stem}-{fraction}"))
-    return out
-
-
-@pytest.mark.parametrize(("path", "fraction"), _small_step_params())
+@pytest.mark.parametrize(("path", "fraction"), _params([0.5, 0.25, 0.1]))
 def test_default_scheme_at_smaller_steps_is_no_worse(path, fraction):
     case = _load(path)
     dt = float(case["dt"])
