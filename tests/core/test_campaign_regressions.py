@@ -1,7 +1,7 @@
 """The default scheme ("auto", error-controlled) against stored Radau references of hard cases.
 
 Each ``tests/core/data/*.npz`` holds one case of the accuracy campaign (``benchmarks/accuracy_campaign.py
---export-worst``; the two ``slack_reengage_*`` cases by ``benchmarks/accuracy_campaign.py --slack-cases``):
+--export-worst``; the two ``slack_reengage_*`` cases by ``benchmarks/make_slack_cases.py``):
 the input samples on the user's grid (linear in between, the core's convention), the compiled
 ``BlockParameters`` and the reference traces, so that no Radau integration runs here.
 
