@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from vm_studio.export.block_cli import (
+    MAX_OUTPUT_ROWS,
     _positive_float,
     add_signal_arguments,
     inputs_from_args,
@@ -37,6 +38,22 @@ PROG = "vm-studio"
 
 class CliError(Exception):
     """An expected, user-facing failure: printed as one line, exit code 2."""
+
+
+#: Defined input ranges of ``fiber-test``: fascicle length (L0), frequency (f0.5) and the Lmax (L0)
+#: that normalises FPE1. Outside them the fascicle equations are not meant to be used (FL and FPE2
+#: below 0.3 L0, FPE1 above 2.5 L0 reach tens of F0) and a typing error is the likely cause.
+FIBER_TEST_LENGTH_L0 = (0.3, 2.5)
+FIBER_TEST_FREQUENCY_F05 = (0.0, 100.0)
+FIBER_TEST_LMAX_L0 = (0.5, 5.0)
+
+
+def printable(value) -> str:
+    """``value`` as one line of at most 80 characters: control characters and line breaks shown as
+    escapes, long text cut with an ellipsis."""
+    text = str(value)
+    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+    return text if len(text) <= 80 else text[:79] + "…"
 
 
 def default_database_dir() -> Path:
@@ -61,17 +78,24 @@ def _piecewise_constant(spec, t: np.ndarray) -> np.ndarray:
     return values[np.clip(index, 0, len(values) - 1)]
 
 
-def _write_table_csv(path: str | None, header, table: np.ndarray) -> None:
-    lines = [",".join(header)]
-    lines += [",".join(repr(float(x)) for x in row) for row in table]
-    text = "\n".join(lines) + "\n"
-    if path is None or path == "-":
-        sys.stdout.write(text)
-        return
+def _write_table_csv(path: str | None, header, columns) -> None:
+    """Write named columns as CSV (a chunk of rows at a time, atomically to a file)."""
+    from vm_studio.export import block_cli
+
+    header = tuple(header)
+    chunk = block_cli.CSV_CHUNK_ROWS
+    n = len(columns[0])
+
+    def chunks():
+        yield ",".join(header) + "\n"
+        for start in range(0, n, chunk):
+            rows = np.column_stack([c[start : start + chunk] for c in columns]).tolist()
+            yield "".join(",".join(repr(x) for x in row) + "\n" for row in rows)
+
     try:
-        Path(path).write_text(text)
+        block_cli.write_chunks(chunks(), path)
     except OSError as exc:
-        raise CliError(f"cannot write {path}: {exc}") from None
+        raise CliError(f"cannot write {path}: {exc.strerror or exc}") from None
 
 
 # ---------------------------------------------------------------------------------------- gui
@@ -127,13 +151,16 @@ def run_simulate(args) -> int:
     """``vm-studio simulate``."""
     from vm_studio.core import MuscleBlock
     from vm_studio.model.compile import compile_muscle
+    from vm_studio.model.validation import require_valid
 
     db = _load_muscle_db(args.muscle_db)
     names = [m.name for m in db.muscles]
     if args.muscle not in names:
+        listed = ", ".join(printable(n) for n in names[:20]) + (", ..." if len(names) > 20 else "")
         raise CliError(
-            f"no muscle {args.muscle!r} in {args.muscle_db} (muscles: {', '.join(names) or 'none'})"
+            f"no muscle {printable(args.muscle)} in {args.muscle_db} (muscles: {listed or 'none'})"
         )
+    require_valid(db, args.muscle_db)  # what runs is what `vm-studio check` accepts
     params = compile_muscle(db, args.muscle)
     t, activation, path_m, stimulus = inputs_from_args(args, params.recruitment_mode)
     result = MuscleBlock(params, dt=args.dt, scheme=args.scheme).simulate(t, activation, path_m, stimulus)
@@ -162,6 +189,13 @@ def _add_fiber_test(subparsers) -> None:
     p.add_argument("--lmax", type=_positive_float, default=1.3, metavar="X", help="fascicle Lmax in L0 (1.3)")
     p.add_argument("--dt", type=_positive_float, default=1e-4, metavar="S", help="step in s (default 0.0001)")
     p.add_argument("--output", metavar="FILE.csv", help="output CSV (default: standard output)")
+    p.add_argument(
+        "--max-rows",
+        type=int,
+        default=MAX_OUTPUT_ROWS,
+        metavar="N",
+        help=f"refuse runs whose output has more than N rows (default {MAX_OUTPUT_ROWS})",
+    )
     p.set_defaults(run=run_fiber_test)
 
 
@@ -170,29 +204,46 @@ def run_fiber_test(args) -> int:
     from vm_studio.core import FIBER_COLUMNS, simulate_fiber
     from vm_studio.model.compile import compile_fiber
     from vm_studio.model.storage import load_fiber_db
+    from vm_studio.model.validation import require_valid
 
     db = load_fiber_db(args.fiber_db)
     names = [ft.name for ft in db.types]
     if args.type not in names:
-        raise CliError(
-            f"no fibre type {args.type!r} in {args.fiber_db} (types: {', '.join(n for n in names if n)})"
-        )
+        listed = ", ".join(printable(n) for n in names if n)
+        raise CliError(f"no fibre type {printable(args.type)} in {args.fiber_db} (types: {listed})")
+    require_valid(db, args.fiber_db)
+    lo, hi = FIBER_TEST_LMAX_L0
+    if not lo <= args.lmax <= hi:
+        raise CliError(f"--lmax must lie in [{lo:g}, {hi:g}] L0, got {args.lmax:g}")
     params = compile_fiber(db, args.type, args.lmax)
     frequency = read_spec(args.frequency, "--frequency")
     length = read_spec(args.length, "--length")
-    t = time_grid(args.duration, args.dt)
+    t = time_grid(args.duration, args.dt, args.max_rows)
     if not isinstance(length, float):  # keep the length knots on the grid so that V is exact
         t = np.union1d(t, length[0][(length[0] > 0.0) & (length[0] < t[-1])])
     if not isinstance(frequency, float):
         t = np.union1d(t, frequency[0][(frequency[0] > 0.0) & (frequency[0] < t[-1])])
     f_env = _piecewise_constant(frequency, t)
     length_l0 = linear(length, t)
-    if np.any(f_env < 0.0):
-        raise CliError("--frequency must be >= 0")
-    if np.any(length_l0 <= 0.0):
-        raise CliError("--length must be > 0 (units of L0)")
+    f_lo, f_hi = FIBER_TEST_FREQUENCY_F05
+    if np.any((f_env < f_lo) | (f_env > f_hi)):
+        raise CliError(f"--frequency must lie in [{f_lo:g}, {f_hi:g}] (units of f0.5)")
+    l_lo, l_hi = FIBER_TEST_LENGTH_L0
+    if np.any((length_l0 < l_lo) | (length_l0 > l_hi)):
+        raise CliError(
+            f"--length must lie in [{l_lo:g}, {l_hi:g}] L0 (the range the fascicle equations are meant for)"
+        )
     result = simulate_fiber(params, t, f_env, length_l0)
-    _write_table_csv(args.output, FIBER_COLUMNS, np.column_stack([result[c] for c in FIBER_COLUMNS]))
+    columns = [np.asarray(result[c], dtype=np.float64) for c in FIBER_COLUMNS]
+    for name, column in zip(FIBER_COLUMNS, columns, strict=True):
+        bad = np.flatnonzero(~np.isfinite(column))
+        if bad.size:
+            k = int(bad[0])
+            raise CliError(
+                f"the run gave a non-finite {name} at t = {t[k]:g} s (frequency {f_env[k]:g} f0.5, "
+                f"length {length_l0[k]:g} L0); nothing was written"
+            )
+    _write_table_csv(args.output, FIBER_COLUMNS, columns)
     return 0
 
 
@@ -213,21 +264,15 @@ def run_check(args) -> int:
     from vm_studio.model import storage, validation
 
     path = Path(args.db)
-    try:
-        head = path.read_text(errors="replace")[:4000]
-    except OSError as exc:
-        raise CliError(f"cannot read {path}: {exc}") from None
-    if storage.MUSCLE_FORMAT in head:
-        db = storage.load_muscle_db(path)
+    db = storage.load_database(path)
+    if isinstance(db, storage.MuscleDatabase):
         issues = validation.validate_fiber_db(db.fiber_db) + validation.validate_muscle_db(db)
     else:
-        db = storage.load_fiber_db(path)
         issues = validation.validate_fiber_db(db)
     for issue in issues:
-        where = ", ".join(f"{k}={v}" for k, v in issue.location.items())
-        print(
-            f"{issue.severity}: {where}: {issue.message}" if where else f"{issue.severity}: {issue.message}"
-        )
+        where = ", ".join(f"{k}={_one_line(str(v))}" for k, v in issue.location.items())
+        text = _one_line(issue.message)
+        print(f"{issue.severity}: {where}: {text}" if where else f"{issue.severity}: {text}")
     n_errors = sum(1 for i in issues if i.severity == "error")
     n_warnings = len(issues) - n_errors
     print(f"{path}: {n_errors} error(s), {n_warnings} warning(s)")
@@ -268,14 +313,22 @@ def main(argv=None) -> int:
     try:
         return int(args.run(args) or 0)
     except CliError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        print(f"{PROG}: error: {_one_line(str(exc))}", file=sys.stderr)
         return 2
     except (ValueError, KeyError, OSError) as exc:  # VMFileError is a ValueError with file/line/field
         message = str(exc) if not isinstance(exc, KeyError) else f"missing {exc}"
-        print(f"{PROG}: error: {message}", file=sys.stderr)
+        print(f"{PROG}: error: {_one_line(message)}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print(f"{PROG}: error: out of memory (use a shorter --duration or a larger --dt)", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 130
+
+
+def _one_line(message: str) -> str:
+    """An error message as one printable line (control characters escaped, never cut)."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in " ".join(message.split("\n")))
 
 
 if __name__ == "__main__":

@@ -164,7 +164,7 @@ def test_ur_error_fix_and_error_colours(make_editor) -> None:
     assert background(editor, 0, "ur") is ERROR_BRUSH
     assert background(editor, 1, "mass_g") is ERROR_BRUSH
     assert "error" in editor.table_model.data(editor.index_of(1, "mass_g"), Qt.ItemDataRole.ToolTipRole)
-    click_fix(editor, "Ur must be strictly between", "Set Ur to 0.8")
+    click_fix(editor, "Ur must be in", "Set Ur to 0.8")
     assert db.muscles[0].ur == 0.8
     assert background(editor, 0, "ur") is None
     # an error without a fix is fixed by editing the cell

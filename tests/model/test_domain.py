@@ -16,9 +16,9 @@ def test_schema_table():
     assert schema.DERIVED_COLUMNS.keys == ("pcsa_cm2", "f0_n", "fascicle_lmax_l0")
     assert schema.parse_value("tf1_ms", " 34.3 ") == 34.3
     assert schema.parse_value("rank", "3") == 3 and isinstance(schema.parse_value("rank", 3.0), int)
-    with pytest.raises(ValueError, match=r"f0.5 must be > 0 pps, got -3"):
+    with pytest.raises(ValueError, match=r"f0.5 must be in \[0.1, 1000\] pps, got -3: divides"):
         schema.parse_value("f_half_pps", "-3")
-    with pytest.raises(ValueError, match=r"Ur must be in \(0, 1\), got 1"):
+    with pytest.raises(ValueError, match=r"Ur must be in \[0.01, 1\), got 1: Ur = 1 divides"):
         schema.parse_value("ur", 1, "muscle")
     for bad in ("abc", "nan", "inf", True, None):
         with pytest.raises(ValueError):

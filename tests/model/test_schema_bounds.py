@@ -19,7 +19,9 @@ def test_zero_time_constant_is_a_validation_error(key):
     assert any(i.location.get("type") == "S" and i.location.get("field") == key for i in errors), errors
     with pytest.raises(ValueError):
         schema.parse_value(key, "0")
-    assert schema.parse_value(key, "1e-3") == pytest.approx(1e-3)
+    assert schema.parse_value(key, "0.5") == pytest.approx(0.5)
+    with pytest.raises(ValueError, match="must be in"):
+        schema.parse_value(key, "1e-3")  # below the 0.01 ms floor: stiffer than any step can follow
 
 
 def test_compile_refuses_what_validation_flags():

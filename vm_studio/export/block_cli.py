@@ -21,8 +21,10 @@ the two in step.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -33,12 +35,15 @@ __all__ = [
     "CSV_HEADER",
     "SpecError",
     "add_signal_arguments",
+    "check_signal_ranges",
     "csv_text",
     "inputs_from_args",
     "linear",
+    "output_rows",
     "read_spec",
     "run_block_cli",
     "time_grid",
+    "write_chunks",
     "write_csv_output",
 ]
 
@@ -68,6 +73,16 @@ class SpecError(ValueError):
     """A bad command-line input; the message names the option and what was expected."""
 
 
+MAX_OUTPUT_ROWS = 10_000_000
+"""Default limit on the rows of one output CSV (about 1.5 GB of text; ``--max-rows`` raises it)."""
+MAX_SPEC_BYTES = 100 * 1024 * 1024
+"""A SPEC CSV file larger than this (100 MiB) is refused before it is read."""
+CSV_CHUNK_ROWS = 100_000
+"""Rows formatted and written at a time (the text of the whole output is never held in memory)."""
+MAX_STIMULUS_PPS = 1000.0
+"""Highest FES stimulus frequency accepted, pulses/s (a motor axon cannot follow faster trains)."""
+
+
 def read_spec(spec, what):
     """A SPEC argument: a number, or a CSV file with the header ``time_s,value``.
 
@@ -83,8 +98,16 @@ def read_spec(spec, what):
             raise SpecError(f"{what}: expected a finite number, got {spec!r}")
         return value
     path = Path(spec)
-    if not path.is_file():
-        raise SpecError(f"{what}: {spec!r} is neither a number nor an existing CSV file")
+    if not path.is_file():  # False for folders, FIFOs and devices as well
+        raise SpecError(f"{what}: {_excerpt(spec)} is neither a number nor an existing regular CSV file")
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise SpecError(f"{what}: cannot read {path}: {exc.strerror or exc}") from None
+    if size > MAX_SPEC_BYTES:
+        raise SpecError(
+            f"{what}: {path} is {size / 2**20:.0f} MiB, over the {MAX_SPEC_BYTES // 2**20} MiB limit"
+        )
     try:
         with path.open(newline="") as handle:
             rows = [row for row in csv.reader(handle) if row and any(cell.strip() for cell in row)]
@@ -100,7 +123,7 @@ def read_spec(spec, what):
             t, v = float(row[0]), float(row[1])
         except ValueError:
             raise SpecError(
-                f"{what}: {path} line {line_no}: expected two numbers, got {','.join(row)!r}"
+                f"{what}: {path} line {line_no}: expected two numbers, got {_excerpt(','.join(row))}"
             ) from None
         if not (math.isfinite(t) and math.isfinite(v)):
             raise SpecError(f"{what}: {path} line {line_no}: values must be finite")
@@ -121,8 +144,30 @@ def linear(spec, t):
     return np.interp(t, spec[0], spec[1])
 
 
-def time_grid(duration_s, dt_s):
-    """Output times in s: ``k * dt`` rounded to 1e-12 s up to ``duration`` (plus ``duration`` if off grid)."""
+def _excerpt(value, limit=60):
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def output_rows(duration_s, dt_s, max_rows=MAX_OUTPUT_ROWS):
+    """Rows of the output of ``duration_s`` at ``dt_s`` (row 0 included), checked before anything is
+    allocated: raises :class:`SpecError` with the figure when they exceed ``max_rows``."""
+    steps = duration_s / dt_s
+    if not math.isfinite(steps) or steps + 2 > max_rows:
+        figure = f"{steps:.3g}" if math.isfinite(steps) else "too many"
+        raise SpecError(
+            f"--duration {duration_s:g} s at --dt {dt_s:g} s gives {figure} output rows, over the limit of "
+            f"{max_rows} (raise it with --max-rows, or use a larger --dt or a shorter --duration)"
+        )
+    return math.floor(steps + 1e-9) + 2
+
+
+def time_grid(duration_s, dt_s, max_rows=MAX_OUTPUT_ROWS):
+    """Output times in s: ``k * dt`` rounded to 1e-12 s up to ``duration`` (plus ``duration`` if off grid).
+
+    Raises :class:`SpecError` when the grid would have more than ``max_rows`` rows (see
+    :func:`output_rows`)."""
+    output_rows(duration_s, dt_s, max_rows)
     n = math.floor(duration_s / dt_s + 1e-9)
     t = np.round(np.arange(n + 1) * dt_s, 12)
     if duration_s - t[-1] > 1e-9 * dt_s:
@@ -130,35 +175,81 @@ def time_grid(duration_s, dt_s):
     return t
 
 
+def _header_and_columns(result):
+    header = tuple(getattr(type(result), "CSV_COLUMNS", CSV_HEADER))
+    columns = [np.asarray(getattr(result, c), dtype=np.float64) for c in CSV_COLUMNS]
+    return header, columns
+
+
+def _csv_chunks(result):
+    """The CSV text in pieces of at most :data:`CSV_CHUNK_ROWS` rows (header first)."""
+    header, columns = _header_and_columns(result)
+    yield ",".join(header) + "\n"
+    n = columns[0].shape[0]
+    for start in range(0, n, CSV_CHUNK_ROWS):
+        block = np.column_stack([c[start : start + CSV_CHUNK_ROWS] for c in columns]).tolist()
+        yield "".join(",".join(repr(x) for x in row) + "\n" for row in block)
+
+
 def csv_text(result):
     """The CSV text of a core ``SimulationResult`` (format in the module docstring)."""
-    header = tuple(getattr(type(result), "CSV_COLUMNS", CSV_HEADER))
-    if hasattr(result, "table"):
-        table = result.table()
-    else:
-        table = np.column_stack([np.asarray(getattr(result, c), dtype=np.float64) for c in CSV_COLUMNS])
-    lines = [",".join(header)]
-    lines += [",".join(repr(float(x)) for x in row) for row in table]
-    return "\n".join(lines) + "\n"
+    return "".join(_csv_chunks(result))
+
+
+def write_chunks(chunks, output):
+    """Write the text pieces ``chunks`` to the file ``output`` (None or ``"-"``: standard output) as they
+    come. A file is written under a temporary name beside it and renamed when complete, so an
+    interrupted run never leaves a truncated CSV under the requested name."""
+    if output is None or output == "-":
+        for chunk in chunks:
+            sys.stdout.write(chunk)
+        sys.stdout.flush()
+        return
+    target = Path(output)
+    partial = target.with_name(f".{target.name}.partial")
+    try:
+        with partial.open("w", encoding="utf-8", newline="\n") as handle:
+            for chunk in chunks:
+                handle.write(chunk)
+        os.replace(partial, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            partial.unlink()
+        raise
 
 
 def write_csv_output(result, output):
-    """Write ``result`` as CSV to the file ``output`` (None or ``"-"``: standard output)."""
-    text = csv_text(result)
-    if output is None or output == "-":
-        sys.stdout.write(text)
-        sys.stdout.flush()
-        return
-    Path(output).write_text(text)
+    """Write ``result`` as CSV to the file ``output`` (None or ``"-"``: standard output), a chunk of rows
+    at a time (see :func:`write_chunks`)."""
+    write_chunks(_csv_chunks(result), output)
+
+
+def check_signal_ranges(activation, stimulus=None):
+    """The defined input ranges of the command line: activation in [0, 1] (a percentage typed for a
+    fraction is refused, not saturated), stimulus in [0, MAX_STIMULUS_PPS] pulses/s. Raises
+    :class:`SpecError` naming the first offending value and its time index."""
+    act = np.asarray(activation, dtype=np.float64)
+    bad = np.flatnonzero((act < 0.0) | (act > 1.0))
+    if bad.size:
+        raise SpecError(
+            f"--activation must lie in [0, 1] (a fraction, not a percentage), got {act.flat[bad[0]]:g}"
+        )
+    if stimulus is not None:
+        stim = np.asarray(stimulus, dtype=np.float64)
+        bad = np.flatnonzero((stim < 0.0) | (stim > MAX_STIMULUS_PPS))
+        if bad.size:
+            raise SpecError(
+                f"--stimulus must lie in [0, {MAX_STIMULUS_PPS:g}] pulses/s, got {stim.flat[bad[0]]:g}"
+            )
 
 
 def _positive_float(text):
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected a number, got {_excerpt(text)}") from None
     if not (math.isfinite(value) and value > 0.0):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {_excerpt(text)}")
     return value
 
 
@@ -187,7 +278,24 @@ def add_signal_arguments(parser):
         "fixed steps, fast but not accurate under slack-tendon transients (README, 'Speed and accuracy')",
     )
     parser.add_argument("--output", metavar="FILE.csv", help="output CSV (default: standard output)")
+    parser.add_argument(
+        "--max-rows",
+        type=_positive_int,
+        default=MAX_OUTPUT_ROWS,
+        metavar="N",
+        help=f"refuse runs whose output has more than N rows (default {MAX_OUTPUT_ROWS})",
+    )
     return parser
+
+
+def _positive_int(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {_excerpt(text)}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {_excerpt(text)}")
+    return value
 
 
 def inputs_from_args(args, recruitment_mode="natural"):
@@ -197,11 +305,14 @@ def inputs_from_args(args, recruitment_mode="natural"):
     stimulus = read_spec(args.stimulus, "--stimulus") if args.stimulus is not None else None
     if recruitment_mode == "fes" and stimulus is None:
         raise SpecError("this block uses FES recruitment: give --stimulus (pulses/s)")
-    t = time_grid(args.duration, args.dt)
+    t = time_grid(args.duration, args.dt, getattr(args, "max_rows", MAX_OUTPUT_ROWS))
     path_m = linear(path, t)
     if np.any(path_m <= 0.0):
         raise SpecError("--path-length must be positive (metres)")
-    return t, linear(activation, t), path_m, None if stimulus is None else linear(stimulus, t)
+    act = linear(activation, t)
+    stim = None if stimulus is None else linear(stimulus, t)
+    check_signal_ranges(act, stim)
+    return t, act, path_m, stim
 
 
 def run_block_cli(block_class, argv=None, prog=None):

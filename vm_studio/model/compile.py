@@ -13,7 +13,7 @@ import math
 
 from vm_studio.core import BlockParameters, FiberParameters
 from vm_studio.core.parameters import GLOBAL_KEYS, TYPE_ARRAY_KEYS
-from vm_studio.model import derived
+from vm_studio.model import derived, validation
 from vm_studio.model.recruitment import recruitment_order
 
 __all__ = ["compile_fiber", "compile_muscle", "fiber_type_coefficients"]
@@ -58,12 +58,18 @@ def compile_muscle(muscle_db, name_or_index, initial_length_method: str = "equil
     Raises
     ------
     ValueError
-        With a message naming the muscle when it cannot be simulated (no units, L0 <= 0, ...).
+        With a message naming the muscle when it cannot be simulated (no units, L0 <= 0, ...);
+        :class:`~vm_studio.model.validation.InvalidModelError` when validation reports an error for the
+        muscle's row, its name, the globals or a fibre type it uses (the messages of ``vm-studio check``).
     """
     muscle = muscle_db.muscle(name_or_index)
     fiber_db = muscle_db.fiber_db
     mode = muscle_db.recruitment_mode
     label = f"muscle {muscle.name!r}"
+    row = next(i for i, m in enumerate(muscle_db.muscles) if m is muscle)
+    found = validation.muscle_errors_for(muscle_db, row)
+    if found:
+        raise validation.InvalidModelError(label, found)
     for key in ("mass_g", "l0_cm", "l0t_cm", "path_lmax_cm"):
         value = float(getattr(muscle, key))
         if not (math.isfinite(value) and value > 0.0):
@@ -122,13 +128,18 @@ def compile_muscle(muscle_db, name_or_index, initial_length_method: str = "equil
 def compile_fiber(fiber_db, type_name_or_index, lmax_l0: float = 1.3) -> FiberParameters:
     """FiberParameters of one fibre type of ``fiber_db`` for the isolated-fibre protocol.
 
-    ``lmax_l0`` is the fascicle Lmax (L0) that normalises FPE1 (spec 1.1 item 2).
+    ``lmax_l0`` is the fascicle Lmax (L0) that normalises FPE1 (spec 1.1 item 2). Raises
+    :class:`~vm_studio.model.validation.InvalidModelError` when validation reports an error for the
+    globals or this type.
     """
     if isinstance(type_name_or_index, str):
         index = fiber_db.type_index(type_name_or_index)
     else:
         index = int(type_name_or_index)
     ft = fiber_db.types[index]
+    found = validation.fiber_errors_for(fiber_db, [ft.name])
+    if found:
+        raise validation.InvalidModelError(f"fibre type {ft.name!r}", found)
     return FiberParameters(
         name=ft.name,
         coefficients=fiber_type_coefficients(ft),

@@ -41,17 +41,22 @@ def f0_n(muscle: Muscle, fiber_db: FiberTypeDatabase) -> float:
 def passive_force_at_lmax_f0(globals: Mapping[str, Any]) -> float:
     """F_p = c1·k1·softplus((1 − Lr1)/k1), the FPE1 force at L = Lmax with V = 0, in F0 (spec 3.2 step 1)."""
     c1, k1, lr1 = float(globals["c1"]), float(globals["k1"]), float(globals["lr1"])
+    if not k1 > 0.0:
+        return math.nan  # outside the schema bounds (k1 > 0): no curve
     return c1 * k1 * softplus((1.0 - lr1) / k1)
 
 
 def tendon_length_at_lmax_l0t(globals: Mapping[str, Any]) -> float:
     """LT* = kT·ln(exp(F_p/(cT·kT)) − 1) + LrT, the tendon length carrying F_p, in L0T (spec 3.2 step 2).
 
-    This inverts FSE(LT) = cT·kT·softplus((LT − LrT)/kT). Returns NaN when F_p <= 0 (no inverse).
+    This inverts FSE(LT) = cT·kT·softplus((LT − LrT)/kT). Returns NaN when F_p <= 0 or the globals are
+    outside their schema bounds (no inverse); never raises.
     """
     ct, kt, lrt = float(globals["ct"]), float(globals["kt"]), float(globals["lrt"])
+    if not (ct * kt > 0.0 and math.isfinite(ct * kt)):
+        return math.nan  # outside the schema bounds (cT, kT > 0): FSE has no inverse
     y = passive_force_at_lmax_f0(globals) / (ct * kt)
-    if y <= 0:
+    if not (y > 0 and math.isfinite(y)):
         return math.nan
     # ln(e^y - 1) computed stably: for large y it is y + ln(1 - e^-y).
     inner = y + math.log(-math.expm1(-y)) if y > 30.0 else math.log(math.expm1(y))

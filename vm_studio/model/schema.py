@@ -47,6 +47,13 @@ class Param:
         Spec section(s) defining it.
     kind : str
         ``float``, ``int`` or ``str``.
+    lower_open, upper_open : bool
+        Whether the bound itself is excluded.
+    reason : str
+        Why the bounds are what they are (what the equation needs); part of every bound error.
+    typical : (float, float) or None
+        The physiological range the help gives (inclusive). A value inside the bounds but outside
+        this range is legal and raises a validation warning.
     """
 
     key: str
@@ -62,6 +69,8 @@ class Param:
     kind: str = "float"
     lower_open: bool = False
     upper_open: bool = False
+    reason: str = ""
+    typical: tuple[float, float] | None = None
 
     @property
     def header(self) -> str:
@@ -91,6 +100,33 @@ class Param:
             self.upper is not None and (value > self.upper or (self.upper_open and value == self.upper))
         )
 
+    def in_typical(self, value: float) -> bool:
+        """True when ``value`` lies in the physiological range (always True without one)."""
+        if self.kind == "str" or self.typical is None:
+            return True
+        return self.typical[0] <= value <= self.typical[1]
+
+    def typical_text(self) -> str:
+        """The physiological range with its unit, e.g. ``"1-500 ms"`` (``""`` without one)."""
+        if self.typical is None:
+            return ""
+        unit = f" {self.unit}" if self.unit else ""
+        return f"{_fmt(self.typical[0])} to {_fmt(self.typical[1])}{unit}"
+
+    def bound_error(self, value: float) -> str:
+        """The message for a value outside the bounds: field, value, valid range and the reason."""
+        unit = f" {self.unit}" if self.unit else ""
+        why = f": {self.reason}" if self.reason else ""
+        return f"{self.symbol} must be {self.bounds_text()}{unit}, got {_fmt(value)}{why}"
+
+    def typical_warning(self, value: float) -> str:
+        """The message for a legal value outside the physiological range."""
+        unit = f" {self.unit}" if self.unit else ""
+        return (
+            f"{self.symbol} = {_fmt(value)}{unit} is outside the physiological range "
+            f"{self.typical_text()} (legal, but check the value)"
+        )
+
     def tooltip(self) -> str:
         """Tooltip text: description, unit, bounds and spec section."""
         parts = [f"{self.symbol}: {self.description}"]
@@ -99,12 +135,26 @@ class Param:
         b = self.bounds_text()
         if b:
             parts.append(f"valid: {b}")
+        if self.typical is not None:
+            parts.append(f"physiological: {self.typical_text()}")
         parts.append(f"spec {self.spec}")
         return "\n".join(parts)
 
 
 def _fmt(x: float) -> str:
     return f"{x:g}"
+
+
+MAX_NUMBER_TEXT = 100
+"""Longest text accepted as a number in a cell (a 5000-digit entry is a paste accident)."""
+MAX_EXCERPT = 60
+"""Messages quote at most this many characters of a refused value."""
+
+
+def excerpt(value: Any, limit: int = MAX_EXCERPT) -> str:
+    """``repr`` of ``value`` cut to ``limit`` characters (with an ellipsis), for error messages."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
 _F, _C, _G, _M, _D = "first_level", "coefficient", "global", "muscle", "derived"
@@ -121,38 +171,42 @@ _TABLE: list[Param] = [
         "",
         0,
         0,
-        None,
+        1000000,
         _F,
         "",
         "Recruitment rank: lower ranks are recruited first (ties keep column order)",
         "1.4, 4.2",
         "int",
+        reason="orders recruitment; ranks above 10^6 are typing errors",
     ),
     Param(
         "v_half_l0_per_s",
         "V0.5",
         "L0/s",
         0.0,
-        None,
+        -1000.0,
         0.0,
         _F,
         "",
         "Shortening velocity at which FV = 0.5 (negative); recomputed as Vmax/(cV0+cV1+2)",
         "1.4, 2.2, 2.5",
         upper_open=True,
+        reason="a shortening velocity (negative); recomputed from Vmax/(cV0+cV1+2)",
+        typical=(-10.0, -0.2),
     ),
     Param(
         "f_half_pps",
         "f0.5",
         "pps",
         0.0,
-        0.0,
-        None,
+        0.1,
+        1000.0,
         _F,
         "",
         "Firing frequency giving half-maximal tetanic force (positive)",
         "1.4, 2.3",
-        lower_open=True,
+        reason="divides every firing frequency (units of f0.5)",
+        typical=(2.0, 100.0),
     ),
     Param(
         "fmin_f05",
@@ -160,11 +214,13 @@ _TABLE: list[Param] = [
         "f0.5",
         0.5,
         0.0,
-        None,
+        100.0,
         _F,
         "",
         "Firing frequency at recruitment, in units of f0.5",
         "1.4, 4.4",
+        reason="a firing frequency; must stay below fmax",
+        typical=(0.1, 1.5),
     ),
     Param(
         "fmax_f05",
@@ -172,12 +228,14 @@ _TABLE: list[Param] = [
         "f0.5",
         2.0,
         0.0,
-        None,
+        100.0,
         _F,
         "",
         "Firing frequency at full activation (U = 1), in units of f0.5",
         "1.4, 4.4",
         lower_open=True,
+        reason="a firing frequency above fmin",
+        typical=(1.0, 5.0),
     ),
     Param(
         "comments", "Comments", "", "", None, None, _F, "", "Free text (source of the values)", "1.4", "str"
@@ -188,139 +246,294 @@ _TABLE: list[Param] = [
         "ω",
         "",
         1.12,
-        0.0,
-        None,
+        0.01,
+        100.0,
         _C,
         "FL",
         "Width of the force-length curve",
         "1.1.4, 2.1",
-        lower_open=True,
+        reason="divides (L^β − 1) in FL",
+        typical=(0.3, 3.0),
     ),
     Param(
         "beta",
         "β",
         "",
-        2.30,
-        0.0,
-        None,
+        2.3,
+        0.01,
+        50.0,
         _C,
         "FL",
         "Skewness of the force-length curve",
         "1.1.4",
-        lower_open=True,
+        reason="an exponent of L in FL (beyond 50, L^β overflows within the muscle's range)",
+        typical=(0.5, 5.0),
     ),
     Param(
         "rho",
         "ρ",
         "",
         1.62,
-        0.0,
-        None,
+        0.01,
+        50.0,
         _C,
         "FL",
         "Roundness of the force-length curve",
         "1.1.4",
-        lower_open=True,
+        reason="an exponent in FL (> 0 for a curve that falls away from L0)",
+        typical=(0.5, 5.0),
     ),
     Param(
         "vmax_l0_per_s",
         "Vmax",
         "L0/s",
         -7.88,
-        None,
+        -1000.0,
         0.0,
         _C,
         "FV",
         "Maximal shortening velocity (negative)",
         "1.1.5, 2.2",
         upper_open=True,
+        reason="FV reaches 0 at V = Vmax, a shortening velocity (negative)",
+        typical=(-25.0, -1.0),
     ),
-    Param("cv0", "cV0", "", 5.88, None, None, _C, "FV", "Shortening FV curvature, constant term", "1.1.5"),
-    Param("cv1", "cV1", "", 0.0, None, None, _C, "FV", "Shortening FV curvature, length term", "1.1.5"),
-    Param("av0", "aV0", "", -4.70, None, None, _C, "FV", "Lengthening FV, constant term", "1.1.5"),
-    Param("av1", "aV1", "", 8.41, None, None, _C, "FV", "Lengthening FV, linear length term", "1.1.5"),
-    Param("av2", "aV2", "", -5.34, None, None, _C, "FV", "Lengthening FV, quadratic length term", "1.1.5"),
+    Param(
+        "cv0",
+        "cV0",
+        "",
+        5.88,
+        -1000.0,
+        1000.0,
+        _C,
+        "FV",
+        "Shortening FV curvature, constant term",
+        "1.1.5",
+        reason="an FV curvature term; |cV0| <= 1000",
+        typical=(-10.0, 20.0),
+    ),
+    Param(
+        "cv1",
+        "cV1",
+        "",
+        0.0,
+        -1000.0,
+        1000.0,
+        _C,
+        "FV",
+        "Shortening FV curvature, length term",
+        "1.1.5",
+        reason="an FV curvature term; |cV1| <= 1000",
+        typical=(-10.0, 20.0),
+    ),
+    Param(
+        "av0",
+        "aV0",
+        "",
+        -4.7,
+        -1000.0,
+        1000.0,
+        _C,
+        "FV",
+        "Lengthening FV, constant term",
+        "1.1.5",
+        reason="a lengthening FV term; |aV0| <= 1000",
+        typical=(-20.0, 20.0),
+    ),
+    Param(
+        "av1",
+        "aV1",
+        "",
+        8.41,
+        -1000.0,
+        1000.0,
+        _C,
+        "FV",
+        "Lengthening FV, linear length term",
+        "1.1.5",
+        reason="a lengthening FV term; |aV1| <= 1000",
+        typical=(-20.0, 20.0),
+    ),
+    Param(
+        "av2",
+        "aV2",
+        "",
+        -5.34,
+        -1000.0,
+        1000.0,
+        _C,
+        "FV",
+        "Lengthening FV, quadratic length term",
+        "1.1.5",
+        reason="a lengthening FV term; |aV2| <= 1000",
+        typical=(-20.0, 20.0),
+    ),
     Param(
         "bv_l0_per_s",
         "bV",
         "L0/s",
         0.35,
-        0.0,
-        None,
+        0.001,
+        100.0,
         _C,
         "FV",
         "Lengthening FV velocity scale",
         "1.1.5, 2.2",
-        lower_open=True,
+        reason="divides (bV + V) in the lengthening FV",
+        typical=(0.05, 5.0),
     ),
-    Param("af", "af", "", 0.56, 0.0, None, _C, "Af", "Activation-frequency scale", "1.1.6", lower_open=True),
+    Param(
+        "af",
+        "af",
+        "",
+        0.56,
+        0.001,
+        100.0,
+        _C,
+        "Af",
+        "Activation-frequency scale",
+        "1.1.6",
+        reason="divides Y·S·f_eff/(af·nf) in Af",
+        typical=(0.1, 2.0),
+    ),
     Param(
         "nf0",
         "nf0",
         "",
         2.1,
-        0.0,
-        None,
+        0.01,
+        100.0,
         _C,
         "Af",
         "Activation-frequency exponent at L_eff = 1",
         "1.1.6",
-        lower_open=True,
+        reason="the Af exponent at L_eff = 1 (> 0)",
+        typical=(0.5, 10.0),
     ),
-    Param("nf1", "nf1", "", 5.0, None, None, _C, "Af", "Length dependence of the Af exponent", "1.1.6"),
+    Param(
+        "nf1",
+        "nf1",
+        "",
+        5.0,
+        -100.0,
+        100.0,
+        _C,
+        "Af",
+        "Length dependence of the Af exponent",
+        "1.1.6",
+        reason="the length dependence of the Af exponent; |nf1| <= 100",
+        typical=(-10.0, 20.0),
+    ),
     Param(
         "tl_ms",
         "TL",
         "ms",
         0.088,
-        0.0,
-        None,
+        0.0001,
+        10000.0,
         _C,
         "L_eff",
         "Effective-length time constant (ms; 0.088 ms, see spec 7.2)",
         "1.1.7, 7.2",
-        lower_open=True,  # divides the dynamics (core requires > 0)
+        reason="divides dL_eff/dt",
+        typical=(0.01, 10.0),
     ),
-    Param("as1", "aS1", "", 1.0, 0.0, None, _C, "sag", "Sag target below f_eff 0.1", "1.1.8"),
-    Param("as2", "aS2", "", 1.0, 0.0, None, _C, "sag", "Sag target at f_eff >= 0.1", "1.1.8"),
+    Param(
+        "as1",
+        "aS1",
+        "",
+        1.0,
+        0.0,
+        10.0,
+        _C,
+        "sag",
+        "Sag target below f_eff 0.1",
+        "1.1.8",
+        reason="the sag target S multiplies the Af argument",
+        typical=(0.5, 2.0),
+    ),
+    Param(
+        "as2",
+        "aS2",
+        "",
+        1.0,
+        0.0,
+        10.0,
+        _C,
+        "sag",
+        "Sag target at f_eff >= 0.1",
+        "1.1.8",
+        reason="the sag target S multiplies the Af argument",
+        typical=(0.5, 2.0),
+    ),
     Param(
         "ts_ms",
         "TS",
         "ms",
         1.0,
         0.0,
-        None,
+        100000.0,
         _C,
         "sag",
         "Sag time constant (unused when aS1 = aS2; 1.0 is VM's placeholder)",
         "1.1.8, 7.11",
+        reason="divides dS/dt (> 0 where aS1 ≠ aS2)",
+        typical=(1.0, 500.0),
     ),
-    Param("cy", "cY", "", 0.35, 0.0, 1.0, _C, "yield", "Yield depth (0 = no yield)", "1.1.9"),
-    Param("vy_l0_per_s", "VY", "L0/s", 0.1, 0.0, None, _C, "yield", "Yield velocity scale", "1.1.9"),
+    Param(
+        "cy",
+        "cY",
+        "",
+        0.35,
+        0.0,
+        1.0,
+        _C,
+        "yield",
+        "Yield depth (0 = no yield)",
+        "1.1.9",
+        reason="the yield depth: Y stays in [1 − cY, 1]",
+    ),
+    Param(
+        "vy_l0_per_s",
+        "VY",
+        "L0/s",
+        0.1,
+        0.0,
+        100.0,
+        _C,
+        "yield",
+        "Yield velocity scale",
+        "1.1.9",
+        reason="divides |V| in the yield target (> 0 where cY ≠ 0)",
+        typical=(0.01, 10.0),
+    ),
     Param(
         "ty_ms",
         "TY",
         "ms",
         200.0,
         0.0,
-        None,
+        100000.0,
         _C,
         "yield",
         "Yield time constant (unused when cY = 0)",
         "1.1.9, 7.11",
+        reason="divides dY/dt (> 0 where cY ≠ 0)",
+        typical=(1.0, 1000.0),
     ),
     Param(
         "tf1_ms",
         "Tf1",
         "ms",
         34.3,
-        0.0,
-        None,
+        0.01,
+        10000.0,
         _C,
         "rise/fall",
         "Rise time constant, length term",
         "1.1.10, 2.3",
-        lower_open=True,  # divides the dynamics (core requires > 0)
+        reason="divides the rise dynamics",
+        typical=(1.0, 500.0),
     ),
     Param(
         "tf2_ms",
@@ -328,53 +541,93 @@ _TABLE: list[Param] = [
         "ms",
         22.7,
         0.0,
-        None,
+        10000.0,
         _C,
         "rise/fall",
         "Rise time constant, frequency term",
         "1.1.10, 2.3",
+        reason="adds to the rise time constant",
+        typical=(1.0, 500.0),
     ),
     Param(
         "tf3_ms",
         "Tf3",
         "ms",
         47.0,
-        0.0,
-        None,
+        0.01,
+        10000.0,
         _C,
         "rise/fall",
         "Fall time constant, constant term",
         "1.1.10, 2.3",
-        lower_open=True,  # divides the dynamics (core requires > 0)
+        reason="divides the fall dynamics",
+        typical=(1.0, 500.0),
     ),
     Param(
-        "tf4_ms", "Tf4", "ms", 25.2, 0.0, None, _C, "rise/fall", "Fall time constant, Af term", "1.1.10, 2.3"
+        "tf4_ms",
+        "Tf4",
+        "ms",
+        25.2,
+        0.0,
+        10000.0,
+        _C,
+        "rise/fall",
+        "Fall time constant, Af term",
+        "1.1.10, 2.3",
+        reason="adds to the fall time constant",
+        typical=(1.0, 500.0),
     ),
     Param(
         "ch0",
         "ch0",
         "",
         1.01,
-        None,
-        None,
+        -1000000.0,
+        1000000.0,
         _C,
         "energy",
         "Energy-rate constant (unused; scaled with V0.5)",
         "1.3, 2.2, 2.5",
+        reason="unused by the dynamics; |ch0| <= 10^6",
     ),
-    Param("ch1", "ch1", "", 0.38, None, None, _C, "energy", "Energy-rate constant (unused)", "1.3, 2.5"),
-    Param("ch2", "ch2", "", 0.43, None, None, _C, "energy", "Energy-rate constant (unused)", "1.3, 2.5"),
+    Param(
+        "ch1",
+        "ch1",
+        "",
+        0.38,
+        -1000000.0,
+        1000000.0,
+        _C,
+        "energy",
+        "Energy-rate constant (unused)",
+        "1.3, 2.5",
+        reason="unused by the dynamics; |ch1| <= 10^6",
+    ),
+    Param(
+        "ch2",
+        "ch2",
+        "",
+        0.43,
+        -1000000.0,
+        1000000.0,
+        _C,
+        "energy",
+        "Energy-rate constant (unused)",
+        "1.3, 2.5",
+        reason="unused by the dynamics; |ch2| <= 10^6",
+    ),
     Param(
         "ch3",
         "ch3",
         "",
         0.31,
-        None,
-        None,
+        -1000000.0,
+        1000000.0,
         _C,
         "energy",
         "Energy-rate constant (unused; scaled with V0.5)",
         "1.3, 2.2, 2.5",
+        reason="unused by the dynamics; |ch3| <= 10^6",
     ),
     # ---- globals (spec 1.3, 1.4; defaults = feline generic) ----
     Param(
@@ -382,26 +635,28 @@ _TABLE: list[Param] = [
         "Optimal sarcomere length",
         "µm",
         2.4,
-        0.0,
-        None,
+        0.1,
+        10.0,
         _G,
         "general",
         "Sarcomere length at L0; changing it offers the spec 2.1 rescale",
         "1.3, 2.1",
-        lower_open=True,
+        reason="a length (the scaling of spec 2.1 divides by it)",
+        typical=(1.5, 4.0),
     ),
     Param(
         "specific_tension_n_per_cm2",
         "Specific tension",
         "N/cm²",
         31.8,
-        0.0,
-        None,
+        0.1,
+        1000.0,
         _G,
         "general",
         "Maximal isometric stress: F0 = PCSA * specific tension",
         "1.3, 3.2",
-        lower_open=True,
+        reason="F0 = PCSA · specific tension must be a positive, finite force",
+        typical=(10.0, 100.0),
     ),
     Param(
         "viscosity_f0_s_per_l0",
@@ -409,58 +664,140 @@ _TABLE: list[Param] = [
         "F0·s/L0",
         0.01,
         0.0,
-        None,
+        10.0,
         _G,
         "FPE1",
         "Passive viscosity (0.01 per the erratum)",
         "1.1.2, 1.5",
+        reason="a damping (>= 0)",
+        typical=(0.0, 0.1),
     ),
-    Param("c1", "c1", "", 23.0, 0.0, None, _G, "FPE1", "Passive fascicle stiffness scale", "1.1.2"),
     Param(
-        "k1", "k1", "", 0.046, 0.0, None, _G, "FPE1", "Passive fascicle curvature", "1.1.2", lower_open=True
+        "c1",
+        "c1",
+        "",
+        23.0,
+        0.0,
+        10000.0,
+        _G,
+        "FPE1",
+        "Passive fascicle stiffness scale",
+        "1.1.2",
+        reason="a stiffness scale (>= 0)",
+        typical=(1.0, 100.0),
+    ),
+    Param(
+        "k1",
+        "k1",
+        "",
+        0.046,
+        0.0001,
+        100.0,
+        _G,
+        "FPE1",
+        "Passive fascicle curvature",
+        "1.1.2",
+        reason="divides (L/Lmax − Lr1) in FPE1",
+        typical=(0.005, 0.5),
     ),
     Param(
         "lr1",
         "Lr1",
         "Lmax",
         1.17,
-        None,
-        None,
+        -10.0,
+        10.0,
         _G,
         "FPE1",
         "Passive fascicle rest length (units of Lmax)",
         "1.1.2",
+        reason="a rest length in Lmax; |Lr1| <= 10",
+        typical=(0.8, 2.0),
     ),
     Param(
-        "c2", "c2", "", -0.02, None, 0.0, _G, "FPE2", "Thick-filament compression scale (negative)", "1.1.3"
+        "c2",
+        "c2",
+        "",
+        -0.02,
+        -100.0,
+        0.0,
+        _G,
+        "FPE2",
+        "Thick-filament compression scale (negative)",
+        "1.1.3",
+        reason="a compression scale (negative or 0)",
+        typical=(-1.0, 0.0),
     ),
     Param(
         "k2",
         "k2",
         "",
         -18.7,
-        None,
-        None,
+        -1000.0,
+        1000.0,
         _G,
         "FPE2",
         "Thick-filament compression curvature (negative)",
         "1.1.3, 2.1",
+        reason="an exponent scale; |k2| <= 1000 keeps exp(k2·(L − Lr2)) finite",
+        typical=(-50.0, -1.0),
     ),
     Param(
         "lr2",
         "Lr2",
         "L0",
         0.79,
-        None,
-        None,
+        0.0,
+        10.0,
         _G,
         "FPE2",
         "Length below which thick filaments compress",
         "1.1.3, 2.1",
+        reason="a length in L0",
+        typical=(0.5, 1.0),
     ),
-    Param("ct", "cT", "", 27.8, 0.0, None, _G, "FSE", "Tendon stiffness scale", "1.1.1", lower_open=True),
-    Param("kt", "kT", "", 0.0047, 0.0, None, _G, "FSE", "Tendon curvature", "1.1.1", lower_open=True),
-    Param("lrt", "LrT", "L0T", 0.964, None, None, _G, "FSE", "Tendon rest length (units of L0T)", "1.1.1"),
+    Param(
+        "ct",
+        "cT",
+        "",
+        27.8,
+        0.01,
+        10000.0,
+        _G,
+        "FSE",
+        "Tendon stiffness scale",
+        "1.1.1",
+        reason="the tendon stiffness scale (the initial state and the block divide by it)",
+        typical=(5.0, 100.0),
+    ),
+    Param(
+        "kt",
+        "kT",
+        "",
+        0.0047,
+        1e-05,
+        10.0,
+        _G,
+        "FSE",
+        "Tendon curvature",
+        "1.1.1",
+        reason="divides (LT − LrT) in FSE",
+        typical=(0.001, 0.05),
+    ),
+    Param(
+        "lrt",
+        "LrT",
+        "L0T",
+        0.964,
+        0.01,
+        2.0,
+        _G,
+        "FSE",
+        "Tendon rest length (units of L0T)",
+        "1.1.1",
+        reason="a rest length in L0T",
+        typical=(0.8, 1.0),
+    ),
     # ---- muscle columns (spec 3.1) ----
     Param(
         "name",
@@ -475,59 +812,72 @@ _TABLE: list[Param] = [
         "3.1",
         "str",
     ),
-    Param("mass_g", "Muscle mass", "g", 0.0, 0.0, None, _M, "", "Muscle mass", "3.1, 3.2", lower_open=True),
+    Param(
+        "mass_g",
+        "Muscle mass",
+        "g",
+        0.0,
+        0.0001,
+        100000.0,
+        _M,
+        "",
+        "Muscle mass",
+        "3.1, 3.2",
+        reason="sets the moving mass (half the muscle mass, spec 5.3) and the PCSA",
+    ),
     Param(
         "l0_cm",
         "Fascicle L0",
         "cm",
         0.0,
-        0.0,
-        None,
+        0.01,
+        100.0,
         _M,
         "",
         "Optimal fascicle length",
         "3.1, 3.2",
-        lower_open=True,
+        reason="divides every fascicle length",
     ),
     Param(
         "l0t_cm",
         "Tendon L0T",
         "cm",
         0.0,
-        0.0,
-        None,
+        0.01,
+        200.0,
         _M,
         "",
         "Tendon + aponeurosis length at F0",
         "3.1, 3.2",
-        lower_open=True,
+        reason="divides the tendon length",
     ),
     Param(
         "path_lmax_cm",
         "Whole muscle Lmax",
         "cm",
         0.0,
-        0.0,
-        None,
+        0.01,
+        500.0,
         _M,
         "",
         "Maximal musculotendon path length at the anatomical limit",
         "3.1, 3.2",
-        lower_open=True,
+        reason="a path length that must exceed the tendon",
     ),
     Param(
         "ur",
         "Ur",
         "",
         0.8,
-        0.0,
+        0.01,
         1.0,
         _M,
         "",
         "Activation at which all units are recruited",
         "3.1, 4.3, 7.14",
-        lower_open=True,
         upper_open=True,
+        reason="Ur = 1 divides by zero in the frequency envelope (spec 4.4); below 0.01 all units recruit within 1 % activation",
+        typical=(0.3, 0.95),
     ),
     # ---- derived, never stored (spec 3.2) ----
     Param("pcsa_cm2", "Muscle PCSA", "cm²", 0.0, None, None, _D, "", "mass / (1.06 g/cm³ · L0)", "3.2"),
@@ -538,12 +888,14 @@ _TABLE: list[Param] = [
         "L0",
         0.0,
         0.0,
-        None,
+        5.0,
         _D,
         "",
         "(Lpath − L0T·LT*) / L0, fascicles at Lmax when the path is at its maximum",
         "3.2",
         lower_open=True,
+        reason="normalises FPE1; the path must be longer than the tendon",
+        typical=(1.0, 1.6),
     ),
 ]
 
@@ -631,37 +983,39 @@ def parse_value(key: str, value: Any, group: str | None = None) -> float | int |
     Raises
     ------
     ValueError
-        With a user-readable message, e.g. ``"f0.5 must be > 0 pps, got -3"``.
+        With a user-readable message naming the value, the valid range and the reason, e.g.
+        ``"f0.5 must be in (0, 1000] pps, got -3: divides every firing frequency (units of f0.5)"``.
     """
     p = param(key, group)
     if p.kind == "str":
         if not isinstance(value, str):
-            raise ValueError(f"{p.symbol} must be text, got {value!r}")
+            raise ValueError(f"{p.symbol} must be text, got {excerpt(value)}")
         return value if key == "comments" else value.strip()
     if isinstance(value, bool):
-        raise ValueError(f"{p.symbol} must be a number, got {value!r}")
+        raise ValueError(f"{p.symbol} must be a number, got {excerpt(value)}")
     if isinstance(value, str):
         text = value.strip()
         try:
-            number = float(text)
+            number = float(text) if len(text) <= MAX_NUMBER_TEXT else math.nan
         except ValueError:
-            raise ValueError(f"{p.symbol} must be a number, got {value!r}") from None
-    elif isinstance(value, int | float):
-        number = float(value)
+            raise ValueError(f"{p.symbol} must be a number, got {excerpt(value)}") from None
+        if len(text) > MAX_NUMBER_TEXT:
+            raise ValueError(f"{p.symbol} must be a number of at most {MAX_NUMBER_TEXT} characters")
     else:
         try:
-            number = float(value)  # numpy scalars
+            number = float(value)  # int, float, numpy scalars
+        except OverflowError:
+            raise ValueError(f"{p.symbol} must be a finite number, got {excerpt(value)}") from None
         except (TypeError, ValueError):
-            raise ValueError(f"{p.symbol} must be a number, got {value!r}") from None
+            raise ValueError(f"{p.symbol} must be a number, got {excerpt(value)}") from None
     if not math.isfinite(number):
-        raise ValueError(f"{p.symbol} must be a finite number, got {value!r}")
+        raise ValueError(f"{p.symbol} must be a finite number, got {excerpt(value)}")
     if p.kind == "int":
         if number != int(number):
-            raise ValueError(f"{p.symbol} must be a whole number, got {value!r}")
+            raise ValueError(f"{p.symbol} must be a whole number, got {excerpt(value)}")
         result: float | int = int(number)
     else:
         result = number
     if not p.in_bounds(result):
-        unit = f" {p.unit}" if p.unit else ""
-        raise ValueError(f"{p.symbol} must be {p.bounds_text()}{unit}, got {_fmt(result)}")
+        raise ValueError(p.bound_error(result))
     return result

@@ -23,6 +23,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import stat
 import tempfile
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -70,6 +71,7 @@ __all__ = [
     "dumps_muscles",
     "fiber_db_from_mapping",
     "fiber_type_from_mapping",
+    "load_database",
     "load_fiber_db",
     "load_muscle_db",
     "loads_clipboard",
@@ -130,7 +132,9 @@ def _construct_map(loader: _Loader, node: yaml.MappingNode):  # type: ignore[no-
                 None, None, "found a mapping key that is not a plain value", key_node.start_mark
             ) from None
         if key in d:
-            raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r}", key_node.start_mark)
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {schema.excerpt(key)}", key_node.start_mark
+            )
         d[key] = loader.construct_object(value_node, deep=True)
         d.lines[key] = key_node.start_mark.line + 1
 
@@ -144,6 +148,33 @@ def _construct_seq(loader: _Loader, node: yaml.SequenceNode):  # type: ignore[no
         lst.append(loader.construct_object(child, deep=True))
 
 
+MAX_NUMBER_DIGITS = 1000
+"""Numbers written with more characters than this are refused (a 5000-digit integer is no parameter)."""
+
+
+def _construct_number(loader: _Loader, node: yaml.ScalarNode):  # type: ignore[no-untyped-def]
+    if len(str(node.value)) > MAX_NUMBER_DIGITS:
+        raise yaml.constructor.ConstructorError(
+            None,
+            None,
+            f"a number written with {len(str(node.value))} characters (at most {MAX_NUMBER_DIGITS})",
+            node.start_mark,
+        )
+    constructor = (
+        yaml.SafeLoader.construct_yaml_int
+        if node.tag == "tag:yaml.org,2002:int"
+        else yaml.SafeLoader.construct_yaml_float
+    )
+    try:
+        return constructor(loader, node)
+    except (ValueError, OverflowError) as exc:
+        raise yaml.constructor.ConstructorError(
+            None, None, f"not a readable number ({schema.excerpt(str(exc))})", node.start_mark
+        ) from None
+
+
+_Loader.add_constructor("tag:yaml.org,2002:int", _construct_number)
+_Loader.add_constructor("tag:yaml.org,2002:float", _construct_number)
 _Loader.add_constructor("tag:yaml.org,2002:map", _construct_map)
 _Loader.add_constructor("tag:yaml.org,2002:seq", _construct_seq)
 
@@ -180,13 +211,18 @@ def _parse_yaml(text: str, path: Path | None) -> Any:
 def _read_text(path: str | Path) -> tuple[str, Path]:
     p = Path(path)
     try:
-        size = p.stat().st_size
+        info = p.stat()
+        size, mode = info.st_size, info.st_mode
     except FileNotFoundError:
         raise VMFileError("file not found", p, expected="an existing file") from None
     except OSError as exc:
         raise VMFileError(f"cannot read the file: {exc.strerror or exc}", p) from None
     if p.is_dir():
         raise VMFileError("this is a folder, not a file", p, expected="a YAML file")
+    if not stat.S_ISREG(mode):  # a FIFO would block for ever, /dev/zero never ends
+        raise VMFileError(
+            "not a regular file (a device, pipe or socket)", p, expected="a YAML file on disk"
+        )
     if size > MAX_FILE_BYTES:
         raise VMFileError(
             f"file is {size / (1024 * 1024):.1f} MB, "
@@ -195,9 +231,16 @@ def _read_text(path: str | Path) -> tuple[str, Path]:
             expected="a VM Studio database of normal size (a few kB)",
         )
     try:
-        data = p.read_bytes()
+        with p.open("rb") as handle:
+            data = handle.read(MAX_FILE_BYTES + 1)  # the file may have grown since stat
     except OSError as exc:
         raise VMFileError(f"cannot read the file: {exc.strerror or exc}", p) from None
+    if len(data) > MAX_FILE_BYTES:
+        raise VMFileError(
+            f"file is larger than the {MAX_FILE_BYTES // (1024 * 1024)} MB limit",
+            p,
+            expected="a VM Studio database of normal size (a few kB)",
+        )
     try:
         return data.decode("utf-8"), p
     except UnicodeDecodeError as exc:
@@ -246,7 +289,7 @@ class _Reader:
         for k in d:
             if k not in allowed:
                 raise self.error(
-                    f"unknown key {k!r} in {field}",
+                    f"unknown key {schema.excerpt(k)} in {field}",
                     d,
                     k,
                     f"{field}.{k}" if field else str(k),
@@ -255,7 +298,13 @@ class _Reader:
 
     def require(self, d: Mapping[Any, Any], key: str, field: str) -> Any:
         if key not in d:
-            raise self.error(f"missing key {key!r}", d, None, _join(field, key), f"a value for {key!r}")
+            raise self.error(
+                f"missing key {schema.excerpt(key)}",
+                d,
+                None,
+                _join(field, key),
+                f"a value for {schema.excerpt(key)}",
+            )
         return d[key]
 
     def number(
@@ -263,7 +312,13 @@ class _Reader:
     ) -> Any:
         if key not in d:
             if default is ...:
-                raise self.error(f"missing key {key!r}", d, None, _join(field, key), f"a number for {key!r}")
+                raise self.error(
+                    f"missing key {schema.excerpt(key)}",
+                    d,
+                    None,
+                    _join(field, key),
+                    f"a number for {schema.excerpt(key)}",
+                )
             return default
         value = d[key]
         where = _join(field, key)
@@ -274,16 +329,28 @@ class _Reader:
                 value = float(value.strip())
             except ValueError:
                 raise self.error(
-                    f"{where} must be a number, got the text {value!r}", d, key, where, "a number"
+                    f"{where} must be a number, got the text {schema.excerpt(value)}",
+                    d,
+                    key,
+                    where,
+                    "a number",
                 ) from None
         if not _finite(value):
             raise self.error(
-                f"{where} must be a finite number, got {value!r}", d, key, where, "a finite number"
+                f"{where} must be a finite number, got {schema.excerpt(value)}",
+                d,
+                key,
+                where,
+                "a finite number",
             )
         if kind == "int":
             if float(value) != int(value):
                 raise self.error(
-                    f"{where} must be a whole number, got {value!r}", d, key, where, "a whole number"
+                    f"{where} must be a whole number, got {schema.excerpt(value)}",
+                    d,
+                    key,
+                    where,
+                    "a whole number",
                 )
             return int(value)
         return float(value)
@@ -291,7 +358,13 @@ class _Reader:
     def text(self, d: Mapping[Any, Any], key: str, field: str, default: Any = ...) -> str:
         if key not in d:
             if default is ...:
-                raise self.error(f"missing key {key!r}", d, None, _join(field, key), f"text for {key!r}")
+                raise self.error(
+                    f"missing key {schema.excerpt(key)}",
+                    d,
+                    None,
+                    _join(field, key),
+                    f"text for {schema.excerpt(key)}",
+                )
             return default
         value = d[key]
         if value is None and default is not ...:
@@ -314,19 +387,36 @@ class _Reader:
         choices = tuple(choices)
         if value not in choices:
             where = _join(field, key)
-            raise self.error(f"{where} is {value!r}", d, key, where, "one of " + ", ".join(choices))
+            raise self.error(
+                f"{where} is {schema.excerpt(value)}", d, key, where, "one of " + ", ".join(choices)
+            )
         return value
 
     def header(self, data: Any, expected_format: str, what: str) -> Mapping[Any, Any]:
         if data is None:
             raise VMFileError("the file is empty", self.path, expected=f"a {what}")
-        d = self.mapping(data, "the document")
+        # Nothing of a document that is not a VM Studio file is quoted: it may be any file of the user's.
+        if not isinstance(data, Mapping):
+            raise VMFileError(
+                f"not a VM Studio file (the document is {_shape(data)}, not a mapping)",
+                self.path,
+                field="the document",
+                expected=f"a {what} (format: {expected_format})",
+            )
+        d = data
         fmt = d.get("format")
         if fmt != expected_format:
             if "format" not in d:
-                raise self.error("missing key 'format'", d, None, "format", f"format: {expected_format}")
+                raise self.error(
+                    "not a VM Studio file (no key 'format')", d, None, "format", f"format: {expected_format}"
+                )
+            known = isinstance(fmt, str) and fmt in (FIBER_FORMAT, MUSCLE_FORMAT, CLIPBOARD_FORMAT)
             raise self.error(
-                f"this is a {fmt!r} file, not a {what}", d, "format", "format", f"format: {expected_format}"
+                f"this is a {fmt!r} file, not a {what}" if known else f"not a {what} (another 'format')",
+                d,
+                "format",
+                "format",
+                f"format: {expected_format}",
             )
         version = self.number(d, "version", "", kind="int")
         if version > FORMAT_VERSION:
@@ -340,6 +430,15 @@ class _Reader:
         if version < 1:
             raise self.error(f"version {version} is not valid", d, "version", "version", "version: 1")
         return d
+
+
+def _shape(value: Any) -> str:
+    """What a value is, without any of its content."""
+    if isinstance(value, str):
+        return "text"
+    if isinstance(value, list):
+        return "a list"
+    return "a single value"
 
 
 def _finite(value: float | int) -> bool:
@@ -371,8 +470,8 @@ def _kind(value: Any) -> str:
     if isinstance(value, list):
         return "a list"
     if isinstance(value, str):
-        return f"the text {value!r}"
-    return f"{type(value).__name__} {value!r}"
+        return f"the text {schema.excerpt(value)}"
+    return f"{type(value).__name__} {schema.excerpt(value)}"
 
 
 # ----------------------------------------------------------------------------- fibre types
@@ -734,6 +833,22 @@ def load_muscle_db(path: str | Path, fiber_db: FiberTypeDatabase | None = None) 
     """
     text, p = _read_text(path)
     return loads_muscle_db(text, p.resolve(), fiber_db)
+
+
+def load_database(path: str | Path) -> FiberTypeDatabase | MuscleDatabase:
+    """Load a fibre-type or a muscle database, whichever the file's ``format`` says (one read).
+
+    Raises
+    ------
+    VMFileError
+        As :func:`load_fiber_db` / :func:`load_muscle_db`; a file of neither format is reported as not
+        a fibre-type database.
+    """
+    text, p = _read_text(path)
+    data = _parse_yaml(text, p.resolve())
+    if isinstance(data, Mapping) and data.get("format") == MUSCLE_FORMAT:
+        return muscle_db_from_mapping(data, p.resolve())
+    return fiber_db_from_mapping(data, p.resolve())
 
 
 # =============================================================================== YAML writing

@@ -52,14 +52,12 @@ class Issue:
 
 
 def _bound_issue(p: schema.Param, value: float, location: dict[str, Any], what: str) -> Issue | None:
-    if p.in_bounds(value):
-        return None
-    unit = f" {p.unit}" if p.unit else ""
-    return Issue(
-        "error",
-        {**location, "field": p.key},
-        f"{what}: {p.symbol} must be {p.bounds_text()}{unit}, is {value:g}",
-    )
+    """An error outside the schema bounds, a warning outside the physiological range, else None."""
+    if not p.in_bounds(value):
+        return Issue("error", {**location, "field": p.key}, f"{what}: {p.bound_error(value)}")
+    if not p.in_typical(value):
+        return Issue("warning", {**location, "field": p.key}, f"{what}: {p.typical_warning(value)}")
+    return None
 
 
 def validate_fiber_db(db: FiberTypeDatabase) -> list[Issue]:
@@ -202,38 +200,47 @@ def validate_muscle(db: MuscleDatabase, row: int) -> list[Issue]:
     def replace(new: Muscle, text: str) -> Callable[[], commands.Command]:
         return lambda: commands.ReplaceMuscle(db, row, new, text)
 
-    for key in ("mass_g", "l0_cm", "l0t_cm", "path_lmax_cm"):
-        p = schema.MUSCLE_COLUMNS.get(key)
-        value = float(getattr(m, key))
-        if not p.in_bounds(value):
-            issues.append(
-                Issue(
-                    "error",
-                    {**loc, "field": key},
-                    f"muscle {label}: {p.symbol} must be > 0 {p.unit}, is {value:g}",
-                )
-            )
-    p_ur = schema.MUSCLE_COLUMNS.get("ur")
-    if not p_ur.in_bounds(float(m.ur)):
-        issues.append(
-            Issue(
-                "error",
-                {**loc, "field": "ur"},
-                f"muscle {label}: Ur must be strictly between 0 and 1 "
-                f"(Ur = 1 divides by zero in the frequency "
-                f"envelope, spec 4.4), is {m.ur:g}",
+    for p in schema.MUSCLE_COLUMNS:
+        if p.kind == "str":
+            continue
+        issue = _bound_issue(p, float(getattr(m, p.key)), loc, f"muscle {label}")
+        if issue is None:
+            continue
+        if p.key == "ur" and issue.severity == "error":
+            issue = Issue(
+                issue.severity,
+                issue.location,
+                issue.message,
                 [Fix("Set Ur to 0.8", lambda: commands.SetMuscleValue(db, row, "ur", 0.8))],
             )
-        )
+        issues.append(issue)
     if m.l0_cm > 0:
         lmax = derived.fascicle_lmax_l0(m, db.fiber_db)
-        if not lmax > 0:
+        p_lmax = schema.DERIVED_COLUMNS.get("fascicle_lmax_l0")
+        if not math.isfinite(lmax):
             issues.append(
                 Issue(
                     "error",
                     {**loc, "field": "fascicle_lmax_l0"},
-                    f"muscle {label}: fascicle Lmax is {lmax:.4g} L0 (must be > 0): the path "
-                    "Lmax is too short for the tendon",
+                    f"muscle {label}: fascicle Lmax cannot be computed (check the FPE1 and FSE globals "
+                    "and L0)",
+                )
+            )
+        elif not p_lmax.in_bounds(lmax):
+            issues.append(
+                Issue(
+                    "error",
+                    {**loc, "field": "fascicle_lmax_l0"},
+                    f"muscle {label}: fascicle {p_lmax.bound_error(lmax)}"
+                    + ("; the path Lmax is too short for the tendon" if lmax <= 0 else ""),
+                )
+            )
+        elif not p_lmax.in_typical(lmax):
+            issues.append(
+                Issue(
+                    "warning",
+                    {**loc, "field": "fascicle_lmax_l0"},
+                    f"muscle {label}: fascicle {p_lmax.typical_warning(lmax)}; check path Lmax, L0T and L0",
                 )
             )
     for type_name, c in m.composition.items():
@@ -320,8 +327,8 @@ def validate_muscle(db: MuscleDatabase, row: int) -> list[Issue]:
     return issues
 
 
-def validate_muscle_db(db: MuscleDatabase) -> list[Issue]:
-    """Check a muscle database (spec 3.4, 7.14): unique non-empty names, then every row."""
+def validate_muscle_db_names(db: MuscleDatabase) -> list[Issue]:
+    """Every muscle needs a name, unique in the database (spec 3.4)."""
     issues: list[Issue] = []
     seen: dict[str, int] = {}
     for row, m in enumerate(db.muscles):
@@ -336,6 +343,12 @@ def validate_muscle_db(db: MuscleDatabase) -> list[Issue]:
             )
         else:
             seen[m.name] = row
+    return issues
+
+
+def validate_muscle_db(db: MuscleDatabase) -> list[Issue]:
+    """Check a muscle database (spec 3.4, 7.14): unique non-empty names, then every row."""
+    issues = validate_muscle_db_names(db)
     for row in range(len(db.muscles)):
         issues += validate_muscle(db, row)
     return issues
@@ -344,3 +357,51 @@ def validate_muscle_db(db: MuscleDatabase) -> list[Issue]:
 def errors(issues: list[Issue]) -> list[Issue]:
     """Only the errors."""
     return [i for i in issues if i.severity == "error"]
+
+
+class InvalidModelError(ValueError):
+    """A database (or the part of it a simulation needs) has validation errors; nothing was run.
+
+    ``issues`` holds the errors; the message lists them in one line, as ``vm-studio check`` words them.
+    """
+
+    def __init__(self, what: str, issues: list[Issue]) -> None:
+        self.issues = issues
+        n = len(issues)
+        listed = "; ".join(i.message for i in issues[:MAX_LISTED_ERRORS])
+        more = f"; and {n - MAX_LISTED_ERRORS} more" if n > MAX_LISTED_ERRORS else ""
+        text = f"{what}: {n} validation error{'s' if n != 1 else ''} ('vm-studio check' lists them): "
+        super().__init__(" ".join((text + listed + more).split()))
+
+
+MAX_LISTED_ERRORS = 5
+"""An :class:`InvalidModelError` message quotes at most this many errors."""
+
+
+def fiber_errors_for(db: FiberTypeDatabase, type_names: list[str] | None = None) -> list[Issue]:
+    """The errors of ``db`` a simulation of the named types needs fixed: globals, and those types
+    (every type when ``type_names`` is None)."""
+    found = errors(validate_fiber_db(db))
+    if type_names is None:
+        return found
+    wanted = set(type_names)
+    return [i for i in found if "global" in i.location or i.location.get("type") in wanted]
+
+
+def muscle_errors_for(db: MuscleDatabase, row: int) -> list[Issue]:
+    """The errors that stop muscle ``row`` of ``db`` from being simulated: its row, its name's
+    uniqueness, the globals and the fibre types it uses (spec 3.4)."""
+    m = db.muscles[row]
+    found = errors(validate_muscle(db, row))
+    found += [i for i in errors(validate_muscle_db_names(db)) if i.location.get("muscle") == m.name]
+    return fiber_errors_for(db.fiber_db, list(m.composition)) + found
+
+
+def require_valid(db: FiberTypeDatabase | MuscleDatabase, what: str) -> None:
+    """Raise :class:`InvalidModelError` when ``vm-studio check`` would report an error for ``db``."""
+    if isinstance(db, MuscleDatabase):
+        found = errors(validate_fiber_db(db.fiber_db) + validate_muscle_db(db))
+    else:
+        found = errors(validate_fiber_db(db))
+    if found:
+        raise InvalidModelError(what, found)
