@@ -21,7 +21,7 @@ def test_zero_time_constant_is_a_validation_error(key):
         schema.parse_value(key, "0")
     assert schema.parse_value(key, "0.5") == pytest.approx(0.5)
     with pytest.raises(ValueError, match="must be in"):
-        schema.parse_value(key, "1e-3")  # below the 0.01 ms floor: stiffer than any step can follow
+        schema.parse_value(key, "1e-5")  # below the floor: stiffer than any step can follow
 
 
 def test_compile_refuses_what_validation_flags():

@@ -9,9 +9,11 @@ so that every change emits an :class:`~vm_studio.model.events.Event`.
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from vm_studio.model import schema
 from vm_studio.model.events import Event, EventSource
@@ -56,12 +58,13 @@ def v_half_from_fv(vmax_l0_per_s: float, cv0: float, cv1: float) -> float | None
     """V0.5 implied by the shortening FV coefficients: Vmax / (cV0 + cV1 + 2) (spec 2.5).
 
     This is the velocity at which FV = 0.5 at L = 1 (spec 1.1.5). Returns None when the denominator
-    is 0 (no such velocity).
+    is 0 or the quotient is not a finite number (no such velocity).
     """
     denominator = cv0 + cv1 + 2.0
     if denominator == 0.0:
         return None
-    return vmax_l0_per_s / denominator
+    v_half = vmax_l0_per_s / denominator
+    return v_half if math.isfinite(v_half) else None
 
 
 class FiberType:
@@ -162,6 +165,36 @@ for _p in schema.COEFFICIENTS:
     _BLANK[_p.key] = 0.0
 
 
+class RenameFollower(Protocol):
+    """Something that names fibre types and follows their renames (a muscle database, spec 3.5)."""
+
+    def follow_type_rename(self, old_name: str, new_name: str) -> Any:
+        """Rename ``old_name`` to ``new_name`` where it is used; return what :meth:`unfollow_type_rename`
+        needs to undo exactly that."""
+
+    def unfollow_type_rename(self, old_name: str, new_name: str, token: Any) -> None:
+        """Undo exactly what :meth:`follow_type_rename` did when it returned ``token``."""
+
+
+@dataclass
+class TypeRename:
+    """What one :meth:`FiberTypeDatabase.rename_type` changed, so that it can be undone exactly.
+
+    Attributes
+    ----------
+    index : int
+        Column renamed.
+    old_name, new_name : str
+    followed : list of (weak reference to a follower, token)
+        Each follower that renamed compositions, with the token it returned.
+    """
+
+    index: int
+    old_name: str
+    new_name: str
+    followed: list[tuple[weakref.ref, Any]] = field(default_factory=list)
+
+
 def default_globals() -> dict[str, Value]:
     """Globals of a new database: the feline generic coefficients of spec 1.4, empty comments."""
     g: dict[str, Value] = {p.key: p.default for p in schema.GLOBALS}
@@ -201,6 +234,22 @@ class FiberTypeDatabase:
         self.path: Path | None = None if path is None else Path(path)
         self.events = EventSource()
         self.load_notes: list[str] = []
+        self._rename_followers: list[weakref.ref] = []
+
+    # -- rename followers (muscle databases linked to this one) --
+    def add_rename_follower(self, follower: RenameFollower) -> None:
+        """Register ``follower`` (held weakly) to rename compositions when a type is renamed."""
+        if follower not in self.rename_followers():
+            self._rename_followers.append(weakref.ref(follower))
+
+    def remove_rename_follower(self, follower: RenameFollower) -> None:
+        self._rename_followers = [r for r in self._rename_followers if r() is not None and r() is not follower]
+
+    def rename_followers(self) -> list[RenameFollower]:
+        """The live followers, in registration order (dead ones are dropped)."""
+        live = [(r, r()) for r in self._rename_followers]
+        self._rename_followers = [r for r, f in live if f is not None]
+        return [f for _, f in live if f is not None]
 
     # -- lookup --
     def type_index(self, name: str) -> int:
@@ -236,12 +285,59 @@ class FiberTypeDatabase:
 
     # -- mutation (each emits one event) --
     def set_type_value(self, index: int, key: str, value: Any) -> None:
-        """Set one first-level value or coefficient of column ``index`` (no scaling, no recompute)."""
+        """Set one first-level value or coefficient of column ``index`` (no scaling, no recompute).
+
+        Setting ``name`` is :meth:`rename_type`: the linked muscle databases follow the rename.
+        Bounds are not checked here (a file with problems still opens, spec 3.4); edits check them in
+        :mod:`vm_studio.model.commands`.
+        """
         self._check_index(index)
         if key not in _BLANK:
             raise KeyError(f"unknown fibre-type key {key!r}")
+        if key == "name":
+            self.rename_type(index, value)
+            return
         self.types[index].values[key] = coerce(key, value)
         self.events.emit(Event("changed", index=index, key=key))
+
+    def rename_type(self, index: int, new_name: Any) -> TypeRename:
+        """Rename column ``index``; every linked muscle database renames the type in its compositions.
+
+        A follower renames ``old → new`` in each muscle that uses ``old`` and not ``new`` (spec 3.5: the
+        muscle file names its types). Nothing follows when either name is empty or they are equal.
+
+        Returns
+        -------
+        TypeRename
+            What changed; :meth:`undo_rename` with it restores every composition exactly, whatever
+            names were or are in use (also names a deleted type left in compositions).
+
+        Raises
+        ------
+        IndexError, ValueError
+            For a bad index or a name that is not text; nothing is changed.
+        """
+        self._check_index(index)
+        name = coerce("name", new_name)
+        old = self.types[index].name
+        record = TypeRename(index, old, str(name))
+        self.types[index].values["name"] = name
+        if old and name and old != name:
+            for follower in self.rename_followers():
+                token = follower.follow_type_rename(old, str(name))
+                record.followed.append((weakref.ref(follower), token))
+        self.events.emit(Event("changed", index=index, key="name"))
+        return record
+
+    def undo_rename(self, record: TypeRename) -> None:
+        """Undo :meth:`rename_type`: the old name back, and each follower's compositions exactly as before."""
+        self._check_index(record.index)
+        self.types[record.index].values["name"] = record.old_name
+        for ref, token in reversed(record.followed):
+            follower = ref()
+            if follower is not None and follower in self.rename_followers():
+                follower.unfollow_type_rename(record.old_name, record.new_name, token)
+        self.events.emit(Event("changed", index=record.index, key="name"))
 
     def set_global(self, key: str, value: Any) -> None:
         """Set one global parameter (or ``"comments"``); no rescaling (see scaling.py)."""
@@ -334,7 +430,7 @@ class FiberTypeDatabase:
         """Set V0.5 = Vmax/(cV0 + cV1 + 2) for one type or all (spec 2.5).
 
         Returns the indices whose value changed (an event is emitted for each). Types whose
-        denominator is 0 keep their value (validation reports them).
+        denominator is 0, or whose quotient is not finite, keep their value (validation reports them).
         """
         indices = range(len(self.types)) if index is None else [self._check_index(index)]
         changed = []
@@ -399,4 +495,12 @@ def _coerce_global(key: str, value: Any) -> Value:
     return coerce(key, value, "global")
 
 
-__all__ = ["FiberType", "FiberTypeDatabase", "coerce", "default_globals", "v_half_from_fv"]
+__all__ = [
+    "FiberType",
+    "FiberTypeDatabase",
+    "RenameFollower",
+    "TypeRename",
+    "coerce",
+    "default_globals",
+    "v_half_from_fv",
+]

@@ -11,7 +11,6 @@ muscle, spec 1.2) and the apportioning method. Derived columns (PCSA, F0, fascic
 from __future__ import annotations
 
 import math
-import weakref
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -231,13 +230,13 @@ class MuscleDatabase:
         self.recruitment_mode = recruitment_mode
         self.path: Path | None = None if path is None else Path(path)
         self.events = EventSource()
-        #: True after a rename in the linked fibre-type database changed compositions (cleared on save).
-        self.unsaved_type_renames = False
+        self._rename_balance = 0  # renames followed minus renames undone since the last save
 
     # -- the linked fibre-type database --
     @property
     def fiber_db(self) -> FiberTypeDatabase:
-        """The linked fibre-type database. Renaming one of its types renames it in every composition."""
+        """The linked fibre-type database. Renaming one of its types renames it in every composition
+        (:meth:`follow_type_rename`); undoing the rename restores them exactly."""
         return self._fiber_db
 
     @fiber_db.setter
@@ -246,43 +245,56 @@ class MuscleDatabase:
         if old is db:
             return
         if old is not None:
-            old.events.disconnect(self._fiber_listener)
+            old.remove_rename_follower(self)
         self._fiber_db = db
-        self._type_names = db.names()
-        # A weak reference: copies and undo snapshots that share the fibre-type database must not be kept
-        # alive (or renamed) by it; the listener drops itself once its muscle database is gone.
-        self_ref = weakref.ref(self)
+        # Held weakly by the fibre-type database: copies and undo snapshots that share it are not kept
+        # alive by it.
+        db.add_rename_follower(self)
 
-        def listener(event: Event, _db=db) -> None:
-            target = self_ref()
-            if target is None or target._fiber_db is not _db:
-                _db.events.disconnect(listener)
-                return
-            target._on_fiber_event(event)
+    @property
+    def unsaved_type_renames(self) -> bool:
+        """True while renames in the linked fibre-type database (not this database's own undo history)
+        leave the compositions different from the last save; undoing them all clears it again."""
+        return self._rename_balance != 0
 
-        self._fiber_listener = listener
-        db.events.connect(listener)
+    @unsaved_type_renames.setter
+    def unsaved_type_renames(self, value: bool) -> None:
+        self._rename_balance = (self._rename_balance or 1) if value else 0
 
-    def _on_fiber_event(self, event: Event) -> None:
-        """Follow a rename of a fibre type (an edit of its ``name`` cell) in every composition."""
-        names = self._fiber_db.names()
-        if event.kind == "changed" and event.key == "name" and event.index is not None:
-            old_name = self._type_names[event.index] if event.index < len(self._type_names) else ""
-            new_name = names[event.index]
-            if old_name and new_name and old_name != new_name:
-                self._rename_type(old_name, new_name)
-        self._type_names = names
+    def follow_type_rename(self, old_name: str, new_name: str) -> list[int]:
+        """Rename ``old_name`` to ``new_name`` in every muscle that uses ``old_name`` and not ``new_name``.
 
-    def _rename_type(self, old_name: str, new_name: str) -> None:
+        The composition keeps its place in the muscle's type order (and its object). Returns the rows
+        renamed, the token of :meth:`unfollow_type_rename`.
+        """
+        rows = []
         for row, m in enumerate(self.muscles):
             if old_name in m.composition and new_name not in m.composition:
-                m.composition = {
-                    (new_name if name == old_name else name): c for name, c in m.composition.items()
-                }
-                # Not an edit of this database's own undo history: flag it so the editor asks to save the
-                # muscle file too (its compositions name the types).
-                self.unsaved_type_renames = True
-                self.events.emit(Event("changed", index=row, key=None))
+                m.composition = _renamed_key(m.composition, old_name, new_name)
+                rows.append(row)
+        if rows:
+            self._rename_balance += 1
+        for row in rows:
+            self.events.emit(Event("changed", index=row, key=None))
+        return rows
+
+    def unfollow_type_rename(self, old_name: str, new_name: str, rows: list[int]) -> None:
+        """Undo :meth:`follow_type_rename`: exactly the rows it renamed get ``old_name`` back, in place.
+
+        Muscles that used ``new_name`` before the rename (another type's, or one a deleted type left in
+        the compositions) keep it.
+        """
+        undone = []
+        for row in rows:
+            if row < len(self.muscles):
+                m = self.muscles[row]
+                if new_name in m.composition and old_name not in m.composition:
+                    m.composition = _renamed_key(m.composition, new_name, old_name)
+                    undone.append(row)
+        if rows:
+            self._rename_balance -= 1
+        for row in undone:
+            self.events.emit(Event("changed", index=row, key=None))
 
     # -- lookup --
     def muscle_index(self, name: str) -> int:
@@ -462,8 +474,13 @@ class MuscleDatabase:
             if not isinstance(value, str):
                 raise ValueError(f"{field_name} must be text, got {value!r}")
         elif field_name == "default_geometric_g":
-            if value is not None and (not isinstance(value, int | float) or not value > 0):
-                raise ValueError(f"geometric g must be > 0, got {value!r}")
+            if value is not None and (
+                isinstance(value, bool)
+                or not isinstance(value, int | float)
+                or not math.isfinite(value)
+                or not value > 0
+            ):
+                raise ValueError(f"geometric g must be a finite number > 0, got {value!r}")
         else:
             raise KeyError(f"unknown muscle-database field {field_name!r}")
         setattr(self, field_name, value)
@@ -554,6 +571,13 @@ class MuscleDatabase:
 
     def __repr__(self) -> str:
         return f"MuscleDatabase(muscles={[m.name for m in self.muscles]}, fiber_db={self.fiber_db_path!r})"
+
+
+def _renamed_key(
+    composition: dict[str, TypeComposition], old_name: str, new_name: str
+) -> dict[str, TypeComposition]:
+    """``composition`` with key ``old_name`` renamed ``new_name`` at the same position (same objects)."""
+    return {(new_name if name == old_name else name): c for name, c in composition.items()}
 
 
 def _check_choice(what: str, value: Any, choices: tuple[str, ...]) -> None:
