@@ -257,17 +257,26 @@ def test_validation_errors_refuse_and_list_them(arm_db, tmp_path):
 
 
 def test_force_exports_and_records_errors(arm_db, tmp_path):
-    fiber_db = arm_db.fiber_db.copy()
-    arm_db.fiber_db = fiber_db
-    fiber_db.set_type_value(fiber_db.type_index("F"), "fmin_f05", 2.5)  # fmin >= fmax: an error
-    with pytest.raises(ExportError, match="fmin"):
+    """Without force an error refuses the export; with force the muscles whose blocks would depend on
+    an error are left out (named in the warnings and the manifest), the others exported."""
+    arm_db.muscles[1].ur = 1.0  # Ur = 1: an error of that muscle's row
+    bad = arm_db.muscles[1].name
+    with pytest.raises(ExportError, match="validation error"):
         export_blocks(arm_db, tmp_path / "forced")
     assert not (tmp_path / "forced").exists()
     report = export_blocks(arm_db, tmp_path / "forced", force=True)
-    assert any("fmin" in w for w in report.warnings)
+    assert any(f"muscle {bad!r} was not exported" in w and "Ur must be in" in w for w in report.warnings)
     manifest = json.loads((tmp_path / "forced" / "vm_studio_manifest.json").read_text())
     assert manifest["forced"] is True
-    assert any("fmin" in w for w in manifest["warnings"])
+    exported = {entry["muscle"] for entry in manifest["blocks"].values()}
+    assert bad not in exported and len(exported) == len(arm_db.muscles) - 1
+    assert any("Ur must be in" in w for w in manifest["warnings"])
+    fiber_db = arm_db.fiber_db.copy()
+    arm_db.fiber_db = fiber_db
+    fiber_db.set_type_value(fiber_db.type_index("F"), "fmin_f05", 2.5)  # every arm muscle uses F
+    with pytest.raises(ExportError, match="No muscle can be exported"):
+        export_blocks(arm_db, tmp_path / "forced_used", force=True)
+    assert not (tmp_path / "forced_used").exists()
 
 
 def test_warnings_are_recorded(arm_db, tmp_path):

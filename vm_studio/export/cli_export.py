@@ -55,7 +55,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument(
         "--force",
         action="store_true",
-        help="export despite validation errors (they are recorded in the manifest)",
+        help="export the muscles that validate and leave out those whose blocks would depend on a "
+        "validation error (each named in the summary and the manifest); a block is never built from "
+        "invalid parameters",
     )
     parser.add_argument(
         "--format",

@@ -496,9 +496,21 @@ def _plan(
     muscle_source = sources[0]["path"]
     source_label = Path(muscle_source).name if muscle_source else None
     db_mode = str(getattr(muscle_db, "recruitment_mode", ""))
+    from vm_studio.model.validation import InvalidModelError
+
     blocks = []
+    skipped = []
     for m in muscles:
-        params, literal_text = _compile(muscle_db, m)
+        try:
+            params, literal_text = _compile(muscle_db, m)
+        except ExportError as exc:
+            # A block is never built from parameters validation rejects (it would compute garbage);
+            # force leaves such a muscle out and says so, instead of stopping the whole export - unless
+            # it has a block in the export already, which would then no longer match the database.
+            if not (force and isinstance(exc.__cause__, InvalidModelError) and m.name not in by_muscle):
+                raise
+            skipped.append(f"muscle {m.name!r} was not exported: {exc.__cause__}")
+            continue
         module, cls = names[m.name]
         info = templates.BlockInfo(
             muscle=m.name,
@@ -534,7 +546,9 @@ def _plan(
             "issues": issues_by_muscle.get(m.name, []),
         }
         blocks.append(_PlannedBlock(info, text, entry))
-    return _Plan(blocks, warnings, forced_errors, sources, db_mode)
+    if not blocks:
+        raise ExportError("No muscle can be exported: every selected muscle has validation errors.", skipped)
+    return _Plan(blocks, warnings + skipped, forced_errors, sources, db_mode)
 
 
 def _check_package_name(output_dir: Path) -> None:
