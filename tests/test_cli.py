@@ -236,3 +236,133 @@ def test_help_documents_the_arguments(capsys):
         "SPEC",
     ):
         assert word in text
+
+
+# ------------------------------------------------------------------ what runs is valid, input ranges
+def _one_error_line(capsys):
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("vm-studio: error: ") and "Traceback" not in err
+    return err
+
+
+def _broken_copy(tmp_path, old, new):
+    """A copy of the arm database linked to a human fibre-type database with ``old`` replaced by ``new``."""
+    fibers = FIBERS.read_text()
+    assert old in fibers
+    (tmp_path / "human.yaml").write_text(fibers.replace(old, new, 1))
+    muscles = tmp_path / "arm.yaml"
+    muscles.write_text(MUSCLES.read_text())
+    return muscles
+
+
+@pytest.mark.parametrize(
+    "old, new, message",
+    [
+        ("      rho: 1.62", "      rho: 0", "ρ must be in [0.01, 50], got 0"),
+        ("  ct: 27.8", "  ct: 0", "cT must be in [0.01, 10000], got 0"),
+        ("    fmin_f05: 0.5", "    fmin_f05: 2.5", "fmin (2.5) must be below fmax (2)"),
+        ("      cy: 0.35", "      cy: 2", "cY must be in [0, 1], got 2"),
+    ],
+)
+def test_simulate_refuses_what_check_rejects(tmp_path, capsys, old, new, message):
+    muscles = _broken_copy(tmp_path, old, new)
+    assert main(["check", str(muscles)]) == 1
+    assert message in capsys.readouterr().out
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    rc = main(
+        ["simulate", str(muscles), "--muscle", "brachialis", "--duration", "0.01"]
+        + ["--activation", "0.5", "--path-length", "0.13", "--output", str(tmp_path / "out.csv")]
+    )
+    assert rc == 2
+    err = _one_error_line(capsys)
+    assert "validation error" in err and message in err
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before  # no output file either
+
+
+def test_fiber_test_refuses_what_check_rejects(tmp_path, capsys):
+    _broken_copy(tmp_path, "      nf0: 2.1", "      nf0: 0")
+    rc = main(
+        ["fiber-test", str(tmp_path / "human.yaml"), "--type", "S", "--duration", "0.01"]
+        + ["--frequency", "1", "--length", "1"]
+    )
+    assert rc == 2
+    assert "nf0 must be in [0.01, 100], got 0" in _one_error_line(capsys)
+
+
+@pytest.mark.parametrize("activation", ["2", "-0.5", "50"])
+def test_activation_outside_0_1_is_an_error(activation, capsys):
+    rc = main(
+        ["simulate", str(MUSCLES), "--muscle", "brachialis", "--duration", "0.01"]
+        + ["--activation", activation, "--path-length", "0.13"]
+    )
+    assert rc == 2
+    assert f"--activation must lie in [0, 1] (a fraction, not a percentage), got {float(activation):g}" in (
+        _one_error_line(capsys)
+    )
+
+
+@pytest.mark.parametrize(
+    "duration, dt, extra, figure",
+    [
+        ("1e9", "0.001", [], "1e+12"),
+        ("1e5", "0.001", [], "1e+08"),
+        ("1", "1e-9", [], "1e+09"),
+        ("1", "5e-324", [], "too many"),
+        ("10", "0.001", ["--max-rows", "5000"], "1e+04"),
+    ],
+)
+def test_output_size_is_refused_before_allocation(duration, dt, extra, figure, capsys):
+    rc = main(
+        ["simulate", str(MUSCLES), "--muscle", "brachialis", "--duration", duration, "--dt", dt]
+        + ["--activation", "0.5", "--path-length", "0.13", *extra]
+    )
+    assert rc == 2
+    err = _one_error_line(capsys)
+    assert f"gives {figure} output rows, over the limit of" in err and "--max-rows" in err
+
+
+def test_max_rows_can_be_raised(tmp_path):
+    out = tmp_path / "out.csv"
+    argv = ["simulate", str(MUSCLES), "--muscle", "brachialis", "--duration", "0.01", "--activation", "0.5"]
+    argv += ["--path-length", "0.13", "--output", str(out)]
+    assert main([*argv, "--max-rows", "5"]) == 2
+    assert not out.exists()
+    assert main([*argv, "--max-rows", "12"]) == 0
+    assert len(out.read_text().splitlines()) == 12
+
+
+@pytest.mark.parametrize(
+    "option, value, message",
+    [
+        ("--length", "1e308", "--length must lie in [0.3, 2.5] L0"),
+        ("--length", "0.1", "--length must lie in"),
+        ("--frequency", "1000", "--frequency must lie in [0, 100]"),
+        ("--lmax", "50", "--lmax must lie in [0.5, 5]"),
+    ],
+)
+def test_fiber_test_input_ranges(option, value, message, capsys):
+    options = {"--duration": "0.01", "--frequency": "1", "--length": "1", option: value}
+    argv = ["fiber-test", str(FIBERS), "--type", "S"] + [x for kv in options.items() for x in kv]
+    assert main(argv) == 2
+    assert message in _one_error_line(capsys)
+
+
+def test_check_of_a_fifo_does_not_block(tmp_path, capsys):
+    import os
+
+    fifo = tmp_path / "db.yaml"
+    os.mkfifo(fifo)
+    assert main(["check", str(fifo)]) == 2
+    assert "not a regular file" in _one_error_line(capsys)
+
+
+def test_chunked_csv_is_the_same_text_as_one_piece(monkeypatch, tmp_path):
+    from vm_studio.export import block_cli
+
+    argv = ["simulate", str(MUSCLES), "--muscle", "brachialis", "--duration", "0.05", "--activation", "0.5"]
+    argv += ["--path-length", "0.13", "--output"]
+    assert main([*argv, str(tmp_path / "one.csv")]) == 0
+    monkeypatch.setattr(block_cli, "CSV_CHUNK_ROWS", 7)
+    assert main([*argv, str(tmp_path / "chunks.csv")]) == 0
+    assert (tmp_path / "one.csv").read_bytes() == (tmp_path / "chunks.csv").read_bytes()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["chunks.csv", "one.csv"]  # no partial file left

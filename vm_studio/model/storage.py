@@ -23,6 +23,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import re
 import stat
 import tempfile
 from collections.abc import Iterable, Mapping
@@ -201,6 +202,8 @@ def _parse_yaml(text: str, path: Path | None) -> Any:
             if "tag" in problem
             else "plain YAML (no anchors or aliases)"
             if "alias" in problem
+            else f"a number of at most {MAX_NUMBER_DIGITS} characters"
+            if "a number written with" in problem
             else "well-formed YAML"
         )
         raise VMFileError(f"not readable as YAML: {problem}", path, line, expected=expected) from None
@@ -948,13 +951,30 @@ def dumps_muscle_db(db: MuscleDatabase) -> str:
     )
 
 
+def _remove_leftover_temporaries(folder: Path, name: str, keep: str) -> None:
+    """Remove the temporary files that earlier saves of ``name`` left when they were killed (the
+    ``.NAME.XXXXXXXX.tmp`` pattern of :func:`atomic_write_text`; nothing else is touched)."""
+    pattern = re.compile(re.escape(f".{name}.") + r"[A-Za-z0-9_]{8}\.tmp")
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return
+    for entry in entries:
+        if entry.name != keep and pattern.fullmatch(entry.name) and entry.is_file(follow_symlinks=False):
+            with contextlib.suppress(OSError):
+                os.unlink(entry.path)
+
+
 def atomic_write_text(path: str | Path, text: str) -> None:
     """Write ``text`` to ``path`` atomically: temporary file in the same folder, fsync, os.replace.
 
-    On any failure the temporary file is removed and an existing ``path`` is left untouched.
+    On any failure the temporary file is removed and an existing ``path`` is left untouched; temporary
+    files of earlier saves of the same file that were killed before they could clean up are removed.
     """
     p = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent if str(p.parent) else ".")
+    folder = p.parent if str(p.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=folder)
+    _remove_leftover_temporaries(folder, p.name, Path(tmp).name)
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
             f.write(text)
