@@ -54,6 +54,9 @@ MAX_FILE_BYTES = 20 * 1024 * 1024
 MAX_TOTAL_UNITS = 1_000_000
 """At most this many motor units in one muscle file or clipboard text (a small file could otherwise ask
 for billions of apportioned units)."""
+MAX_LOADED_FRACTION = 100.0
+"""PCSA fractions above this are refused on load. Fractions are of the whole muscle (0-1); values up to
+100 still load so that percentages typed for fractions reach the editor's rescale fix (spec 3.4 check 3)."""
 V_HALF_NOTE_RTOL = 1e-12
 OPTIONAL_ZERO_COEFFICIENTS = ("ch0", "ch1", "ch2", "ch3")
 """Energy constants (unused by the dynamics) may be omitted in files; they default to 0."""
@@ -597,13 +600,13 @@ def _composition_from_mapping(
     r.check_keys(d, _COMPOSITION_KEYS, field)
     fraction = r.number(d, "fraction", field)
     n_units = r.number(d, "n_units", field, kind="int")
-    if fraction < 0:
+    if fraction < 0 or fraction > MAX_LOADED_FRACTION:
         raise r.error(
-            f"{field}.fraction is negative ({fraction!r})",
+            f"{field}.fraction is {'negative' if fraction < 0 else 'too large'} ({fraction:g})",
             d,
             "fraction",
             _join(field, "fraction"),
-            "a PCSA fraction >= 0",
+            f"a PCSA fraction of the whole muscle in [0, {MAX_LOADED_FRACTION:g}]",
         )
     if n_units < 0:
         raise r.error(
@@ -669,13 +672,18 @@ def _composition_from_mapping(
             )
         units = []
         for j, v in enumerate(raw):
-            if isinstance(v, bool) or not isinstance(v, int | float) or not _finite(v) or v < 0:
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, int | float)
+                or not _finite(v)
+                or not 0 <= v <= MAX_LOADED_FRACTION
+            ):
                 raise r.error(
-                    f"{ufield}[{j}] must be a finite number >= 0, got {_kind(v)}",
+                    f"{ufield}[{j}] must be a finite number in [0, {MAX_LOADED_FRACTION:g}], got {_kind(v)}",
                     raw,
                     j,
                     f"{ufield}[{j}]",
-                    "a unit PCSA fraction >= 0",
+                    "a unit PCSA fraction of the whole muscle",
                 )
             units.append(float(v))
     else:
