@@ -239,3 +239,12 @@ def test_leftover_temporaries_of_killed_saves_are_removed(tmp_path, human_db):
     assert not any(f.exists() for f in left)
     assert all(f.exists() for f in others)
     assert storage.load_fiber_db(target).types[0].name == human_db.types[0].name
+
+
+def test_help_page_ranges_are_the_schema_ranges():
+    page = (Path(__file__).resolve().parents[2] / "resources" / "help" / "parameters.md").read_text()
+    start = page.index(schema.BOUNDS_BEGIN)
+    end = page.index(schema.BOUNDS_END) + len(schema.BOUNDS_END) + 1
+    assert page[start:end] == schema.bounds_markdown(), (
+        'regenerate: python -c "from vm_studio.model.schema import write_bounds_help; write_bounds_help()"'
+    )
