@@ -57,10 +57,10 @@ def printable(value) -> str:
 
 
 def default_database_dir() -> Path:
-    """The shipped ``databases`` folder next to the package (``<repo>/databases``)."""
-    import vm_studio
+    """The shipped ``databases`` folder (package data; ``<repo>/databases`` in a checkout)."""
+    from vm_studio.data import databases_dir
 
-    return Path(vm_studio.__file__).resolve().parent.parent / "databases"
+    return databases_dir()
 
 
 # ---------------------------------------------------------------------------------------- inputs
@@ -94,6 +94,8 @@ def _write_table_csv(path: str | None, header, columns) -> None:
 
     try:
         block_cli.write_chunks(chunks(), path)
+    except BrokenPipeError:
+        raise
     except OSError as exc:
         raise CliError(f"cannot write {path}: {exc.strerror or exc}") from None
 
@@ -117,11 +119,32 @@ def run_gui(args) -> int:
     muscle = args.muscle_db or (
         str(databases / "human_arm.yaml") if (databases / "human_arm.yaml").exists() else None
     )
+    problem = missing_display()
+    if problem:
+        raise CliError(problem)
     try:
         from vm_studio.gui.app import run
     except ImportError as exc:
         raise CliError(f"the GUI is not available ({exc})") from None
     return int(run(fiber, muscle) or 0)
+
+
+def missing_display(environ=None, platform: str | None = None) -> str | None:
+    """Why the editors cannot open a window here, or None. On Linux and BSD Qt needs an X11 or Wayland
+    display unless ``QT_QPA_PLATFORM`` names another platform (``offscreen``, ``vnc``...); without one it
+    would abort the process with its own message."""
+    import os
+
+    env = os.environ if environ is None else environ
+    platform = sys.platform if platform is None else platform
+    if platform.startswith(("win", "darwin")) or env.get("QT_QPA_PLATFORM"):
+        return None
+    if env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"):
+        return None
+    return (
+        "no display to open the editors on: DISPLAY and WAYLAND_DISPLAY are not set (log in to a desktop, "
+        "use ssh -X, run under xvfb-run, or set QT_QPA_PLATFORM=offscreen)"
+    )
 
 
 # ---------------------------------------------------------------------------------------- simulate
@@ -166,8 +189,10 @@ def run_simulate(args) -> int:
     result = MuscleBlock(params, dt=args.dt, scheme=args.scheme).simulate(t, activation, path_m, stimulus)
     try:
         write_csv_output(result, args.output)
+    except BrokenPipeError:
+        raise
     except OSError as exc:
-        raise CliError(f"cannot write {args.output}: {exc}") from None
+        raise CliError(f"cannot write {args.output}: {exc.strerror or exc}") from None
     return 0
 
 
@@ -283,6 +308,12 @@ def run_check(args) -> int:
 BUILTIN_SUBCOMMANDS = (_add_gui, _add_simulate, _add_fiber_test, _add_check)
 
 
+def _version() -> str:
+    import vm_studio
+
+    return vm_studio.__version__
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every available subcommand."""
     parser = argparse.ArgumentParser(
@@ -290,6 +321,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="VM Studio: Virtual Muscle editors and simulator. Without a subcommand, "
         "opens the editors with the shipped human databases.",
     )
+    parser.add_argument("--version", action="version", version=f"{PROG} {_version()}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for add in BUILTIN_SUBCOMMANDS:
         add(subparsers)
@@ -312,6 +344,8 @@ def main(argv=None) -> int:
         args = parser.parse_args(["gui", *([] if argv is None else list(argv))])
     try:
         return int(args.run(args) or 0)
+    except BrokenPipeError:
+        return _broken_pipe()
     except CliError as exc:
         print(f"{PROG}: error: {_one_line(str(exc))}", file=sys.stderr)
         return 2
@@ -324,6 +358,18 @@ def main(argv=None) -> int:
         return 2
     except KeyboardInterrupt:
         return 130
+
+
+def _broken_pipe() -> int:
+    """The reader of standard output went away (``vm-studio ... | head``): end quietly, with the exit
+    status of a process ended by SIGPIPE, as other command-line tools do (128 + 13)."""
+    import contextlib
+    import os
+
+    with contextlib.suppress(OSError, ValueError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # Python's flush at exit must not fail again
+    return 141
 
 
 def _one_line(message: str) -> str:

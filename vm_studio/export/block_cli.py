@@ -339,6 +339,10 @@ def run_block_cli(block_class, argv=None, prog=None):
     except (SpecError, ValueError) as exc:
         print(f"{parser.prog}: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader went away (``| head``): end quietly, as SIGPIPE would
+        with contextlib.suppress(OSError, ValueError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except OSError as exc:
         print(f"{parser.prog}: error: cannot write {args.output}: {exc}", file=sys.stderr)
         return 2

@@ -9,17 +9,16 @@ from __future__ import annotations
 import os
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 
 os.environ.setdefault("PYQTGRAPH_QT_LIB", "PySide6")
 
 from PySide6.QtWidgets import QApplication
 
-import vm_studio
+from vm_studio.data import databases_dir
 from vm_studio.gui.main_window import MainWindow
 
-#: Folder of the shipped databases (``<repo>/databases``).
-DATABASES_DIR = Path(vm_studio.__file__).parent.parent / "databases"
+#: Folder of the shipped databases (package data; ``<repo>/databases`` in a checkout).
+DATABASES_DIR = databases_dir()
 
 __all__ = ["DATABASES_DIR", "MainWindow", "application", "main", "run"]
 

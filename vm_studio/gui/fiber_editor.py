@@ -767,9 +767,9 @@ class FiberEditor(QWidget):
     def _browse_dir(self) -> Path:
         if self.document is not None and self.document.path is not None:
             return Path(self.document.path).parent
-        import vm_studio
+        from vm_studio.data import databases_dir
 
-        return Path(vm_studio.__file__).resolve().parent.parent / "databases"
+        return databases_dir()
 
     # ------------------------------------------------------------------------------------------------
     # menus

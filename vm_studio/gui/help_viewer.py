@@ -23,10 +23,10 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-import vm_studio
+from vm_studio.data import help_dir
 
 #: Folder holding the help pages (Markdown).
-HELP_DIR = Path(vm_studio.__file__).resolve().parent.parent / "resources" / "help"
+HELP_DIR = help_dir()
 
 #: Pages in the order of the contents list; pages found on disk but not listed here follow them.
 PAGE_ORDER = ["index.md", "parameters.md", "scaling.md", "recruitment.md", "databases.md", "model.md"]

@@ -32,6 +32,7 @@ from PySide6.QtWidgets import (
 )
 
 import vm_studio
+from vm_studio.data import databases_dir
 from vm_studio.gui.document import Document, FiberDocument, MuscleDocument
 from vm_studio.gui.fiber_editor import FiberEditor
 from vm_studio.gui.help_viewer import show_help
@@ -40,7 +41,7 @@ from vm_studio.model.fibertypes import FiberTypeDatabase
 
 APP_NAME = "VM Studio"
 #: Folder of the shipped databases.
-DATABASES_DIR = Path(vm_studio.__file__).resolve().parent.parent / "databases"
+DATABASES_DIR = databases_dir()
 DEFAULT_FIBER_DB = DATABASES_DIR / "human.yaml"
 DEFAULT_MUSCLE_DB = DATABASES_DIR / "human_arm.yaml"
 MAX_RECENT = 8

@@ -15,7 +15,9 @@ from pathlib import Path
 from PySide6.QtCore import QEventLoop, QTimer
 from PySide6.QtWidgets import QApplication
 
-DATABASES = Path(__file__).resolve().parents[2] / "databases"
+from vm_studio.data import databases_dir
+
+DATABASES = databases_dir()
 
 
 def _settle(app: QApplication, ms: int = 200) -> None:

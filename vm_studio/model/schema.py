@@ -876,7 +876,8 @@ _TABLE: list[Param] = [
         "Activation at which all units are recruited",
         "3.1, 4.3, 7.14",
         upper_open=True,
-        reason="Ur = 1 divides by zero in the frequency envelope (spec 4.4); below 0.01 all units recruit within 1 % activation",
+        reason="Ur = 1 divides by zero in the frequency envelope (spec 4.4); "
+        "below 0.01 all units recruit within 1 % activation",
         typical=(0.3, 0.95),
     ),
     # ---- derived, never stored (spec 3.2) ----

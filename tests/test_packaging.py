@@ -1,0 +1,161 @@
+"""The wheel is complete: built from this checkout, installed into a fresh virtual environment (no
+checkout on the path, run from another folder), it finds its shipped databases and help pages as package
+data, and its command line and GUI work with them.
+
+The venv install takes the dependencies from pip's cache (or the index), so this is the slowest test
+module (about a minute); it runs in CI like every other.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+import vm_studio
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _run(argv, cwd, env=None, timeout=600):
+    return subprocess.run(argv, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def venv(tmp_path_factory):
+    """(python, vm-studio, work folder) of a venv holding only the wheel and its dependencies."""
+    root = tmp_path_factory.mktemp("wheel")
+    dist = root / "dist"
+    built = _run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "-w",
+            str(dist),
+            str(REPO),
+        ],
+        cwd=root,
+    )
+    if built.returncode != 0:  # no setuptools>=77 in this interpreter: build it isolated
+        built = _run(
+            [sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", str(dist), str(REPO)], cwd=root
+        )
+    assert built.returncode == 0, built.stderr[-3000:]
+    (wheel,) = dist.glob("vm_studio-*.whl")
+    env_dir = root / "venv"
+    made = _run([sys.executable, "-m", "venv", str(env_dir)], cwd=root)
+    assert made.returncode == 0, made.stderr
+    python = env_dir / "bin" / "python"
+    installed = _run([str(python), "-m", "pip", "install", "-q", str(wheel)], cwd=root, timeout=1200)
+    assert installed.returncode == 0, installed.stderr[-3000:]
+    work = root / "elsewhere"
+    work.mkdir()
+    return python, env_dir / "bin" / "vm-studio", work
+
+
+def _env():
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    env["QT_QPA_PLATFORM"] = "offscreen"
+    env["NUMBA_DISABLE_JIT"] = "1"  # the plain-Python core (bit-identical): no cold compile here
+    return env
+
+
+def test_version(venv):
+    _, cli, work = venv
+    result = _run([str(cli), "--version"], cwd=work, env=_env())
+    assert result.returncode == 0 and result.stdout.strip() == f"vm-studio {vm_studio.__version__}"
+
+
+def test_package_data_is_in_the_wheel_not_the_checkout(venv):
+    python, _, work = venv
+    code = textwrap.dedent(
+        """
+        import json, vm_studio
+        from vm_studio.data import databases_dir, help_dir
+        print(json.dumps({
+            "package": vm_studio.__file__,
+            "databases": sorted(p.name for p in databases_dir().iterdir()),
+            "databases_dir": str(databases_dir()),
+            "help": sorted(p.name for p in help_dir().iterdir()),
+        }))
+        """
+    )
+    result = _run([str(python), "-c", code], cwd=work, env=_env())
+    assert result.returncode == 0, result.stderr
+    found = json.loads(result.stdout)
+    assert str(REPO) not in found["package"] and str(REPO) not in found["databases_dir"]
+    assert found["databases"] == sorted(p.name for p in (REPO / "databases").glob("*.yaml"))
+    assert found["help"] == sorted(p.name for p in (REPO / "resources" / "help").glob("*.md"))
+
+
+def test_check_and_simulate_on_the_shipped_databases(venv):
+    python, cli, work = venv
+    where = _run(
+        [str(python), "-c", "from vm_studio.data import databases_dir; print(databases_dir())"],
+        cwd=work,
+        env=_env(),
+    )
+    databases = Path(where.stdout.strip())
+    checked = _run([str(cli), "check", str(databases / "human_arm.yaml")], cwd=work, env=_env())
+    assert checked.returncode == 0 and "0 error(s), 0 warning(s)" in checked.stdout, checked.stderr
+    out = work / "brachialis.csv"
+    simulated = _run(
+        [str(cli), "simulate", str(databases / "human_arm.yaml"), "--muscle", "brachialis"]
+        + ["--duration", "0.2", "--activation", "0.5", "--path-length", "0.13", "--output", str(out)],
+        cwd=work,
+        env=_env(),
+    )
+    assert simulated.returncode == 0, simulated.stderr
+    rows = out.read_text().splitlines()
+    assert len(rows) == 202 and rows[0].startswith("time_s,activation,path_length_m,force_N")
+    assert float(rows[-1].split(",")[3]) > 10.0  # half activation of brachialis: tens of N
+
+
+def test_gui_opens_the_default_databases_and_the_help(venv):
+    python, _, work = venv
+    code = textwrap.dedent(
+        """
+        import json
+        from vm_studio.gui.app import application
+        from vm_studio.gui.main_window import MainWindow
+        app = application()
+        window = MainWindow()
+        window.open_initial(None, None)
+        viewer = window.open_help("parameters.md")
+        print(json.dumps({
+            "types": [t.name for t in window.fiber_document.db.types if t.name],
+            "muscles": len(window.muscle_document.db.muscles),
+            "help": viewer.current_page,
+            "help_text": len(viewer.findChild(__import__("PySide6.QtWidgets").QtWidgets.QTextBrowser)
+                             .toPlainText()),
+        }))
+        """
+    )
+    result = _run([str(python), "-c", code], cwd=work, env=_env())
+    assert result.returncode == 0, result.stderr[-3000:]
+    found = json.loads(result.stdout.strip().splitlines()[-1])
+    assert found["types"] == ["SS", "S", "F"]
+    assert found["muscles"] >= 5
+    assert found["help"] == "parameters.md" and found["help_text"] > 2000
+
+
+def test_no_display_is_one_clear_line(venv):
+    _, cli, work = venv
+    env = {k: v for k, v in _env().items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "QT_QPA_PLATFORM")}
+    result = _run([str(cli)], cwd=work, env=env)
+    assert result.returncode == 2
+    assert result.stderr.startswith("vm-studio: error: no display") and result.stderr.count("\n") == 1
+
+
+def test_version_is_the_project_version():
+    text = (REPO / "pyproject.toml").read_text()
+    assert f'version = "{vm_studio.__version__}"' in text
