@@ -209,6 +209,6 @@ def test_block_cli_errors(example_databases, fresh_python, tmp_path):
     proc = fresh_python.run(["-m", module, *base], cwd=tmp_path, check=False)
     assert proc.returncode == 2 and "--stimulus" in proc.stderr and "Traceback" not in proc.stderr
     proc = fresh_python.run(["-m", module, *base, "--stimulus", "nope.csv"], cwd=tmp_path, check=False)
-    assert proc.returncode == 2 and "neither a number nor an existing CSV file" in proc.stderr
+    assert proc.returncode == 2 and "neither a number nor an existing regular CSV file" in proc.stderr
     proc = fresh_python.run(["-m", module, "--help"], cwd=tmp_path)
     assert "--path-length" in proc.stdout and "time_s,value" in proc.stdout

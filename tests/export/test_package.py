@@ -115,7 +115,7 @@ def test_export_selected_muscles_only(arm_db, tmp_path):
     report = export_blocks(arm_db, tmp_path / "two", muscle_names=["triceps_long", "brachialis"])
     assert report.added == ["triceps_long", "brachialis"]
     assert sorted(p.name for p in (tmp_path / "two").glob("*.py")) == sorted(
-        ["__init__.py", "_vm_cli.py", "triceps_long.py", "brachialis.py"]
+        ["__init__.py", "__main__.py", "_vm_cli.py", "triceps_long.py", "brachialis.py"]
     )
 
 
@@ -422,6 +422,7 @@ def test_permission_errors_simulated(arm_db, tmp_path, monkeypatch):
     monkeypatch.setattr(package.tempfile, "mkdtemp", denied)
     with pytest.raises(ExportError, match=r"Cannot write.*Permission denied"):
         export_blocks(arm_db, tmp_path / "new_blocks")
+    monkeypatch.setattr(package.tempfile, "mkstemp", denied)  # an unchanged core needs no mkdtemp
     with pytest.raises(ExportError, match="Permission denied"):
         update_export(arm_db, out)
     monkeypatch.undo()

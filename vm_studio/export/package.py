@@ -24,6 +24,7 @@ Safety rules:
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import hashlib
 import json
@@ -60,7 +61,7 @@ MANIFEST_VERSION = 1
 CORE_DIR = templates.CORE_PACKAGE
 CLI_FILE = templates.CLI_MODULE + ".py"
 #: Generated files other than blocks and the core (rewritten by every rebuild).
-GENERATED_FILES = ("__init__.py", CLI_FILE, "README.md")
+GENERATED_FILES = ("__init__.py", "__main__.py", CLI_FILE, "README.md")
 
 _IGNORED_DIRS = {"__pycache__"}
 _IGNORED_SUFFIXES = (".pyc", ".pyo")
@@ -590,6 +591,7 @@ def _generated_texts(package_name: str, blocks: list[templates.BlockInfo], core:
     version = _vm_studio_version()
     return {
         "__init__.py": templates.package_init(blocks, version),
+        "__main__.py": templates.PACKAGE_MAIN,
         CLI_FILE: (Path(__file__).resolve().parent / "block_cli.py").read_text(encoding="utf-8"),
         "README.md": templates.readme(package_name, blocks, version, core, templates.CLI_HELP),
     }
@@ -859,6 +861,17 @@ def update_export(
     for module, entry in sorted(existing.items()):
         if module not in exported_modules:
             report.left_alone.append(entry.get("muscle", module))
+    edited = _edited_files(output_dir, manifest, [b.entry["file"] for b in to_write])
+    if edited and not force:
+        raise ExportError(
+            f"Nothing was changed in {output_dir}: files the rebuild would overwrite were edited since VM "
+            "Studio wrote them. Keep a copy of your changes, then rebuild with --force to overwrite them.",
+            [f"{name} (its content no longer matches the manifest)" for name in edited],
+        )
+    if edited:
+        report.warnings.extend(
+            f"{name} had been edited by hand and was overwritten (--force)" for name in edited
+        )
 
     infos = []
     for module, entry in sorted(blocks.items()):
@@ -866,17 +879,24 @@ def update_export(
         infos.append(planned.info if planned else _info_from_entry(module, entry))
     staged: list[Path] = []
     core_staging: Path | None = None
+    old_core = core_hash(output_dir / CORE_DIR) if (output_dir / CORE_DIR).is_dir() else None
     try:
-        core_staging = Path(tempfile.mkdtemp(prefix=f".{CORE_DIR}.", suffix=".tmp", dir=output_dir))
-        core = _copy_core(core_staging / CORE_DIR)
-        _fix_modes(core_staging / CORE_DIR)
+        if old_core is not None and old_core == core_hash(app_core_dir()):
+            core = old_core  # unchanged: keep the folder, and numba's cache in its __pycache__
+        else:
+            core_staging = Path(tempfile.mkdtemp(prefix=f".{CORE_DIR}.", suffix=".tmp", dir=output_dir))
+            core = _copy_core(core_staging / CORE_DIR)
+            _fix_modes(core_staging / CORE_DIR)
         generated = _generated_texts(output_dir.name, infos, core)
         pending: list[tuple[Path, Path]] = []
         for block in to_write:
             name = block.entry["file"]
             staged_block = _stage_text(output_dir, name, block.source_text, staged)
             pending.append((staged_block, _inside(output_dir, name)))
+        old_generated = manifest.get("generated_files") or {}
         for name, text in generated.items():
+            if old_generated.get(name) == _text_sha256(text) and _file_matches(output_dir / name, text):
+                continue  # identical: not rewritten
             pending.append((_stage_text(output_dir, name, text, staged), _inside(output_dir, name)))
         history = list(manifest.get("history") or [])
         history.append(
@@ -905,18 +925,12 @@ def update_export(
             f"Cannot rebuild {output_dir}: {exc.strerror or exc}; nothing was changed."
         ) from exc
 
-    old_core = core_hash(output_dir / CORE_DIR) if (output_dir / CORE_DIR).is_dir() else None
-    # Swap in: core folder, then each file, manifest last.
     try:
-        _swap_core(output_dir, core_staging / CORE_DIR)
-        for tmp, final in pending:
-            os.replace(tmp, final)
-        os.replace(manifest_tmp, output_dir / MANIFEST_NAME)
+        _commit(output_dir, [*pending, (manifest_tmp, output_dir / MANIFEST_NAME)], core_staging)
     except OSError as exc:
         _cleanup(staged, core_staging)
         raise ExportError(
-            f"Rebuilding {output_dir} failed part-way ({exc.strerror or exc}). Files already replaced are "
-            "complete; the others and the manifest are the old ones."
+            f"Rebuilding {output_dir} failed ({exc.strerror or exc}); every file was put back as it was."
         ) from exc
     _cleanup([], core_staging)
     report.core_hash = core
@@ -924,21 +938,83 @@ def update_export(
     return report
 
 
-def _swap_core(output_dir: Path, new_core: Path) -> None:
-    current = output_dir / CORE_DIR
-    backup = None
-    if current.exists():
-        backup = Path(tempfile.mkdtemp(prefix=f".{CORE_DIR}.old.", suffix=".tmp", dir=output_dir))
-        backup.rmdir()
-        os.rename(current, backup)
+def _file_matches(path: Path, text: str) -> bool:
     try:
-        os.rename(new_core, current)
+        return path.read_bytes() == text.encode("utf-8")
     except OSError:
-        if backup is not None:
-            os.rename(backup, current)
+        return False
+
+
+def _edited_files(output_dir: Path, manifest: dict[str, Any], block_files: list[str]) -> list[str]:
+    """Files a rebuild would overwrite whose content differs from the hash the manifest recorded when
+    VM Studio wrote them (edited by hand since). Missing files are not edited: they are rewritten."""
+    recorded = {entry["file"]: entry["sha256"] for entry in manifest["blocks"].values()}
+    recorded.update(manifest.get("generated_files") or {})
+    edited = []
+    for name in [*block_files, *GENERATED_FILES]:
+        path = output_dir / name
+        if name in recorded and path.is_file() and not path.is_symlink():
+            actual = "sha256:" + hashlib.sha256(path.read_bytes()).hexdigest()
+            if actual != recorded[name]:
+                edited.append(name)
+    return edited
+
+
+def _commit(output_dir: Path, moves: list[tuple[Path, Path]], core_staging: Path | None) -> None:
+    """Move the staged files (and the staged core, if any) into place, all or nothing.
+
+    Every file that is replaced is first hard-linked (or copied) to a backup; if any step fails, the
+    backups are moved back, files that did not exist are removed and the old core folder is restored,
+    so the package is exactly as before. The backups are removed when everything is in place.
+    """
+    current_core = output_dir / CORE_DIR
+    core_backup: Path | None = None
+    core_swapped = False
+    done: list[tuple[Path, Path | None]] = []
+    try:
+        if core_staging is not None:
+            if current_core.exists():
+                core_backup = Path(
+                    tempfile.mkdtemp(prefix=f".{CORE_DIR}.old.", suffix=".tmp", dir=output_dir)
+                )
+                core_backup.rmdir()
+                os.rename(current_core, core_backup)
+            os.rename(core_staging / CORE_DIR, current_core)
+            core_swapped = True
+        for tmp, final in moves:
+            backup = None
+            if final.exists():
+                fd, name = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".bak", dir=output_dir)
+                os.close(fd)
+                backup = Path(name)
+                os.unlink(backup)
+                try:
+                    os.link(final, backup)
+                except OSError:
+                    shutil.copy2(final, backup)
+            done.append((final, backup))
+            os.replace(tmp, final)
+    except BaseException:
+        for final, backup in reversed(done):
+            with contextlib.suppress(OSError):
+                if backup is not None and final.exists() and os.path.samefile(backup, final):
+                    backup.unlink()  # not replaced yet (rename of a hard link onto itself does nothing)
+                elif backup is not None:
+                    os.rename(backup, final)  # replaces ``final`` atomically (POSIX)
+                else:
+                    final.unlink(missing_ok=True)
+        with contextlib.suppress(OSError):
+            if core_swapped:
+                os.rename(current_core, core_staging / CORE_DIR)  # type: ignore[operator]
+            if core_backup is not None and not current_core.exists():
+                os.rename(core_backup, current_core)
         raise
-    if backup is not None:
-        shutil.rmtree(backup, ignore_errors=True)
+    for _final, backup in done:
+        if backup is not None:
+            with contextlib.suppress(OSError):
+                backup.unlink()
+    if core_backup is not None:
+        shutil.rmtree(core_backup, ignore_errors=True)
 
 
 def _cleanup(staged: list[Path], core_staging: Path | None) -> None:

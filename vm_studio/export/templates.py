@@ -217,6 +217,80 @@ def __getattr__(name):
 '''
 
 
+PACKAGE_MAIN = f'''{GENERATED_MARK}. Rewritten by "vm-studio export ... --update".
+"""``python -m PACKAGE --verify``: does every file match the manifest?
+
+Checks the blocks, the generated files and the core copy against the sha256 hashes recorded in
+``{MANIFEST_NAME}`` when they were written. Prints one line per item (``ok``, ``EDITED`` or
+``MISSING``) and exits 0 when everything matches, 1 otherwise. Standard library only.
+"""
+
+import argparse
+import hashlib
+import json
+import os
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+
+def _file_hash(path):
+    return "sha256:" + hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _core_hash(root):
+    digest = hashlib.sha256()
+    files = []
+    for dirpath, dirnames, filenames in os.walk(root):
+        dirnames[:] = sorted(d for d in dirnames if d != "__pycache__")
+        for name in filenames:
+            if not name.endswith((".pyc", ".pyo")):
+                files.append((Path(dirpath) / name).relative_to(root).as_posix())
+    for rel in sorted(files):
+        data = (root / rel).read_bytes()
+        digest.update(rel.encode("utf-8") + b"\\0" + len(data).to_bytes(8, "big"))
+        digest.update(data)
+    return "sha256:" + digest.hexdigest()
+
+
+def verify(root=HERE, out=sys.stdout):
+    """Compare the package in ``root`` with its manifest; returns the number of mismatches."""
+    manifest = json.loads((root / "{MANIFEST_NAME}").read_text(encoding="utf-8"))
+    items = [(entry["file"], entry["sha256"]) for entry in manifest["blocks"].values()]
+    items += sorted(manifest.get("generated_files", {{}}).items())
+    bad = 0
+    for name, expected in items:
+        path = root / name
+        state = "MISSING" if not path.is_file() else "ok" if _file_hash(path) == expected else "EDITED"
+        bad += state != "ok"
+        print(f"{{state:8s}} {{name}}", file=out)
+    core = root / "{CORE_PACKAGE}"
+    expected = manifest["core"]["sha256"]
+    state = "MISSING" if not core.is_dir() else "ok" if _core_hash(core) == expected else "EDITED"
+    bad += state != "ok"
+    print(f"{{state:8s}} {CORE_PACKAGE}/", file=out)
+    summary = f"{{bad}} item(s) do not match the manifest" if bad else "every file matches the manifest"
+    print(summary, file=out)
+    return bad
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog=f"python -m {{HERE.name}}", description=__doc__.splitlines()[0])
+    parser.add_argument("--verify", action="store_true", help="check every file against the manifest")
+    args = parser.parse_args(argv)
+    if not args.verify:
+        parser.print_help()
+        return 0
+    return 1 if verify() else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+'''
+"""Source of the generated ``__main__.py`` (``python -m PACKAGE --verify``)."""
+
+
 def readme(
     package_name: str,
     blocks: Sequence[BlockInfo],
@@ -278,7 +352,8 @@ The CSV is byte-identical to `vm-studio simulate` for the same inputs.
 ## Files
 
 - `<module>.py`: one block per muscle (`PARAMETERS` literal, block class, `main()`). Generated: do not edit.
-- `__init__.py`, `_vm_cli.py`, `README.md`: generated.
+- `__init__.py`, `__main__.py`, `_vm_cli.py`, `README.md`: generated. `python -m {package_name} --verify`
+  tells whether every block, generated file and the core copy still match the manifest.
 - `_vm_core/`: a verbatim copy of the VM Studio numerical core, content hash `{core_hash}`.
 - `{MANIFEST_NAME}`: VM Studio version, core hash, source databases and their hashes,
   recruitment mode, dates, per-block F0 / PCSA / fascicle Lmax and validation warnings.
@@ -288,5 +363,8 @@ The CSV is byte-identical to `vm-studio simulate` for the same inputs.
 `vm-studio export MUSCLE_DB --update --output DIR` (or "Rebuild existing export..." in the muscle
 editor) replaces the blocks whose muscle names are in the database, adds new ones, leaves other blocks
 and all of your own files in this folder untouched, and refreshes `_vm_core/`, the generated files and
-the manifest. Each file is replaced atomically; a failed rebuild leaves the previous export usable.
+the manifest. A rebuild is all or nothing: if any step fails, every file is put back as it was. A block
+or generated file edited by hand since it was written is not overwritten unless `--force` is given (the
+rebuild stops and names it). The core copy is only replaced when the app's core differs, so numba's
+compiled cache in `_vm_core/__pycache__` survives a rebuild that leaves the core unchanged.
 """
