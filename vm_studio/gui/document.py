@@ -3,6 +3,12 @@
 A :class:`Document` owns one domain database (fibre types or muscles), the path it was loaded from,
 and one ``QUndoStack``. Edits go through :meth:`Document.push` with a domain command, so every edit can
 be undone. "Unsaved" is the undo stack's clean state, so undoing back to the saved state clears it.
+
+Atomic edits: :meth:`Document.push` applies the command first and puts it on the stack only if it
+succeeded. Domain commands are all-or-nothing (``vm_studio.model.commands``), so a refused edit leaves the
+database exactly as it was and the stack unchanged; the refusal is reported through
+:attr:`Document.edit_refused` and the return value. :meth:`begin_macro` / :meth:`end_macro` group pushes
+into one domain :class:`~vm_studio.model.commands.Macro` with the same guarantee.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ from PySide6.QtGui import QUndoStack
 
 from vm_studio.gui.undo import DomainUndoCommand
 from vm_studio.model import storage
+from vm_studio.model.commands import REFUSALS, Macro, refusal_message
 
 
 class Document(QObject):
@@ -28,11 +35,14 @@ class Document(QObject):
         The file path changed (Save As); the new ``Path`` or None.
     replaced()
         ``db`` was replaced by another object (New / Open into this document).
+    edit_refused(str)
+        An edit was refused (the message says why); nothing changed and nothing was pushed.
     """
 
     dirty_changed = Signal(bool)
     path_changed = Signal(object)
     replaced = Signal()
+    edit_refused = Signal(str)
 
     kind = "database"
     file_filter = "VM Studio database (*.yaml *.yml)"
@@ -44,10 +54,14 @@ class Document(QObject):
         self.undo_stack = QUndoStack(self)
         # A bound slot (not a lambda) so Qt drops the connection when this document is destroyed.
         self.undo_stack.cleanChanged.connect(self._on_clean_changed)
+        self.last_refusal: str | None = None
+        self._macro: tuple[str, list[Any]] | None = None
+        self._macro_failed = False
+        self._renames_unsaved = bool(getattr(db, "unsaved_type_renames", False))
         self._watch(db)
 
-    def _on_clean_changed(self, clean: bool) -> None:
-        self.dirty_changed.emit(not clean)
+    def _on_clean_changed(self, _clean: bool) -> None:
+        self.dirty_changed.emit(self.dirty)
 
     def _watch(self, db: Any) -> None:
         """Follow changes made outside this document's undo stack (e.g. a fibre-type rename that renames
@@ -62,22 +76,74 @@ class Document(QObject):
             events.disconnect(self._on_db_event)
 
     def _on_db_event(self, _event: Any) -> None:
-        if getattr(self.db, "unsaved_type_renames", False):
+        renames = bool(getattr(self.db, "unsaved_type_renames", False))
+        if renames != self._renames_unsaved:  # a rename (or its undo) in another document
+            self._renames_unsaved = renames
             try:
-                self.dirty_changed.emit(True)
+                self.dirty_changed.emit(self.dirty)
             except RuntimeError:  # the Qt side of this document is gone: stop listening
                 self._unwatch(self.db)
 
     # -- editing ---------------------------------------------------------------------------------------
-    def push(self, command: Any, already_applied: bool = False) -> None:
-        """Apply a domain command as one undoable step."""
-        self.undo_stack.push(DomainUndoCommand(command, already_applied=already_applied))
+    def push(self, command: Any, already_applied: bool = False) -> bool:
+        """Apply a domain command and put it on the undo stack as one step.
+
+        The command is applied first (unless ``already_applied``); if the domain refuses it
+        (``EditError`` or another refusal), the database is unchanged (commands are all-or-nothing),
+        nothing is pushed, :attr:`last_refusal` holds the message and :attr:`edit_refused` is emitted.
+
+        Returns
+        -------
+        bool
+            True when the edit was made and pushed.
+        """
+        if self._macro is not None and self._macro_failed:
+            return False  # the macro is refused already: nothing more is applied
+        if not already_applied:
+            try:
+                command.apply()
+            except REFUSALS as exc:
+                self._refuse(refusal_message(exc))
+                return False
+        self.last_refusal = None
+        if self._macro is not None:
+            self._macro[1].append(command)
+            return True
+        self.undo_stack.push(DomainUndoCommand(command, already_applied=True, on_refused=self._refuse))
+        return True
+
+    def _refuse(self, message: str) -> None:
+        self.last_refusal = message
+        if self._macro is not None:
+            self._macro_failed = True
+        self.edit_refused.emit(message)
 
     def begin_macro(self, text: str) -> None:
-        self.undo_stack.beginMacro(text)
+        """Collect the following pushes into one undo step (all or nothing, see :meth:`end_macro`)."""
+        if self._macro is not None:
+            raise RuntimeError("a macro is being recorded already")
+        self._macro = (text, [])
+        self._macro_failed = False
 
-    def end_macro(self) -> None:
-        self.undo_stack.endMacro()
+    def end_macro(self) -> bool:
+        """Push the collected commands as one :class:`~vm_studio.model.commands.Macro`.
+
+        If any push since :meth:`begin_macro` was refused, the commands applied are reverted (in reverse
+        order) and nothing is pushed: the database is as it was before the macro. Returns True when the
+        macro was pushed (or was empty).
+        """
+        if self._macro is None:
+            raise RuntimeError("end_macro without begin_macro")
+        (text, done), failed = self._macro, self._macro_failed
+        self._macro, self._macro_failed = None, False
+        if failed:
+            for command in reversed(done):
+                command.revert()
+            return False
+        if done:
+            macro = DomainUndoCommand(Macro(text, done), already_applied=True, on_refused=self._refuse)
+            self.undo_stack.push(macro)
+        return True
 
     @property
     def dirty(self) -> bool:
@@ -103,6 +169,7 @@ class Document(QObject):
         self._save_to(target)
         if hasattr(self.db, "unsaved_type_renames"):
             self.db.unsaved_type_renames = False
+            self._renames_unsaved = False
         changed = target != self.path
         self.path = target
         if hasattr(self.db, "path"):
@@ -117,6 +184,7 @@ class Document(QObject):
         """Put another database into this document (clears the undo history)."""
         self._unwatch(self.db)
         self.db = db
+        self._renames_unsaved = bool(getattr(db, "unsaved_type_renames", False))
         self._watch(db)
         self.path = Path(path) if path else None
         self.undo_stack.clear()

@@ -8,11 +8,17 @@ shows them.
 
 The dialog is opened non-modally (``open()``), so it never blocks a test; callers connect
 ``finished`` and read :meth:`ScalingDialog.selected_changes`.
+
+A choice whose rule cannot be applied to the current values (outside the rule's domain, e.g. a
+negative base under a fractional power in the ω rescale, spec 2.1; see
+:class:`vm_studio.model.scaling.ScalingError`) is shown disabled with the reason, and its ``changes`` are a
+:class:`~vm_studio.model.scaling.RefusedChanges` that ``commands.ApplyChanges`` refuses: such a choice
+can never change the database. The default choice is the first one that can be applied.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -51,23 +57,34 @@ class ScalingOption:
     """One choice of a scaling dialog.
 
     ``changes`` are the model's change objects (``scaling.Change`` lists for the editor, or
-    ``(key, old, new)`` lists per type for an import); ``rows`` is what the dialog shows.
+    ``(key, old, new)`` lists per type for an import); ``rows`` is what the dialog shows. ``problem``
+    is why the choice cannot be applied (then ``changes`` is a ``RefusedChanges``), or None.
     """
 
     label: str
     changes: Any
     rows: list[ChangeRow] = field(default_factory=list)
     scales: bool = True
+    problem: str | None = None
 
 
 @dataclass
 class ScalingRequest:
-    """Everything a scaling dialog shows: a title, the question and the choices (first = default)."""
+    """Everything a scaling dialog shows: a title, the question and the choices.
+
+    ``default`` is the choice selected first; it is moved to the first applicable choice when the one
+    given cannot be applied.
+    """
 
     title: str
     question: str
     options: list[ScalingOption]
     default: int = 0
+
+    def __post_init__(self) -> None:
+        if self.options and self.options[self.default].problem is not None:
+            usable = [n for n, option in enumerate(self.options) if option.problem is None]
+            self.default = usable[0] if usable else self.default
 
 
 def change_rows(db: Any, changes: Sequence[Any]) -> list[ChangeRow]:
@@ -84,6 +101,25 @@ def _single_change(db: Any, type_index: int | None, key: str, new: Any) -> list[
     return [scaling.Change(type_index, key, old, new)]
 
 
+def _option(
+    label: str,
+    compute: Callable[[], Any],
+    rows: Callable[[Any], list[ChangeRow]],
+    scales: bool = True,
+    db: Any = None,
+) -> ScalingOption:
+    """A choice whose changes come from ``compute()``; a refusal of the rule - or, with ``db``, a result
+    that ``scaling.check_changes`` refuses (e.g. out of bounds) - makes it a disabled choice."""
+    try:
+        changes = compute()
+        if db is not None:
+            scaling.check_changes(db, changes)
+    except ValueError as exc:
+        problem = str(exc)
+        return ScalingOption(label, scaling.RefusedChanges(problem), [], scales, problem)
+    return ScalingOption(label, changes, rows(changes), scales)
+
+
 def _is_zero(value: Any) -> bool:
     try:
         return float(value) == 0.0
@@ -96,21 +132,27 @@ def sarcomere_length_request(db: Any, new_um: float) -> ScalingRequest | None:
     old = db.globals["sarcomere_length_um"]
     if _is_zero(old) or float(old) == float(new_um):
         return None
-    scaled = scaling.scale_sarcomere_length(db, new_um)
-    corrected = scaling.scale_sarcomere_length(db, new_um, corrected_derivative=True)
+
+    def rows(changes: Any) -> list[ChangeRow]:
+        return change_rows(db, changes)
+
     only = _single_change(db, None, "sarcomere_length_um", new_um)
     return ScalingRequest(
         "Optimal sarcomere length changed",
         f"The optimal sarcomere length changes from {format_full(old)} to {format_full(new_um)} µm.\n"
         "Scale FL and PE2 for all fibres in proportion to the optimal sarcomere length?",
         [
-            ScalingOption(
-                "Scale FL and PE2 for all fibres (as Virtual Muscle)", scaled, change_rows(db, scaled)
+            _option(
+                "Scale FL and PE2 for all fibres (as Virtual Muscle)",
+                lambda: scaling.scale_sarcomere_length(db, new_um),
+                rows,
+                db=db,
             ),
-            ScalingOption(
+            _option(
                 "Scale FL and PE2 with the corrected ω derivative (not Virtual Muscle, spec 7.4)",
-                corrected,
-                change_rows(db, corrected),
+                lambda: scaling.scale_sarcomere_length(db, new_um, corrected_derivative=True),
+                rows,
+                db=db,
             ),
             ScalingOption(
                 "Don't scale: change the sarcomere length only", only, change_rows(db, only), False
@@ -125,16 +167,25 @@ def v_half_request(db: Any, index: int, new_v: float) -> ScalingRequest | None:
     if _is_zero(old) or float(old) == float(new_v):
         return None
     name = db.types[index]["name"]
-    both = scaling.scale_v_half(db, index, new_v, True)
-    fv_only = scaling.scale_v_half(db, index, new_v, False)
     only = _single_change(db, index, "v_half_l0_per_s", new_v)
+
+    def rows(changes: Any) -> list[ChangeRow]:
+        return change_rows(db, changes)
+
     return ScalingRequest(
         "V0.5 changed",
         f"V0.5 of {name} changes from {format_full(old)} to {format_full(new_v)} L0/s.\n"
         "Scale the force-velocity coefficients and energy rates in proportion?",
         [
-            ScalingOption("Scale f0.5 and time constants as well", both, change_rows(db, both)),
-            ScalingOption("FV and energy rates only", fv_only, change_rows(db, fv_only)),
+            _option(
+                "Scale f0.5 and time constants as well",
+                lambda: scaling.scale_v_half(db, index, new_v, True),
+                rows,
+                db=db,
+            ),
+            _option(
+                "FV and energy rates only", lambda: scaling.scale_v_half(db, index, new_v, False), rows, db=db
+            ),
             ScalingOption("Don't scale: change V0.5 only", only, change_rows(db, only), False),
         ],
     )
@@ -146,18 +197,28 @@ def f_half_request(db: Any, index: int, new_f: float) -> ScalingRequest | None:
     if _is_zero(old) or float(old) == float(new_f):
         return None
     name = db.types[index]["name"]
-    both = scaling.scale_f_half(db, index, new_f, True)
-    tc_only = scaling.scale_f_half(db, index, new_f, False)
     only = _single_change(db, index, "f_half_pps", new_f)
+
+    def rows(changes: Any) -> list[ChangeRow]:
+        return change_rows(db, changes)
+
     return ScalingRequest(
         "f0.5 changed",
         f"f0.5 of {name} changes from {format_full(old)} to {format_full(new_f)} pps.\n"
         "Scale other terms in proportion?",
         [
-            ScalingOption(
-                "Scale time constants and V0.5 (with FV and energy rates)", both, change_rows(db, both)
+            _option(
+                "Scale time constants and V0.5 (with FV and energy rates)",
+                lambda: scaling.scale_f_half(db, index, new_f, True),
+                rows,
+                db=db,
             ),
-            ScalingOption("Scale time constants only", tc_only, change_rows(db, tc_only)),
+            _option(
+                "Scale time constants only",
+                lambda: scaling.scale_f_half(db, index, new_f, False),
+                rows,
+                db=db,
+            ),
             ScalingOption("Don't scale any other terms", only, change_rows(db, only), False),
         ],
     )
@@ -170,18 +231,24 @@ def import_rescale_request(types: Sequence[Any], old_um: float, new_um: float) -
     """
     if _is_zero(old_um) or _is_zero(new_um) or float(old_um) == float(new_um):
         return None
-    per_type = [scaling.scale_fl_for_import(ft, old_um, new_um) for ft in types]
-    rows = [
-        ChangeRow(str(ft["name"]), key, old, new)
-        for ft, changes in zip(types, per_type, strict=True)
-        for key, old, new in changes
-    ]
+
+    def rows(per_type: Any) -> list[ChangeRow]:
+        return [
+            ChangeRow(str(ft["name"]), key, old, new)
+            for ft, changes in zip(types, per_type, strict=True)
+            for key, old, new in changes
+        ]
+
     return ScalingRequest(
         "Import: sarcomere lengths differ",
         f"The source database has an optimal sarcomere length of {format_full(old_um)} µm, this one "
         f"{format_full(new_um)} µm.\nScale FL of the imported fibre types in proportion (spec 2.1)?",
         [
-            ScalingOption("Scale FL of the imported fibre types", per_type, rows),
+            _option(
+                "Scale FL of the imported fibre types",
+                lambda: [scaling.scale_fl_for_import(ft, old_um, new_um) for ft in types],
+                rows,
+            ),
             ScalingOption("Import unchanged", [[] for _ in types], [], False),
         ],
     )
@@ -191,7 +258,8 @@ class ScalingDialog(QDialog):
     """Shows a :class:`ScalingRequest`: the choices as radio buttons and the changes of the selected one.
 
     Buttons: *Apply* (accept the selected choice), *Cancel* (no edit at all) and *Help*
-    (``help_requested`` signal; the editor opens ``scaling.md``).
+    (``help_requested`` signal; the editor opens ``scaling.md``). A choice that cannot be applied is
+    disabled, its reason in the tooltip and below the question; Apply is disabled while it is selected.
     """
 
     help_requested = Signal()
@@ -209,10 +277,20 @@ class ScalingDialog(QDialog):
         self.option_group = QButtonGroup(self)
         self.option_buttons: list[QRadioButton] = []
         for n, option in enumerate(request.options):
-            button = QRadioButton(option.label.replace("&", "&&"))
+            label = option.label if option.problem is None else f"{option.label} (not possible)"
+            button = QRadioButton(label.replace("&", "&&"))
+            if option.problem is not None:
+                button.setEnabled(False)
+                button.setToolTip(option.problem)
             self.option_group.addButton(button, n)
             self.option_buttons.append(button)
             layout.addWidget(button)
+        problems = [f"{o.label}: {o.problem}" for o in request.options if o.problem is not None]
+        self.problem_label = QLabel("\n".join(problems))
+        self.problem_label.setObjectName("scaling_problems")
+        self.problem_label.setWordWrap(True)
+        self.problem_label.setVisible(bool(problems))
+        layout.addWidget(self.problem_label)
         self.table = QTableWidget(0, 4)
         self.table.setHorizontalHeaderLabels(["Fibre type", "Parameter", "Before", "After"])
         self.table.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
@@ -245,11 +323,14 @@ class ScalingDialog(QDialog):
         return self.selected_option().changes
 
     def choose(self, index: int) -> None:
-        """Select choice ``index`` and accept (for keyboard users and tests)."""
+        """Select choice ``index`` and accept (for keyboard users and tests); a choice that cannot be
+        applied is selected but not accepted."""
         self.select(index)
-        self.accept()
+        if self.request.options[index].problem is None:
+            self.accept()
 
     def _show_option(self, index: int) -> None:
+        self.apply_button.setEnabled(self.request.options[index].problem is None)
         rows = self.request.options[index].rows
         self.table.setRowCount(len(rows))
         for r, row in enumerate(rows):

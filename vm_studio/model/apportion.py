@@ -12,6 +12,11 @@ METHODS = ("default", "geometric", "equal", "manual")
 MAX_UNITS_PER_TYPE = 10_000
 """Upper limit of n per fibre type: real muscles are simulated with a few to a few hundred units; the
 limit keeps a typo or a hostile file ("1/1e12") from exhausting memory."""
+MAX_FRACTION = 100.0
+"""Largest PCSA fraction (of a type, or of one unit) an edit may set. Fractions are of the whole muscle
+(0-1, spec 1.2); up to 100 is accepted so that percentages typed for fractions reach the rescale fix of
+validation (spec 3.4 check 3). The loader refuses the same values, so an edit never makes a file that
+cannot be opened again."""
 
 
 def apportion(
@@ -52,14 +57,20 @@ def apportion(
     Raises
     ------
     ValueError
-        For a negative or non-finite fraction, bad n, n = 0 with x ≠ 0, an unknown method or g <= 0.
+        For a fraction outside [0, :data:`MAX_FRACTION`] or not finite, bad n, n = 0 with x ≠ 0, an
+        unknown method or g <= 0.
     """
     if isinstance(n_units, bool) or not isinstance(n_units, int) or n_units < 0:
         raise ValueError(f"number of units must be a whole number >= 0, got {n_units!r}")
     if n_units > MAX_UNITS_PER_TYPE:
         raise ValueError(f"number of units must be at most {MAX_UNITS_PER_TYPE}, got {n_units}")
-    if not isinstance(fraction, int | float) or not math.isfinite(fraction) or fraction < 0:
-        raise ValueError(f"PCSA fraction must be a finite number >= 0, got {fraction!r}")
+    if (
+        isinstance(fraction, bool)
+        or not isinstance(fraction, int | float)
+        or not math.isfinite(fraction)
+        or not 0 <= fraction <= MAX_FRACTION
+    ):
+        raise ValueError(f"PCSA fraction must be a finite number in [0, {MAX_FRACTION:g}], got {fraction!r}")
     fraction = float(fraction)
     if n_units == 0:
         if fraction != 0.0:

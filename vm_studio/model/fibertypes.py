@@ -243,7 +243,9 @@ class FiberTypeDatabase:
             self._rename_followers.append(weakref.ref(follower))
 
     def remove_rename_follower(self, follower: RenameFollower) -> None:
-        self._rename_followers = [r for r in self._rename_followers if r() is not None and r() is not follower]
+        self._rename_followers = [
+            r for r in self._rename_followers if r() is not None and r() is not follower
+        ]
 
     def rename_followers(self) -> list[RenameFollower]:
         """The live followers, in registration order (dead ones are dropped)."""
@@ -403,7 +405,9 @@ class FiberTypeDatabase:
         Raises
         ------
         ValueError
-            If a name already exists here (rename it first) or is repeated.
+            If a name already exists here (rename it first) or is repeated, or the FL rescale is outside
+            its domain or gives a value outside the bounds
+            (:class:`~vm_studio.model.scaling.ScalingError`). Nothing is inserted then.
         KeyError
             If ``other`` has no such type.
         """
@@ -420,6 +424,9 @@ class FiberTypeDatabase:
             new_um = float(self.globals["sarcomere_length_um"])
             for ft in copies:
                 for key, _old, new in scale_fl_for_import(ft, old_um, new_um):
+                    p = schema.param(key)
+                    if not p.in_bounds(new):
+                        raise ValueError(f"fibre type {ft.name!r}: the FL rescale gives {p.bound_error(new)}")
                     ft.values[key] = new
         at = len(self.types) if index is None else self._check_index(index, allow_end=True)
         for offset, ft in enumerate(copies):

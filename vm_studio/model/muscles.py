@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from vm_studio.model import schema
-from vm_studio.model.apportion import MAX_UNITS_PER_TYPE, METHODS, apportion
+from vm_studio.model.apportion import MAX_FRACTION, MAX_UNITS_PER_TYPE, METHODS, apportion
 from vm_studio.model.events import Event, EventSource
 from vm_studio.model.fibertypes import FiberTypeDatabase, coerce
 
@@ -153,25 +153,29 @@ def parse_composition_cell(text: str) -> tuple[float, int]:
     Raises
     ------
     ValueError
-        Not of the form x/n; x negative or not finite; n negative or not a whole number; n = 0 with x ≠ 0.
+        Not of the form x/n; x outside [0, MAX_FRACTION] or not finite; n negative, not a whole number or
+        above MAX_UNITS_PER_TYPE; n = 0 with x ≠ 0. Messages quote at most ``schema.MAX_EXCERPT``
+        characters of the text.
     """
     parts = str(text).strip().split("/")
+    quoted = schema.excerpt(text)  # messages quote at most a short excerpt of what was typed
     if len(parts) != 2:
-        raise ValueError(f"expected 'fraction/number of units' such as 0.6/5, got {text!r}")
+        raise ValueError(f"expected 'fraction/number of units' such as 0.6/5, got {quoted}")
+    x_text, n_text = (schema.excerpt(part.strip()) for part in parts)
     try:
-        x = float(parts[0])
+        x = float(parts[0]) if len(parts[0]) <= schema.MAX_NUMBER_TEXT else math.inf
     except ValueError:
-        raise ValueError(f"the PCSA fraction in {text!r} is not a number") from None
+        raise ValueError(f"the PCSA fraction in {quoted} is not a number") from None
     try:
-        n_float = float(parts[1])
+        n_float = float(parts[1]) if len(parts[1]) <= schema.MAX_NUMBER_TEXT else math.inf
     except ValueError:
-        raise ValueError(f"the number of units in {text!r} is not a number") from None
-    if not math.isfinite(x) or x < 0:
-        raise ValueError(f"the PCSA fraction must be a finite number >= 0, got {parts[0].strip()}")
+        raise ValueError(f"the number of units in {quoted} is not a number") from None
+    if not math.isfinite(x) or not 0 <= x <= MAX_FRACTION:
+        raise ValueError(f"the PCSA fraction must be a finite number in [0, {MAX_FRACTION:g}], got {x_text}")
     if not math.isfinite(n_float) or n_float < 0 or n_float != int(n_float):
-        raise ValueError(f"the number of units must be a whole number >= 0, got {parts[1].strip()}")
+        raise ValueError(f"the number of units must be a whole number >= 0, got {n_text}")
     if n_float > MAX_UNITS_PER_TYPE:
-        raise ValueError(f"the number of units must be at most {MAX_UNITS_PER_TYPE}, got {parts[1].strip()}")
+        raise ValueError(f"the number of units must be at most {MAX_UNITS_PER_TYPE}, got {n_text}")
     n = int(n_float)
     if n == 0 and x != 0:
         raise ValueError(f"a PCSA fraction of {x:g} needs at least one motor unit")
@@ -391,20 +395,36 @@ class MuscleDatabase:
         """Edit one unit's PCSA (distribute window, spec 3.3).
 
         The type's fraction becomes the sum of its units and **every** type of the muscle is marked
-        ``manual``.
+        ``manual``. Everything is checked before anything changes.
+
+        Raises
+        ------
+        KeyError, IndexError
+            No such type in the muscle, or no such unit.
+        ValueError
+            A unit PCSA or resulting type fraction that is not a finite number in
+            [0, :data:`~vm_studio.model.apportion.MAX_FRACTION`].
         """
         self._check_row(row)
         m = self.muscles[row]
         if type_name not in m.composition:
             raise KeyError(f"muscle {m.name!r} has no units of fibre type {type_name!r}")
         c = m.composition[type_name]
-        if not 0 <= unit_index < c.n_units:
-            raise IndexError(f"unit index {unit_index} out of range 0..{c.n_units - 1}")
+        if isinstance(unit_index, bool) or not isinstance(unit_index, int) or not 0 <= unit_index < c.n_units:
+            raise IndexError(f"unit index {unit_index!r} out of range 0..{c.n_units - 1}")
         value = float(value)
-        if not math.isfinite(value) or value < 0:
-            raise ValueError(f"unit PCSA must be a finite number >= 0, got {value!r}")
+        if not math.isfinite(value) or not 0 <= value <= MAX_FRACTION:
+            raise ValueError(f"unit PCSA must be a finite number in [0, {MAX_FRACTION:g}], got {value!r}")
+        units = list(c.unit_pcsa)
+        units[unit_index] = value
+        fraction = math.fsum(units)
+        if not fraction <= MAX_FRACTION:
+            raise ValueError(
+                f"the units of {type_name!r} would sum to {fraction:g}, more than a PCSA fraction of "
+                f"{MAX_FRACTION:g}"
+            )
         c.unit_pcsa[unit_index] = value
-        c.fraction = c.unit_sum
+        c.fraction = fraction
         for name, other in m.composition.items():
             other.method = "manual"
             other.geometric_g = None

@@ -55,13 +55,25 @@ class Change:
     new: float
 
 
+class RefusedChanges(list):
+    """An empty change list standing for a scaling option that cannot be applied.
+
+    ``problem`` says why (the :class:`ScalingError` message); :func:`check_changes` and therefore
+    ``commands.ApplyChanges`` refuse it with that message, so choosing such an option changes nothing.
+    """
+
+    def __init__(self, problem: str) -> None:
+        super().__init__()
+        self.problem = problem
+
+
 def _fmt(value: Any) -> str:
     return f"{value:.6g}" if isinstance(value, float) else repr(value)
 
 
 def _real(value: Any, what: str, rule: str) -> float:
     """``value`` as a finite real float, or :class:`ScalingError` naming ``what`` and ``rule``."""
-    if isinstance(value, complex) or isinstance(value, bool) or not isinstance(value, int | float):
+    if isinstance(value, complex | bool) or not isinstance(value, int | float):
         raise ScalingError(f"{rule}: {what} would be {_fmt(value)}, not a real number")
     number = float(value)
     if not math.isfinite(number):
@@ -394,9 +406,8 @@ def check_changes(db: FiberTypeDatabase, changes: Iterable[Change]) -> list[Chan
     ScalingError
         Naming the parameter, the fibre type, the value and the bounds with their reason.
     """
-    problem = getattr(changes, "problem", None)
-    if problem:
-        raise ScalingError(str(problem))
+    if isinstance(changes, RefusedChanges):
+        raise ScalingError(changes.problem)
     checked = list(changes)
     pending: dict[tuple[int | None, str], Any] = {}
     for c in checked:
@@ -418,7 +429,9 @@ def check_changes(db: FiberTypeDatabase, changes: Iterable[Change]) -> list[Chan
         if p.kind == "int" and new != int(new):
             raise ScalingError(f"auto-scaling: {p.symbol}{where} must be a whole number, got {_fmt(new)}")
         if new != current and not p.in_bounds(new):
-            raise ScalingError(f"auto-scaling would set {p.symbol}{where} out of bounds: {p.bound_error(new)}")
+            raise ScalingError(
+                f"auto-scaling would set {p.symbol}{where} out of bounds: {p.bound_error(new)}"
+            )
         pending[(c.type_index, c.key)] = new
     return checked
 
