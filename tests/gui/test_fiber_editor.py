@@ -132,8 +132,8 @@ def test_editing_vmax_recomputes_v_half(qtbot, human):
     ("key", "column", "text", "message"),
     [
         ("f_half_pps", 1, "twelve", "must be a number"),
-        ("f_half_pps", 1, "0", "> 0"),
-        ("f_half_pps", 1, "-3", "> 0"),
+        ("f_half_pps", 1, "0", "must be in [0.1, 1000] pps"),
+        ("f_half_pps", 1, "-3", "must be in [0.1, 1000] pps"),
         ("name", 1, "F", "unique"),
         ("name", 1, "", "name"),
         ("rank", 0, "1.5", "whole number"),

@@ -56,9 +56,13 @@ from vm_studio.gui.scaling_dialogs import (
     sarcomere_length_request,
     v_half_request,
 )
+from vm_studio.gui.validation_panel import ValidationPanel
 from vm_studio.model import commands, schema, storage
 from vm_studio.model.errors import VMFileError
 from vm_studio.model.fibertypes import FiberType
+
+#: Index of the issue list among the sheets (First level, Coefficients, Issues).
+ISSUES_TAB = 2
 
 #: Clipboard format carrying whole fibre types with every coefficient (STYLE.md habit 7).
 FIBER_TYPES_MIME = "application/x-vm-studio-fiber-types"
@@ -268,6 +272,14 @@ class FiberEditor(QWidget):
         self.sheets.setObjectName("fiber_sheets")
         self.sheets.addTab(first_page, "First level")
         self.sheets.addTab(coefficient_page, "Coefficients")
+        self.validation_panel = ValidationPanel(
+            ready_text="No issues: every value is inside its valid and physiological range.",
+            goto_tip="Show the cell",
+        )
+        self.validation_panel.setObjectName("fiber_issues")
+        self.validation_panel.fix_chosen.connect(self.apply_fix)
+        self.validation_panel.issue_activated.connect(self.go_to_issue)
+        self.sheets.addTab(self.validation_panel, "Issues")
         self.sheets.currentChanged.connect(lambda _i: self._emit_selection())
 
         from vm_studio.gui.fiber_curves import FiberCurvesPanel
@@ -351,7 +363,45 @@ class FiberEditor(QWidget):
                 self.issues = []
         for model in self.models:
             model.set_issues(self.issues)
+        self.validation_panel.set_issues(self.issues)
+        n = len(self.issues)
+        self.sheets.setTabText(ISSUES_TAB, f"Issues ({n})" if n else "Issues")
         return self.issues
+
+    def apply_fix(self, issue: Any, fix: Any) -> None:
+        """Apply a validation fix (one undoable command); a fix that cannot apply is refused."""
+        try:
+            self.push(fix.make_command())
+        except ValueError as exc:
+            self.refuse(str(exc), "Fix not applied")
+
+    def go_to_issue(self, issue: Any) -> None:
+        """Show the sheet and select the cell an issue names (a fibre type's value or a global)."""
+        location = getattr(issue, "location", {}) or {}
+        key = location.get("field")
+        if "global" in location:
+            for sheet, (model, view) in enumerate(
+                (
+                    (self.globals_model, self.globals_view),
+                    (self.coefficient_globals_model, self.coefficient_globals_view),
+                )
+            ):
+                if model.row_of(key) >= 0:
+                    self.sheets.setCurrentIndex(sheet)
+                    view.setCurrentIndex(model.index(model.row_of(key), 0))
+                    view.setFocus()
+                    return
+            return
+        column = location.get("index")
+        if column is None or self.db is None or not 0 <= int(column) < len(self.db.types):
+            return
+        for sheet, model in enumerate((self.first_level_model, self.coefficient_model)):
+            if key is not None and model.row_of(key) >= 0:
+                self.sheets.setCurrentIndex(sheet)
+                view = self.type_views[sheet]
+                view.setCurrentIndex(model.index(model.row_of(key), int(column)))
+                view.setFocus()
+                return
 
     # ------------------------------------------------------------------------------------------------
     # messages
@@ -464,8 +514,13 @@ class FiberEditor(QWidget):
         dialog.finished.connect(finished)
         dialog.open()
 
-    def push(self, command: Any) -> None:
-        self.document.push(command)
+    def push(self, command: Any) -> bool:
+        """Apply ``command`` as one undoable edit; a command the model refuses changes nothing and
+        its reason is shown (returns False)."""
+        if self.document.push(command) is False:
+            self.refuse(str(getattr(self.document, "last_refusal", "") or "the edit was refused"))
+            return False
+        return True
 
     def commit_comments(self) -> None:
         """Store the database comments box (one undoable edit)."""

@@ -51,8 +51,15 @@ class ValidationPanel(QWidget):
     fix_chosen = Signal(object, object)
     issue_activated = Signal(object)
 
-    def __init__(self, parent: QWidget | None = None) -> None:
+    def __init__(
+        self,
+        parent: QWidget | None = None,
+        ready_text: str = "No issues: the muscle database is ready to export.",
+        goto_tip: str = "Select the muscle to edit it by hand",
+    ) -> None:
         super().__init__(parent)
+        self.ready_text = ready_text
+        self.goto_tip = goto_tip
         self.issues: list[Any] = []
         self.summary = QLabel("No issues.")
         self.tree = QTreeWidget()
@@ -88,7 +95,7 @@ class ValidationPanel(QWidget):
         errors = sum(1 for i in self.issues if i.severity == "error")
         warnings = len(self.issues) - errors
         if not self.issues:
-            self.summary.setText("No issues: the muscle database is ready to export.")
+            self.summary.setText(self.ready_text)
         else:
             self.summary.setText(
                 f"{errors} error(s), {warnings} warning(s). Click a fix to apply it (undoable)."
@@ -105,7 +112,7 @@ class ValidationPanel(QWidget):
             button.clicked.connect(lambda _=False, i=issue, f=fix: self.fix_chosen.emit(i, f))
             row.addWidget(button)
         goto = QPushButton("Go to")
-        goto.setToolTip("Select the muscle to edit it by hand")
+        goto.setToolTip(self.goto_tip)
         goto.clicked.connect(lambda _=False, i=issue: self.issue_activated.emit(i))
         row.addWidget(goto)
         row.addStretch(1)

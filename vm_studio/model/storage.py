@@ -34,7 +34,7 @@ from typing import Any
 import yaml
 
 from vm_studio.model import schema
-from vm_studio.model.apportion import MAX_UNITS_PER_TYPE, METHODS, apportion
+from vm_studio.model.apportion import MAX_FRACTION, MAX_UNITS_PER_TYPE, METHODS, apportion
 from vm_studio.model.errors import VMFileError
 from vm_studio.model.fibertypes import FiberType, FiberTypeDatabase, default_globals
 from vm_studio.model.muscles import (
@@ -54,7 +54,7 @@ MAX_FILE_BYTES = 20 * 1024 * 1024
 MAX_TOTAL_UNITS = 1_000_000
 """At most this many motor units in one muscle file or clipboard text (a small file could otherwise ask
 for billions of apportioned units)."""
-MAX_LOADED_FRACTION = 100.0
+MAX_LOADED_FRACTION = MAX_FRACTION
 """PCSA fractions above this are refused on load. Fractions are of the whole muscle (0-1); values up to
 100 still load so that percentages typed for fractions reach the editor's rescale fix (spec 3.4 check 3)."""
 V_HALF_NOTE_RTOL = 1e-12
@@ -123,6 +123,10 @@ class _Loader(yaml.SafeLoader):
 
 
 def _construct_map(loader: _Loader, node: yaml.MappingNode):  # type: ignore[no-untyped-def]
+    if not isinstance(node, yaml.MappingNode):  # e.g. "!!map [1]"
+        raise yaml.constructor.ConstructorError(
+            None, None, "a '!!map' tag on something that is not a mapping", node.start_mark
+        )
     loader.flatten_mapping(node)
     d = _LineDict()
     d.line = node.start_mark.line + 1
@@ -144,6 +148,10 @@ def _construct_map(loader: _Loader, node: yaml.MappingNode):  # type: ignore[no-
 
 
 def _construct_seq(loader: _Loader, node: yaml.SequenceNode):  # type: ignore[no-untyped-def]
+    if not isinstance(node, yaml.SequenceNode):  # e.g. "!!seq 5"
+        raise yaml.constructor.ConstructorError(
+            None, None, "a '!!seq' tag on something that is not a list", node.start_mark
+        )
     lst = _LineList()
     lst.line = node.start_mark.line + 1
     yield lst
@@ -177,6 +185,12 @@ def _construct_number(loader: _Loader, node: yaml.ScalarNode):  # type: ignore[n
         ) from None
 
 
+def _construct_timestamp_as_text(loader: _Loader, node: yaml.ScalarNode):  # type: ignore[no-untyped-def]
+    """VM Studio files hold no dates: a value that looks like one (``2024-01-31``) is kept as text."""
+    return loader.construct_scalar(node)
+
+
+_Loader.add_constructor("tag:yaml.org,2002:timestamp", _construct_timestamp_as_text)
 _Loader.add_constructor("tag:yaml.org,2002:int", _construct_number)
 _Loader.add_constructor("tag:yaml.org,2002:float", _construct_number)
 _Loader.add_constructor("tag:yaml.org,2002:map", _construct_map)
@@ -212,6 +226,10 @@ def _parse_yaml(text: str, path: Path | None) -> Any:
         raise VMFileError(f"not readable as YAML: {problem}", path, line, expected=expected) from None
     except yaml.YAMLError as exc:
         raise VMFileError(f"not readable as YAML: {exc}", path, expected="well-formed YAML") from None
+    except (ValueError, TypeError, OverflowError) as exc:  # a value PyYAML's own constructors refuse
+        raise VMFileError(
+            f"not readable as YAML: {schema.excerpt(str(exc))}", path, expected="well-formed YAML"
+        ) from None
 
 
 def _read_text(path: str | Path) -> tuple[str, Path]:
