@@ -348,3 +348,36 @@ def test_save_and_reload_equal(qtbot, human, tmp_path):
     again = storage.load_fiber_db(target)
     assert again.content_equal(human.db)
     assert again.types[2]["tl_ms"] == 0.09 and again.globals["c1"] == 22.5
+
+
+# ------------------------------------------------------------------ issue list
+def test_issue_list_shows_physiological_warnings_and_goes_to_the_cell(qtbot, human):
+    from vm_studio.gui.fiber_editor import ISSUES_TAB
+
+    assert human.sheets.tabText(ISSUES_TAB) == "Issues"
+    edit_type_value(qtbot, human, "tf1_ms", 1, "700")  # legal, outside the 1-500 ms range
+    qtbot.waitUntil(lambda: human.sheets.tabText(ISSUES_TAB) == "Issues (1)", timeout=3000)
+    panel = human.validation_panel
+    (issue,) = panel.issues
+    assert issue.severity == "warning" and "Tf1 = 700 ms is outside the physiological range 1 to 500 ms" in (
+        issue.message
+    )
+    assert panel.tree.topLevelItem(0).text(2) == issue.message
+    human.go_to_issue(issue)
+    assert human.sheets.currentIndex() == 1  # the coefficient sheet
+    current = human.coefficient_view.currentIndex()
+    assert current.column() == 1 and human.coefficient_model.key_at(current.row()) == "tf1_ms"
+    human.document.undo_stack.undo()
+    qtbot.waitUntil(lambda: human.sheets.tabText(ISSUES_TAB) == "Issues", timeout=3000)
+    assert panel.summary.text().startswith("No issues")
+
+
+def test_issue_fix_from_the_list_is_one_undo_step(qtbot, human):
+    human.db.types[1].values["v_half_l0_per_s"] = -0.9  # differs from Vmax/(cV0+cV1+2) = -1.0
+    human.validate()
+    index = next(i for i, issue in enumerate(human.validation_panel.issues) if "V0.5" in issue.message)
+    (button,) = human.validation_panel.buttons(index)
+    button.click()
+    assert human.db.types[1]["v_half_l0_per_s"] == pytest.approx(-1.0)
+    assert human.document.undo_stack.count() == 1
+    qtbot.waitUntil(lambda: not human.validation_panel.issues, timeout=3000)
