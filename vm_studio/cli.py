@@ -1,4 +1,4 @@
-"""The ``vm-studio`` command line (issue 3 item 7).
+"""The ``vm-studio`` command line.
 
 Subcommands are small units with ``add_parser(subparsers)`` and ``run(args) -> int``. The built-in
 ones are defined here (gui, simulate, fiber-test, check); other modules can contribute more by being

@@ -1,4 +1,4 @@
-"""A one-degree-of-freedom elbow in MuJoCo driven by two exported Virtual Muscle blocks (issue 7 item 3).
+"""A one-degree-of-freedom elbow in MuJoCo driven by two exported Virtual Muscle blocks.
 
 The skeleton is ``elbow.xml`` next to this file: humerus fixed, forearm + hand (1.5 kg, centre of mass
 0.15 m from the elbow) on a hinge, gravity on. Two muscles of the shipped human arm database,

@@ -1,4 +1,4 @@
-"""The MuJoCo elbow example (issue 7 item 3): exported blocks drive a 1-DOF elbow at 1 kHz.
+"""The MuJoCo elbow example: exported blocks drive a 1-DOF elbow at 1 kHz.
 
 Runs the example for 1 s and checks the physics: the scripted co-contraction holds the forearm at its
 starting angle against gravity, the flexion burst flexes the elbow, the actuator sign pulls, the tendon

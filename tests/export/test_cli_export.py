@@ -1,4 +1,4 @@
-"""``vm-studio export`` (issue 6 items 1, 3, 5) through the subcommand module."""
+"""``vm-studio export`` through the subcommand module."""
 
 from __future__ import annotations
 

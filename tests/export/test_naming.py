@@ -1,4 +1,4 @@
-"""Safe module and class names for exported blocks (issue 6 item 1)."""
+"""Safe module and class names for exported blocks."""
 
 import keyword
 

@@ -1,4 +1,4 @@
-"""Export layout, manifest, rebuild (issue 6 items 1, 3) and bad input (item 5)."""
+"""Export layout, manifest, rebuild and bad input."""
 
 from __future__ import annotations
 

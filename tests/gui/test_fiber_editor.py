@@ -1,4 +1,4 @@
-"""The fibre-type editor driven through its real widgets (issue 4): sheets, cell edits, refusals,
+"""The fibre-type editor driven through its real widgets: sheets, cell edits, refusals,
 undo/redo back to the file's values, columns, clipboard, import, save/reload."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""pytest-qt tests of the muscle editor on real widgets (issue 5; spec 3.1-3.5, 4.1-4.4, 8.1, 8.2)."""
+"""pytest-qt tests of the muscle editor on real widgets (spec 3.1-3.5, 4.1-4.4, 8.1, 8.2)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
-"""Live force of the selected muscle: core simulations off the GUI thread, plots with units, CSV/PNG export
-(issue 5 item 5)."""
+"""Live force of the selected muscle: core simulations off the GUI thread, plots with units, CSV/PNG
+export."""
 
 from __future__ import annotations
 

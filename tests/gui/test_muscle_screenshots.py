@@ -1,4 +1,4 @@
-"""Screenshots of the muscle sheet and the PCSA editor under Xvfb (issue 5: "a screenshot test under Xvfb").
+"""Screenshots of the muscle sheet and the PCSA editor under Xvfb ("a screenshot test under Xvfb").
 
 The screenshots are made in a subprocess on a real X server (``xvfb-run -a``, ``QT_QPA_PLATFORM=xcb``) so
 that fonts, styles and pyqtgraph render as on a desktop. Skipped only when xvfb-run is missing and we are

@@ -1,5 +1,5 @@
 """Validation shown inline in the muscle editor, with Virtual Muscle's fixes as undoable one-click commands
-(spec 3.4, issue 5 item 3)."""
+(spec 3.4)."""
 
 from __future__ import annotations
 

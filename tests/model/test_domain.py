@@ -1,4 +1,4 @@
-"""Fibre-type and muscle database operations and their events (issue 2 items 3 and 5), schema."""
+"""Fibre-type and muscle database operations and their events, schema."""
 
 import pytest
 

@@ -1,5 +1,5 @@
 """Hostile / extreme input found in review: every case must be refused with one clear error,
-never an unhandled RecursionError, OverflowError or MemoryError (issue 2 item 7)."""
+never an unhandled RecursionError, OverflowError or MemoryError."""
 
 import pytest
 

@@ -1,4 +1,4 @@
-"""Storage (spec 3.5 "Files", issue 2 item 7): round trips, atomic saves, and hostile input."""
+"""Storage (spec 3.5 "Files"): round trips, atomic saves, and hostile input."""
 
 import os
 import textwrap

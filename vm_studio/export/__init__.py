@@ -1,4 +1,4 @@
-"""Exporters: compiled muscles to artefacts that run without VM Studio (issue 6).
+"""Exporters: compiled muscles to artefacts that run without VM Studio.
 
 - :mod:`vm_studio.export.package`: a self-contained Python block package (``export_blocks``,
   ``update_export``), with :mod:`~vm_studio.export.naming` (safe module/class names),

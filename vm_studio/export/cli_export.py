@@ -1,4 +1,4 @@
-"""``vm-studio export``: write or rebuild a standalone block package (issue 6).
+"""``vm-studio export``: write or rebuild a standalone block package.
 
 ::
 

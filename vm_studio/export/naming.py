@@ -1,4 +1,4 @@
-"""Safe Python identifiers for exported blocks, derived from muscle names (issue 6, item 1).
+"""Safe Python identifiers for exported blocks, derived from muscle names.
 
 A muscle name is free text ("Biceps brachii (long head)", "Flexor ü", "class", "2nd lumbrical").
 An exported block needs a module name (the file ``<module>.py`` inside the export folder, imported as

@@ -1,4 +1,4 @@
-"""Live curves of the fibre-type editor (issue 4 item 6; spec 1.1).
+"""Live curves of the fibre-type editor (spec 1.1).
 
 Static curves - FL, FV at L = 0.8/1.0/1.2, FPE1/FPE2 (with an Lmax control), FSE, Af against f_eff
 at several L_eff - are cheap numpy and are redrawn synchronously ~50 ms after the last edit. The

@@ -1,4 +1,4 @@
-"""The fibre-type editor (BuildFiberTypes, spec 1.4 and 2; issue 4).
+"""The fibre-type editor (BuildFiberTypes, spec 1.4 and 2).
 
 A researcher sees each fibre type as a column, edits it like a spreadsheet and sees what the change does
 to the fibre's force. Two sheets - the first level (name, rank, V0.5, f0.5, fmin, fmax, comments, with the

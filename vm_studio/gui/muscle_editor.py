@@ -1,4 +1,4 @@
-"""The muscle editor (BuildMuscles, spec 3; issue 5): the "Muscles" tab of the main window.
+"""The muscle editor (BuildMuscles, spec 3): the "Muscles" tab of the main window.
 
 Layout: a top bar (linked fibre-type database with "Change…", recruitment mode), the muscle sheet
 (:class:`~vm_studio.gui.muscle_table_model.MuscleTableModel`), an inline message line for refused
@@ -865,7 +865,7 @@ class MuscleEditor(QWidget):
         return True
 
     def export_blocks(self, output_dir: str | os.PathLike | None = None) -> bool:
-        """Export the selected muscles (all when none is selected) as a block package (issue 6)."""
+        """Export the selected muscles (all when none is selected) as a block package."""
         from vm_studio.export import export_blocks
 
         output_dir = output_dir or ask_export_dir(self, self._start_dir())
@@ -873,7 +873,7 @@ class MuscleEditor(QWidget):
 
     def rebuild_export(self, output_dir: str | os.PathLike | None = None) -> bool:
         """Rebuild an existing export in place: blocks named like the selected (or all) muscles are replaced,
-        every other block and file is left alone (issue 6 item 3)."""
+        every other block and file is left alone."""
         from vm_studio.export import update_export
 
         output_dir = output_dir or ask_existing_dir(
@@ -882,7 +882,7 @@ class MuscleEditor(QWidget):
         return bool(output_dir) and self._run_export("Rebuild", update_export, output_dir)
 
     def export_fmus(self, output_dir: str | os.PathLike | None = None) -> bool:
-        """Write one FMI 2.0 co-simulation FMU per selected (or every) muscle (issue 7)."""
+        """Write one FMI 2.0 co-simulation FMU per selected (or every) muscle."""
         try:
             from vm_studio.export.fmu import export_fmus
         except ImportError as exc:  # pythonfmu is the optional `fmu` extra

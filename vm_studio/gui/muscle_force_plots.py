@@ -1,4 +1,4 @@
-"""Live force of the selected muscle (issue 5 item 5), computed by the core off the GUI thread.
+"""Live force of the selected muscle, computed by the core off the GUI thread.
 
 Three plots, each a :class:`PlotPanel` (CSV / PNG export):
 
