@@ -212,7 +212,8 @@ def test_device_is_refused():
 
 def test_numbers_of_more_than_1000_characters_are_refused(tmp_path):
     text = (DATABASES / "human.yaml").read_text().replace("rank: 1", "rank: " + "1" * 5000, 1)
-    with pytest.raises(VMFileError, match="a number written with 5000 characters.*expected: a number of at most 1000 characters") as info:
+    expected = r"a number written with 5000 characters.*expected: a number of at most 1000 characters"
+    with pytest.raises(VMFileError, match=expected) as info:
         storage.loads_fiber_db(text, tmp_path / "x.yaml")
     assert info.value.line is not None
 
