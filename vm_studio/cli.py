@@ -31,7 +31,7 @@ from vm_studio.export.block_cli import (
 __all__ = ["SUBCOMMAND_MODULES", "CliError", "main", "read_spec"]
 
 #: Optional modules that add subcommands; a module that is not installed is skipped.
-SUBCOMMAND_MODULES = ("vm_studio.export.cli_export",)
+SUBCOMMAND_MODULES = ("vm_studio.export.cli_export", "vm_studio.osim.cli_osim")
 
 PROG = "vm-studio"
 
@@ -156,11 +156,24 @@ def _add_simulate(subparsers) -> None:
         "time_s, activation, path_length_m, force_N, force_F0, fascicle_length_L0, "
         "fascicle_velocity_L0_per_s, one row per step (row 0 = initial state).",
         epilog="SPEC is a number or a CSV file with the header 'time_s,value' (linear interpolation, "
-        "constant beyond the ends).",
+        "constant beyond the ends). The path length comes from --path-length, or from an OpenSim model "
+        "and motion (--osim MODEL.osim --motion MOTION.mot: OpenSim computes the muscle's length at every "
+        "frame). An --output ending in .sto is written as an OpenSim Storage file.",
     )
     p.add_argument("muscle_db", metavar="MUSCLE_DB", help="muscle database (YAML)")
     p.add_argument("--muscle", required=True, metavar="NAME", help="muscle name")
     add_signal_arguments(p)
+    for action in p._actions:
+        if action.dest == "path_length":
+            action.required = False
+    p.add_argument(
+        "--osim", metavar="MODEL.osim", help="OpenSim model giving the path length (with --motion)"
+    )
+    p.add_argument(
+        "--motion",
+        metavar="MOTION.mot",
+        help="OpenSim motion (coordinates over time) driving the path length",
+    )
     p.set_defaults(run=run_simulate)
 
 
@@ -168,6 +181,23 @@ def _load_muscle_db(path: str):
     from vm_studio.model.storage import load_muscle_db
 
     return load_muscle_db(path)
+
+
+def _inputs_from_motion(args, db, recruitment_mode: str):
+    """(times_s, activation, path_length_m, stimulus) with the path length computed by OpenSim from a
+    model and a motion (first frame at t = 0, held after the last), the other inputs from their SPECs."""
+    from vm_studio.export.block_cli import check_signal_ranges, linear
+    from vm_studio.osim import path_length_input
+
+    motion_t, motion_path_m = path_length_input(args.osim, args.motion, db.muscle(args.muscle))
+    t = time_grid(args.duration, args.dt, args.max_rows)
+    path_m = np.interp(t, motion_t, motion_path_m)
+    activation = linear(read_spec(args.activation, "--activation"), t)
+    stimulus = None if args.stimulus is None else linear(read_spec(args.stimulus, "--stimulus"), t)
+    if recruitment_mode == "fes" and stimulus is None:
+        raise CliError("this block uses FES recruitment: give --stimulus (pulses/s)")
+    check_signal_ranges(activation, stimulus)
+    return t, activation, path_m, stimulus
 
 
 def run_simulate(args) -> int:
@@ -185,9 +215,23 @@ def run_simulate(args) -> int:
         )
     require_valid(db, args.muscle_db)  # what runs is what `vm-studio check` accepts
     params = compile_muscle(db, args.muscle)
-    t, activation, path_m, stimulus = inputs_from_args(args, params.recruitment_mode)
+    if (args.osim is None) != (args.motion is None):
+        raise CliError("--osim and --motion go together")
+    if args.motion is not None:
+        if args.path_length is not None:
+            raise CliError("give --path-length or --osim with --motion, not both")
+        t, activation, path_m, stimulus = _inputs_from_motion(args, db, params.recruitment_mode)
+    elif args.path_length is None:
+        raise CliError("give --path-length SPEC (or --osim MODEL.osim --motion MOTION.mot)")
+    else:
+        t, activation, path_m, stimulus = inputs_from_args(args, params.recruitment_mode)
     result = MuscleBlock(params, dt=args.dt, scheme=args.scheme).simulate(t, activation, path_m, stimulus)
     try:
+        if args.output and args.output.lower().endswith(".sto"):
+            from vm_studio.osim import write_simulation_sto
+
+            write_simulation_sto(args.output, result, name=f"VM Studio simulation of {args.muscle}")
+            return 0
         write_csv_output(result, args.output)
     except BrokenPipeError:
         raise

@@ -11,8 +11,8 @@ coupled to the skeleton at 1 kHz:
                       mujoco.mj_step  (timestep 1 ms)
 
 Both muscles span the shoulder too; the shoulder is not modelled, so the parts of their paths outside
-``elbow.xml`` are constants (PATH_OFFSET_M), chosen so that each muscle's path length at the longest
-elbow position stays just below its ``path_lmax_cm`` (see README.md for the numbers).
+``elbow.xml`` are constants (PATH_OFFSET_M), chosen so that each muscle's rest length L0T + L0 lies
+inside the elbow's range and its path stays below ``path_lmax_cm`` (see README.md for the numbers).
 
 Activations come from a simple script (``activation_script``): a co-contraction that holds the forearm
 horizontal against gravity, then a flexion burst of the biceps, then the co-contraction again.
@@ -49,7 +49,7 @@ MUSCLE_DB = REPO / "databases" / "human_arm.yaml"
 FLEXOR = "biceps_long"
 EXTENSOR = "triceps_long"
 #: path length (m) = MuJoCo tendon length (m) + offset: the shoulder part of the two-joint muscles.
-PATH_OFFSET_M = {FLEXOR: 0.255, EXTENSOR: 0.084}
+PATH_OFFSET_M = {FLEXOR: 0.2687, EXTENSOR: 0.0912}
 #: MuJoCo names (elbow.xml).
 TENDON = {FLEXOR: "flexor_path", EXTENSOR: "extensor_path"}
 ACTUATOR = {FLEXOR: "flexor", EXTENSOR: "extensor"}

@@ -96,7 +96,8 @@ def test_tendon_actuators_pull_with_negative_ctrl():
 
 
 def test_path_lengths_stay_inside_the_muscles_range():
-    """Over the joint range: fascicle room above L0T and below path_lmax (the offsets documented)."""
+    """Over the joint range: fascicle room above L0T and below path_lmax, the rest length L0T + L0 near
+    the middle of the range (the offsets documented in the example's README)."""
     db = load_muscle_db(REPO / "databases" / "human_arm.yaml")
     model = mujoco.MjModel.from_xml_path(str(elbow.MODEL_XML))
     data = mujoco.MjData(model)
@@ -113,11 +114,12 @@ def test_path_lengths_stay_inside_the_muscles_range():
             paths.append(float(data.ten_length[tendon]) + elbow.PATH_OFFSET_M[muscle])
         paths = np.array(paths)
         assert paths.max() <= row.path_lmax_cm / 100.0
-        assert paths.max() > row.path_lmax_cm / 100.0 - 0.01  # the longest position is near Lmax
         # shortest path: fascicle still above 0.5 L0 with the tendon at L0T
         assert (paths.min() - params.l0t_m) / params.l0_m > 0.5
         # the rest length L0T + L0 lies inside the elbow's range of motion
         assert paths.min() < params.l0t_m + params.l0_m < paths.max()
+        rest = int(np.argmin(np.abs(paths - (params.l0t_m + params.l0_m))))
+        assert 8 <= rest <= 21  # within 40-105 deg of 0-145: the muscles work around L0 mid-range
 
 
 def test_command_line_writes_csv_and_png(package, tmp_path):

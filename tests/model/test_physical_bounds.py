@@ -39,6 +39,12 @@ def test_every_numeric_parameter_has_finite_bounds_and_a_reason(p):
         assert p.in_bounds(lo) and p.in_bounds(hi), "the physiological range lies inside the bounds"
 
 
+#: Shipped muscles whose fascicle Lmax lies outside the typical 1.0-1.6 L0: their path Lmax is arm26's
+#: maximal musculotendon length over its coordinate ranges (shoulder -90..180 deg), and Holzbaur's medial
+#: triceps works on its ascending limb. Legal values, reported as warnings.
+KNOWN_LMAX_WARNINGS = {"human_arm.yaml": {"triceps_long", "biceps_short", "triceps_medial"}}
+
+
 @pytest.mark.parametrize("name", ["human.yaml", "feline.yaml", "human_arm.yaml", "feline_hindlimb.yaml"])
 def test_shipped_databases_are_inside_every_bound_and_range(name):
     db = storage.load_database(DATABASES / name)
@@ -46,7 +52,9 @@ def test_shipped_databases_are_inside_every_bound_and_range(name):
         issues = validation.validate_fiber_db(db.fiber_db) + validation.validate_muscle_db(db)
     else:
         issues = validation.validate_fiber_db(db)
-    assert issues == []
+    assert not _errors(issues)
+    warned = {(i.location.get("muscle"), i.location.get("field")) for i in issues}
+    assert warned == {(m, "fascicle_lmax_l0") for m in KNOWN_LMAX_WARNINGS.get(name, set())}
 
 
 def test_new_fibre_type_defaults_are_inside_the_bounds():

@@ -231,7 +231,7 @@ def validate_muscle(db: MuscleDatabase, row: int) -> list[Issue]:
                 Issue(
                     "error",
                     {**loc, "field": "fascicle_lmax_l0"},
-                    f"muscle {label}: fascicle {p_lmax.bound_error(lmax)}"
+                    f"muscle {label}: {p_lmax.bound_error(lmax)}"
                     + ("; the path Lmax is too short for the tendon" if lmax <= 0 else ""),
                 )
             )
@@ -240,7 +240,7 @@ def validate_muscle(db: MuscleDatabase, row: int) -> list[Issue]:
                 Issue(
                     "warning",
                     {**loc, "field": "fascicle_lmax_l0"},
-                    f"muscle {label}: fascicle {p_lmax.typical_warning(lmax)}; check path Lmax, L0T and L0",
+                    f"muscle {label}: {p_lmax.typical_warning(lmax)}; check path Lmax, L0T and L0",
                 )
             )
     for type_name, c in m.composition.items():
