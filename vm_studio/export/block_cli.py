@@ -113,6 +113,8 @@ def read_spec(spec, what):
             rows = [row for row in csv.reader(handle) if row and any(cell.strip() for cell in row)]
     except (OSError, UnicodeDecodeError) as exc:
         raise SpecError(f"{what}: cannot read {path}: {exc}") from None
+    except csv.Error as exc:  # e.g. a field longer than the csv module's limit
+        raise SpecError(f"{what}: {path} is not a readable CSV file ({exc})") from None
     if not rows or [c.strip() for c in rows[0]][:2] != ["time_s", "value"]:
         raise SpecError(f"{what}: {path} must start with the header line 'time_s,value'")
     times, values = [], []

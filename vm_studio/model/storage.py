@@ -179,9 +179,18 @@ def _construct_number(loader: _Loader, node: yaml.ScalarNode):  # type: ignore[n
     )
     try:
         return constructor(loader, node)
-    except (ValueError, OverflowError) as exc:
+    except (ValueError, OverflowError, IndexError, KeyError, TypeError) as exc:
         raise yaml.constructor.ConstructorError(
             None, None, f"not a readable number ({schema.excerpt(str(exc))})", node.start_mark
+        ) from None
+
+
+def _construct_bool(loader: _Loader, node: yaml.ScalarNode):  # type: ignore[no-untyped-def]
+    try:
+        return yaml.SafeLoader.construct_yaml_bool(loader, node)
+    except (KeyError, AttributeError, TypeError):
+        raise yaml.constructor.ConstructorError(
+            None, None, "a '!!bool' tag on a value that is not true or false", node.start_mark
         ) from None
 
 
@@ -191,6 +200,7 @@ def _construct_timestamp_as_text(loader: _Loader, node: yaml.ScalarNode):  # typ
 
 
 _Loader.add_constructor("tag:yaml.org,2002:timestamp", _construct_timestamp_as_text)
+_Loader.add_constructor("tag:yaml.org,2002:bool", _construct_bool)
 _Loader.add_constructor("tag:yaml.org,2002:int", _construct_number)
 _Loader.add_constructor("tag:yaml.org,2002:float", _construct_number)
 _Loader.add_constructor("tag:yaml.org,2002:map", _construct_map)
@@ -214,6 +224,20 @@ def _parse_yaml(text: str, path: Path | None) -> Any:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
         problem = exc.problem or str(exc)
+        if not _looks_like_vm_studio(text):  # quote nothing of a file that may be any of the user's
+            kind = (
+                ": it uses a custom tag"
+                if "tag" in problem
+                else ": it uses anchors and aliases"
+                if "alias" in problem
+                else ""
+            )
+            raise VMFileError(
+                f"not a VM Studio file (not readable as YAML{kind})",
+                path,
+                line,
+                expected="a VM Studio database",
+            ) from None
         expected = (
             "plain YAML (no custom tags)"
             if "tag" in problem
@@ -225,11 +249,27 @@ def _parse_yaml(text: str, path: Path | None) -> Any:
         )
         raise VMFileError(f"not readable as YAML: {problem}", path, line, expected=expected) from None
     except yaml.YAMLError as exc:
-        raise VMFileError(f"not readable as YAML: {exc}", path, expected="well-formed YAML") from None
-    except (ValueError, TypeError, OverflowError) as exc:  # a value PyYAML's own constructors refuse
+        if not _looks_like_vm_studio(text):
+            raise VMFileError(
+                "not a VM Studio file (not readable as YAML)", path, expected="a VM Studio database"
+            ) from None
         raise VMFileError(
             f"not readable as YAML: {schema.excerpt(str(exc))}", path, expected="well-formed YAML"
         ) from None
+    except (ValueError, TypeError, OverflowError, KeyError, IndexError, AttributeError) as exc:
+        # a value PyYAML's own constructors cannot convert (e.g. "!!bool x", "!!int" on nothing)
+        detail = f": {schema.excerpt(str(exc))}" if _looks_like_vm_studio(text) else ""
+        raise VMFileError(
+            f"not readable as YAML (a value that cannot be converted{detail})",
+            path,
+            expected="well-formed YAML",
+        ) from None
+
+
+def _looks_like_vm_studio(text: str) -> bool:
+    """True when ``text`` names one of VM Studio's formats (only such a file's content may be quoted)."""
+    head = text[:20000]
+    return any(f"format: {name}" in head for name in (FIBER_FORMAT, MUSCLE_FORMAT, CLIPBOARD_FORMAT))
 
 
 def _read_text(path: str | Path) -> tuple[str, Path]:
@@ -244,9 +284,7 @@ def _read_text(path: str | Path) -> tuple[str, Path]:
     if p.is_dir():
         raise VMFileError("this is a folder, not a file", p, expected="a YAML file")
     if not stat.S_ISREG(mode):  # a FIFO would block for ever, /dev/zero never ends
-        raise VMFileError(
-            "not a regular file (a device, pipe or socket)", p, expected="a YAML file on disk"
-        )
+        raise VMFileError("not a regular file (a device, pipe or socket)", p, expected="a YAML file on disk")
     if size > MAX_FILE_BYTES:
         raise VMFileError(
             f"file is {size / (1024 * 1024):.1f} MB, "
