@@ -156,10 +156,13 @@ def test_step_inputs_in_any_form_give_the_same_bits_and_bad_ones_change_nothing(
     block.step(1e-3, 0.5, 0.3)
     before = block._batch.mstate.copy(), block._batch.ustate.copy(), block.time_s
     for bad in (float("inf"), float("nan"), np.float64("nan")):
-        with pytest.raises(ValueError, match="activation must be finite"):
+        with pytest.raises(ValueError, match=r"activation = .* at t = 0.002 s is not a finite number"):
             block.step(1e-3, bad, 0.3)
-        with pytest.raises(ValueError, match="path_length_m must be finite"):
+        with pytest.raises(ValueError, match=r"path_length_m = .* at t = 0.002 s is not a finite number"):
             block.step(1e-3, 0.5, bad)
+    with pytest.raises(ValueError, match="outside the path length range"):
+        block.step(1e-3, 2.0, 1e-300)  # refused: the activation is not counted either
+    assert block.activation_clipped_count == 0
     with pytest.raises(ValueError, match="one value per muscle"):
         block.step(1e-3, [0.5, 0.5], 0.3)
     np.testing.assert_array_equal(block._batch.mstate, before[0])

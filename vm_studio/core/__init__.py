@@ -18,23 +18,37 @@ from .parameters import (
     BlockParameters,
     FiberParameters,
 )
+from .ranges import (
+    DT_RANGE_S,
+    FASCICLE_LENGTH_MIN_L0,
+    MIN_STEP_S,
+    STIMULUS_MAX_PPS,
+    InputClippedWarning,
+    SimulationError,
+)
 from .recruitment import RecruitedUnit, recruitment_plan
 
 __all__ = [
     "DEFAULT_DT_S",
+    "DT_RANGE_S",
+    "FASCICLE_LENGTH_MIN_L0",
     "FIBER_COLUMNS",
     "GLOBAL_KEYS",
     "HAVE_NUMBA",
     "INITIAL_LENGTH_METHODS",
+    "MIN_STEP_S",
     "RECRUITMENT_MODES",
+    "STIMULUS_MAX_PPS",
     "TYPE_ARRAY_KEYS",
     "UNIT_ARRAY_KEYS",
     "BatchResult",
     "BlockParameters",
     "FiberParameters",
+    "InputClippedWarning",
     "MuscleBatch",
     "MuscleBlock",
     "RecruitedUnit",
+    "SimulationError",
     "SimulationResult",
     "closed_form_length_l0",
     "equilibrium_length_l0",

@@ -7,6 +7,7 @@ of the same muscles run one at a time (each muscle's arithmetic is independent a
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,6 +17,16 @@ from .elements import frequency_envelope, fse
 from .initial import initial_length_l0
 from .pack import Packed
 from .parameters import BlockParameters
+from .ranges import (
+    DT_RANGE_S,
+    FASCICLE_LENGTH_MIN_L0,
+    MIN_STEP_S,
+    PATH_MAX_PASSIVE_FORCE_F0,
+    PATH_MIN_FRACTION_OF_LPATH,
+    STIMULUS_MAX_PPS,
+    InputClippedWarning,
+    SimulationError,
+)
 
 __all__ = ["DEFAULT_DT_S", "BatchResult", "MuscleBatch"]
 
@@ -40,6 +51,26 @@ def _as_float(name: str, value) -> float:
     if not math.isfinite(out):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return out
+
+
+def _block_dt(value) -> float:
+    """The block's step ``dt`` in s, checked against :data:`~vm_studio.core.ranges.DT_RANGE_S`."""
+    dt = _as_float("dt", value)
+    low, high = DT_RANGE_S
+    if not low <= dt <= high:
+        raise ValueError(f"dt must be in {low:g}..{high:g} s (the block's step range), got {value!r}")
+    return dt
+
+
+def _step_dt(value) -> float:
+    """One step's length in s: :data:`~vm_studio.core.ranges.MIN_STEP_S` to the top of DT_RANGE_S."""
+    dt = _as_float("dt", value)
+    if not MIN_STEP_S <= dt <= DT_RANGE_S[1]:
+        raise ValueError(
+            f"dt of a step must be in {MIN_STEP_S:g}..{DT_RANGE_S[1]:g} s (MIN_STEP_S to DT_RANGE_S), "
+            f"got {value!r}"
+        )
+    return dt
 
 
 @dataclass
@@ -83,13 +114,21 @@ class MuscleBatch:
     Ports are SI (decisions item 7): activation 0..1, path length in m, force in N, time in s, FES
     stimulus in pulses/s. :meth:`step` takes the inputs at the *end* of the step; the activation and
     stimulus are interpolated linearly from the previous tick inside the step.
+
+    Input ranges (:mod:`vm_studio.core.ranges`); every output is finite or the call raises
+    :class:`~vm_studio.core.ranges.SimulationError` naming the time and the input:
+
+    - ``dt`` in DT_RANGE_S (1e-6..1e-2 s); a single :meth:`step` from MIN_STEP_S (1e-12 s) to 1e-2 s;
+    - activation outside [0, 1] and stimulus outside 0..STIMULUS_MAX_PPS (1000 pps) are saturated and
+      counted per muscle (:attr:`activation_clipped_count`, :attr:`stimulus_clipped_count`, since the
+      last reset), with one
+      :class:`~vm_studio.core.ranges.InputClippedWarning` per batch;
+    - path lengths outside each muscle's :attr:`path_length_range_m` and non-finite inputs are refused.
     """
 
     def __init__(self, params_list, dt: float = DEFAULT_DT_S, scheme: str = "auto"):
         self.packed = Packed(list(params_list))
-        self.dt = _as_float("dt", dt)
-        if self.dt <= 0.0:
-            raise ValueError(f"dt must be > 0 s, got {dt!r}")
+        self.dt = _block_dt(dt)
         if scheme not in _SCHEMES:
             raise ValueError(f"scheme must be one of {tuple(_SCHEMES)}, got {scheme!r}")
         self.scheme = scheme
@@ -107,6 +146,15 @@ class MuscleBatch:
         self.f0_n = p.mpar[:, kern.M_F0].copy()
         # step()'s input buffers: activation, path (m), stimulus (pps); rows of one C-contiguous array
         self._step_inputs = tuple(np.zeros((3, p.n_muscles)))
+        limits = np.array([bp.path_length_range_m for bp in p.params], dtype=np.float64).reshape(-1, 2)
+        self._path_low = np.ascontiguousarray(limits[:, 0])
+        self._path_high = np.ascontiguousarray(limits[:, 1])
+        # the one-muscle limits as floats: the per-tick check of step() compares plain numbers
+        self._path_low_1 = float(limits[0, 0])
+        self._path_high_1 = float(limits[0, 1])
+        self._activation_clipped = np.zeros(p.n_muscles, dtype=np.int64)
+        self._stimulus_clipped = np.zeros(p.n_muscles, dtype=np.int64)
+        self._warned_clipping = False
         self.time_s = 0.0
         self._ready = False
 
@@ -120,14 +168,33 @@ class MuscleBatch:
     def n_muscles(self) -> int:
         return self.packed.n_muscles
 
-    def _per_muscle(self, name: str, value, out: np.ndarray | None = None) -> np.ndarray:
+    @property
+    def path_length_range_m(self) -> np.ndarray:
+        """[muscle, (lowest, highest)] path lengths in m each muscle accepts
+        (:attr:`BlockParameters.path_length_range_m`)."""
+        return np.column_stack((self._path_low, self._path_high))
+
+    @property
+    def activation_clipped_count(self) -> np.ndarray:
+        """Per muscle: activation samples outside [0, 1] saturated since the last reset (reset,
+        :meth:`step` and :meth:`simulate` inputs; a simulate counts its samples, not its sub-steps)."""
+        return self._activation_clipped.copy()
+
+    @property
+    def stimulus_clipped_count(self) -> np.ndarray:
+        """Per muscle: FES stimulus samples outside 0..STIMULUS_MAX_PPS pulses/s saturated since the last
+        reset."""
+        return self._stimulus_clipped.copy()
+
+    def _per_muscle(self, name: str, value, out: np.ndarray | None = None, time_s: float = 0.0) -> np.ndarray:
         """``value`` (a number or one value per muscle) as a float64 array per muscle, checked finite; written
-        into ``out`` if given (the preallocated input buffers of :meth:`step`)."""
+        into ``out`` if given (the preallocated input buffers of :meth:`step`). ``time_s`` is the time the
+        value belongs to (for the error message)."""
         if isinstance(value, float | int) and not isinstance(value, bool):
             # a plain number (np.float64 included): the per-tick path of step(), ~0.5 us instead of ~11 us
             number = float(value)
             if not math.isfinite(number):
-                raise ValueError(f"{name} must be finite, got {[number] * self.n_muscles}")
+                raise SimulationError(f"{name} = {number!r} at t = {time_s:.9g} s is not a finite number")
             if out is None:
                 return np.full(self.n_muscles, number)
             if out.shape[0] == 1:
@@ -144,20 +211,94 @@ class MuscleBatch:
                 f"got shape {arr.shape}"
             )
         if not np.all(np.isfinite(arr)):
-            raise ValueError(f"{name} must be finite, got {arr.tolist()}")
+            raise SimulationError(f"{name} = {arr.tolist()} at t = {time_s:.9g} s is not finite")
         if out is not None:
             out[:] = arr
             return out
-        return np.ascontiguousarray(arr)
+        return np.array(arr, dtype=np.float64)  # a copy: saturation works in place
+
+    # ------------------------------------------------------------------ input ranges
+    def _admit(self, act: np.ndarray, path: np.ndarray, stim: np.ndarray, t: float) -> None:
+        """Saturate and count the activations outside [0, 1] and stimuli outside 0..STIMULUS_MAX_PPS in
+        place, and refuse path lengths outside the muscles' ranges (per-muscle inputs at ``t`` s)."""
+        if self.n_muscles == 1:  # plain-number compares: the per-tick path of MuscleBlock.step
+            if not self._path_low_1 <= path[0] <= self._path_high_1:
+                self._path_error(path[None, :], [t])
+            if act[0] < 0.0 or act[0] > 1.0:
+                self._activation_clipped += self._saturate(act[None, :], "activation", 1.0, [t])
+            if stim[0] < 0.0 or stim[0] > STIMULUS_MAX_PPS:
+                self._stimulus_clipped += self._saturate(stim[None, :], "stimulus_pps", STIMULUS_MAX_PPS, [t])
+            return
+        if not (np.all(path >= self._path_low) and np.all(path <= self._path_high)):
+            self._path_error(path[None, :], [t])
+        if np.any(act < 0.0) or np.any(act > 1.0):
+            self._activation_clipped += self._saturate(act[None, :], "activation", 1.0, [t])
+        if np.any(stim < 0.0) or np.any(stim > STIMULUS_MAX_PPS):
+            self._stimulus_clipped += self._saturate(stim[None, :], "stimulus_pps", STIMULUS_MAX_PPS, [t])
+
+    def _saturate(self, values: np.ndarray, name: str, high: float, times) -> np.ndarray:
+        """Clip ``values`` [time, muscle] to [0, high] in place and warn the first time a block clips
+        (InputClippedWarning); returns the number of clipped samples per muscle."""
+        outside = (values < 0.0) | (values > high)
+        if not self._warned_clipping:
+            self._warned_clipping = True
+            row, m = np.argwhere(outside)[0]
+            rule = "saturated to [0, 1]" if name == "activation" else f"saturated to 0..{high:g} pulses/s"
+            counter = "activation_clipped_count" if name == "activation" else "stimulus_clipped_count"
+            warnings.warn(
+                InputClippedWarning(
+                    f"{name} = {float(values[row, m])!r} at t = {float(times[row]):.9g} s (muscle "
+                    f"{self.packed.params[m].name!r}) is outside its range and was {rule}; every such "
+                    f"input is counted ({counter}), this warning is given once per block"
+                ),
+                stacklevel=5,
+            )
+        np.clip(values, 0.0, high, out=values)
+        return np.count_nonzero(outside, axis=0)
+
+    def _path_error(self, path: np.ndarray, times: np.ndarray) -> None:
+        """Raise SimulationError for the first path sample [time, muscle] outside its muscle's range."""
+        bad = ~((path >= self._path_low) & (path <= self._path_high))  # NaN too
+        row, m = np.argwhere(bad)[0]
+        value = float(path[row, m])
+        low, high = float(self._path_low[m]), float(self._path_high[m])
+        params = self.packed.params[m]
+        why = (
+            "a path length must be a positive, finite number of metres; "
+            if not (math.isfinite(value) and value > 0.0)
+            else ""
+        )
+        raise SimulationError(
+            f"path_length_m = {value!r} m at t = {times[row]:.9g} s is outside the path length range "
+            f"{low:.6g}..{high:.6g} m of muscle {params.name!r} ({why}path_length_range_m: from "
+            f"max({FASCICLE_LENGTH_MIN_L0:g} L0, {PATH_MIN_FRACTION_OF_LPATH:g} x path Lmax "
+            f"{params.path_lmax_m:.6g} m) to the path the passive muscle stretches to at "
+            f"{PATH_MAX_PASSIVE_FORCE_F0:g} F0)"
+        )
+
+    def _non_finite(self, time_s: float, act: np.ndarray, path: np.ndarray, stim: np.ndarray, m: int):
+        """Raise SimulationError for a non-finite state of muscle m reached at ``time_s`` (a step to the
+        inputs act, path, stim); the batch must be reset before it steps again."""
+        self._ready = False
+        params = self.packed.params[m]
+        extra = f", stimulus {float(stim[m])!r} pps" if params.recruitment_mode == "fes" else ""
+        raise SimulationError(
+            f"muscle {params.name!r} reached a non-finite state at t = {time_s:.9g} s (activation "
+            f"{float(act[m])!r}, path {float(path[m])!r} m{extra}); the block must be reset"
+        )
 
     # ------------------------------------------------------------------ state
     def reset(self, path_length_m, activation=0.0, stimulus_pps=0.0, time_s: float = 0.0) -> None:
         """Initial state (decisions item 9, spec 5.2, 5.6): CE length from the passive equilibrium (or
         the closed form) at the initial path, v = 0, f_int = f_eff = 0, L_eff = 1, S = aS1, Y = 1,
         U_eff = 0; ``activation``/``stimulus_pps`` are the t = 0 inputs the first step starts from."""
-        path = self._per_muscle("path_length_m", path_length_m)
-        act = self._per_muscle("activation", activation)
-        stim = self._per_muscle("stimulus_pps", stimulus_pps)
+        start = _as_float("time_s", time_s)
+        path = self._per_muscle("path_length_m", path_length_m, time_s=start)
+        act = self._per_muscle("activation", activation, time_s=start)
+        stim = self._per_muscle("stimulus_pps", stimulus_pps, time_s=start)
+        self._activation_clipped[:] = 0
+        self._stimulus_clipped[:] = 0
+        self._admit(act, path, stim, start)
         p = self.packed
         self.mstate[:] = 0.0
         self.ustate[:] = 0.0
@@ -186,7 +327,7 @@ class MuscleBatch:
         kern.prime_batch(
             p.mpar, p.tpar, p.upar, p.utype, p.tstart, p.ustart, self.mstate, self.ustate, self.tstate
         )
-        self.time_s = _as_float("time_s", time_s)
+        self.time_s = start
         self._ready = True
 
     def _f_env_now(self, ku: int, u: float, stim: float, mode: str) -> float:
@@ -201,28 +342,48 @@ class MuscleBatch:
         """Advance all muscles by ``dt`` s to the given end-of-step inputs; returns the tendon forces in N.
 
         ``activation`` (0..1), ``path_length_m`` (m) and ``stimulus_pps`` (FES only) are numbers or one
-        value per muscle. Call :meth:`reset` first.
+        value per muscle. Call :meth:`reset` first. ``dt`` (None = the batch's dt) from MIN_STEP_S to the
+        top of DT_RANGE_S. Raises SimulationError for a path outside a muscle's range or a non-finite
+        state (the batch must then be reset).
         """
         self._advance(dt, activation, path_length_m, stimulus_pps)
         return self.force_n
 
-    def _advance(self, dt, activation, path_length_m, stimulus_pps) -> None:
-        """:meth:`step` without building the returned array."""
+    def _advance(self, dt, activation, path_length_m, stimulus_pps) -> float:
+        """:meth:`step` without building the returned array; returns the tendon force (F0) of muscle 0."""
         if not self._ready:
             raise RuntimeError(
                 "call reset(path_length_m) before step(): the initial CE length comes from "
                 "the initial path length (spec 5.6)"
             )
-        dt = self.dt if dt is None else _as_float("dt", dt)
-        if dt <= 0.0:
-            raise ValueError(f"dt must be > 0 s, got {dt!r}")
+        dt = self.dt if dt is None else _step_dt(dt)
         p = self.packed
         buf = self._step_inputs
+        t_end = self.time_s + dt
+        if (
+            self.n_muscles == 1
+            and type(activation) is float
+            and type(path_length_m) is float
+            and type(stimulus_pps) is float
+            and 0.0 <= activation <= 1.0
+            and 0.0 <= stimulus_pps <= STIMULUS_MAX_PPS
+            and self._path_low_1 <= path_length_m <= self._path_high_1
+        ):
+            # the per-tick case of MuscleBlock.step: one muscle, plain numbers inside their ranges
+            act, path, stim = buf
+            act[0] = activation
+            path[0] = path_length_m
+            stim[0] = stimulus_pps
+        else:
+            act = self._per_muscle("activation", activation, buf[0], t_end)
+            path = self._per_muscle("path_length_m", path_length_m, buf[1], t_end)
+            stim = self._per_muscle("stimulus_pps", stimulus_pps, buf[2], t_end)
+            self._admit(act, path, stim, t_end)
         kern.step_batch(
             dt,
-            self._per_muscle("activation", activation, buf[0]),
-            self._per_muscle("path_length_m", path_length_m, buf[1]),
-            self._per_muscle("stimulus_pps", stimulus_pps, buf[2]),
+            act,
+            path,
+            stim,
             self._scheme_codes,
             p.mpar,
             p.tpar,
@@ -234,7 +395,17 @@ class MuscleBatch:
             self.ustate,
             self.tstate,
         )
-        self.time_s += dt
+        self.time_s = t_end
+        # every output finite (a NaN or an infinity makes the difference NaN); one muscle: plain numbers
+        force = float(self.mstate[0, kern.S_FORCE_F0])
+        if self.n_muscles == 1:
+            if force - force != 0.0:
+                self._non_finite(t_end, act, path, stim, 0)
+        else:
+            forces = self.mstate[:, kern.S_FORCE_F0]
+            if not math.isfinite(float(np.sum(forces))):
+                self._non_finite(t_end, act, path, stim, int(np.flatnonzero(~np.isfinite(forces))[0]))
+        return force
 
     # ------------------------------------------------------------------ outputs
     @property
@@ -257,7 +428,7 @@ class MuscleBatch:
 
     @property
     def activation(self) -> np.ndarray:
-        """The last activation input (pass-through output, spec 5.1)."""
+        """The last activation input, saturated to [0, 1] (pass-through output, spec 5.1)."""
         return self.mstate[:, kern.S_UPREV].copy()
 
     def unit_internals(self) -> dict:
@@ -267,7 +438,8 @@ class MuscleBatch:
         }
 
     # ------------------------------------------------------------------ whole traces
-    def _input_matrix(self, name: str, value, n_t: int) -> np.ndarray:
+    def _input_matrix(self, name: str, value, times: np.ndarray) -> np.ndarray:
+        n_t = times.shape[0]
         arr = np.asarray(value, dtype=np.float64)
         if arr.ndim == 0:
             arr = np.full((n_t, self.n_muscles), float(arr))
@@ -279,9 +451,11 @@ class MuscleBatch:
             raise ValueError(
                 f"{name} must have shape (n_times, n_muscles) = ({n_t}, {self.n_muscles}), got {arr.shape}"
             )
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(f"{name} contains non-finite values")
-        return np.ascontiguousarray(arr)
+        finite = np.isfinite(arr)
+        if not np.all(finite) and name != "path_length_m":  # a path is refused by its range check
+            row, m = np.argwhere(~finite)[0]
+            raise SimulationError(f"{name} = {float(arr[row, m])!r} at t = {times[row]:.9g} s is not finite")
+        return np.array(arr, dtype=np.float64, order="C")  # a copy: saturation works in place
 
     def simulate(
         self, times_s, activation, path_length_m, stimulus_pps=None, internals: bool = False
@@ -292,16 +466,37 @@ class MuscleBatch:
         are linear between samples. Intervals longer than ``dt`` are split into equal sub-steps of at
         most ``dt`` with linearly interpolated inputs. Row 0 is the initial state (decisions item 9);
         row n is the state after stepping to ``times_s[n]``, with the tendon force at that path.
+
+        Activation samples outside [0, 1] and stimulus samples outside 0..STIMULUS_MAX_PPS are saturated
+        (the result's ``activation`` / ``stimulus_pps`` hold the values used) and counted. Raises
+        SimulationError, naming the time and the value, for a path sample outside a muscle's
+        :attr:`path_length_range_m`, a non-finite input, an interval shorter than MIN_STEP_S, or a
+        non-finite state (which the kernel never reaches inside the ranges: the check is the guarantee
+        that no NaN or infinity is returned).
         """
         times = np.ascontiguousarray(np.asarray(times_s, dtype=np.float64).reshape(-1))
         if times.shape[0] < 1 or not np.all(np.isfinite(times)):
             raise ValueError("times_s must be a non-empty array of finite times in s")
-        if np.any(np.diff(times) <= 0.0):
+        intervals = np.diff(times)
+        if np.any(intervals <= 0.0):
             raise ValueError("times_s must be strictly increasing")
+        if np.any(intervals < MIN_STEP_S):
+            k = int(np.flatnonzero(intervals < MIN_STEP_S)[0])
+            raise SimulationError(
+                f"times_s: the interval {intervals[k]!r} s from t = {times[k]:.9g} s is shorter than the "
+                f"shortest step, MIN_STEP_S = {MIN_STEP_S:g} s"
+            )
         n_t = times.shape[0]
-        act = self._input_matrix("activation", activation, n_t)
-        path = self._input_matrix("path_length_m", path_length_m, n_t)
-        stim = self._input_matrix("stimulus_pps", 0.0 if stimulus_pps is None else stimulus_pps, n_t)
+        act = self._input_matrix("activation", activation, times)
+        path = self._input_matrix("path_length_m", path_length_m, times)
+        stim = self._input_matrix("stimulus_pps", 0.0 if stimulus_pps is None else stimulus_pps, times)
+        if not (np.all(path >= self._path_low) and np.all(path <= self._path_high)):
+            self._path_error(path, times)
+        n_act = n_stim = 0
+        if np.any(act < 0.0) or np.any(act > 1.0):
+            n_act = self._saturate(act, "activation", 1.0, times)
+        if np.any(stim < 0.0) or np.any(stim > STIMULUS_MAX_PPS):
+            n_stim = self._saturate(stim, "stimulus_pps", STIMULUS_MAX_PPS, times)
         # refine the grid so that no step exceeds dt
         # (a relative slack of 1e-9 keeps grids like round(arange(0, T, dt), 12) at one step per interval)
         n_sub = np.maximum(1, np.ceil(np.diff(times) / self.dt * (1.0 - 1e-9)).astype(np.int64))
@@ -319,7 +514,9 @@ class MuscleBatch:
             fine_path = np.column_stack([np.interp(fine_t, times, path[:, m]) for m in range(self.n_muscles)])
             fine_stim = np.column_stack([np.interp(fine_t, times, stim[:, m]) for m in range(self.n_muscles)])
             pick = np.concatenate(([0], np.cumsum(n_sub)))
-        self.reset(path[0], act[0], stim[0], time_s=times[0])
+        self.reset(path[0], act[0], stim[0], time_s=times[0])  # zeroes the counts
+        self._activation_clipped += n_act
+        self._stimulus_clipped += n_stim
         n_f = fine_t.shape[0]
         p = self.packed
         out_force = np.zeros((n_f, self.n_muscles))
@@ -352,6 +549,10 @@ class MuscleBatch:
             out_units,
         )
         self.time_s = float(times[-1])
+        finite = np.isfinite(out_force) & np.isfinite(out_l) & np.isfinite(out_v)
+        if not np.all(finite):
+            row, m = np.argwhere(~finite)[0]
+            self._non_finite(float(fine_t[row]), fine_act[row], fine_path[row], fine_stim[row], int(m))
         if pick is not None:
             out_force, out_l, out_v = out_force[pick], out_l[pick], out_v[pick]
             if internals:

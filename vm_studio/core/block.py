@@ -6,7 +6,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import kernel as kern
 from .batch import DEFAULT_DT_S, MuscleBatch
 from .parameters import BlockParameters
 
@@ -78,6 +77,20 @@ class MuscleBlock:
         controlled on a "ros2" base ("ros2_resolved" when the tendon is very stiff relative to the
         fascicle); :attr:`muscle_scheme` tells which.
 
+    Notes
+    -----
+    Defined input ranges (:mod:`vm_studio.core.ranges`): every output is finite, or the call raises
+    :class:`~vm_studio.core.ranges.SimulationError` (a ``ValueError``) naming the time and the input.
+
+    - ``dt`` in DT_RANGE_S = 1e-6..1e-2 s (else ``ValueError``); one :meth:`step` may be as short as
+      MIN_STEP_S = 1e-12 s.
+    - Activation outside [0, 1] is saturated to [0, 1], an FES stimulus to 0..STIMULUS_MAX_PPS; both are
+      counted (:attr:`activation_clipped_count`, :attr:`stimulus_clipped_count`, since the last reset)
+      and the first one warns (:class:`~vm_studio.core.ranges.InputClippedWarning`).
+    - Path lengths outside :attr:`path_length_range_m` (and non-finite inputs) are refused. Inside it, a
+      path shorter than the slack tendon gives a slack tendon (~0 force) and a fascicle at or above
+      FASCICLE_LENGTH_MIN_L0 = 0.5 L0, the fascicle's hard stop.
+
     Examples
     --------
     >>> block = MuscleBlock(params)                      # doctest: +SKIP
@@ -90,10 +103,27 @@ class MuscleBlock:
             raise TypeError(f"MuscleBlock needs BlockParameters, got {type(params).__name__}")
         self.params = params
         self._batch = MuscleBatch([params], dt=dt, scheme=scheme)
+        self._f0_n = float(self._batch.f0_n[0])
 
     @property
     def dt(self) -> float:
         return self._batch.dt
+
+    @property
+    def path_length_range_m(self) -> tuple[float, float]:
+        """(lowest, highest) path length in m this block accepts (BlockParameters.path_length_range_m)."""
+        low, high = self._batch.path_length_range_m[0]
+        return float(low), float(high)
+
+    @property
+    def activation_clipped_count(self) -> int:
+        """Activation inputs outside [0, 1] saturated since the last reset (a simulate counts its samples)."""
+        return int(self._batch.activation_clipped_count[0])
+
+    @property
+    def stimulus_clipped_count(self) -> int:
+        """FES stimulus inputs outside 0..STIMULUS_MAX_PPS pulses/s saturated since the last reset."""
+        return int(self._batch.stimulus_clipped_count[0])
 
     @property
     def muscle_scheme(self) -> str:
@@ -101,16 +131,18 @@ class MuscleBlock:
         "sdirk2"."""
         return self._batch.muscle_schemes[0]
 
-    def reset(self, path_length_m: float, activation: float = 0.0, stimulus_pps: float = 0.0) -> None:
-        """Initial state at the given path length (m); see :meth:`MuscleBatch.reset`."""
-        self._batch.reset(path_length_m, activation, stimulus_pps)
+    def reset(
+        self, path_length_m: float, activation: float = 0.0, stimulus_pps: float = 0.0, time_s: float = 0.0
+    ) -> None:
+        """Initial state at the given path length (m) at ``time_s`` (s, the block's clock); see
+        :meth:`MuscleBatch.reset`."""
+        self._batch.reset(path_length_m, activation, stimulus_pps, time_s)
 
     def step(self, dt, activation: float, path_length_m: float, stimulus_pps: float = 0.0) -> float:
-        """Advance by ``dt`` s (None = the block's dt) to the end-of-step inputs; returns force in N."""
-        batch = self._batch
-        batch._advance(dt, activation, path_length_m, stimulus_pps)
-        # = float(batch.force_n[0]), the same product, without the per-tick array
-        return float(batch.mstate[0, kern.S_FORCE_F0]) * float(batch.f0_n[0])
+        """Advance by ``dt`` s (None = the block's dt; MIN_STEP_S to 1e-2 s) to the end-of-step inputs;
+        returns the tendon force in N (finite; see the class notes for the input ranges)."""
+        # = float(self._batch.force_n[0]), the same product, without the per-tick array
+        return self._batch._advance(dt, activation, path_length_m, stimulus_pps) * self._f0_n
 
     @property
     def time_s(self) -> float:
@@ -134,6 +166,7 @@ class MuscleBlock:
 
     @property
     def activation(self) -> float:
+        """The last activation input, saturated to [0, 1] (pass-through output, spec 5.1)."""
         return float(self._batch.activation[0])
 
     def unit_internals(self) -> dict:
@@ -144,7 +177,8 @@ class MuscleBlock:
         self, times_s, activation, path_length_m, stimulus_pps=None, internals: bool = False
     ) -> SimulationResult:
         """Whole traces from the initial state; inputs are numbers or arrays over ``times_s`` (see
-        :meth:`MuscleBatch.simulate`)."""
+        :meth:`MuscleBatch.simulate`). Every trace is finite; the ``activation`` (and ``stimulus_pps``) of
+        the result are the saturated inputs the block used."""
         r = self._batch.simulate(times_s, activation, path_length_m, stimulus_pps, internals)
         extra = {}
         if internals:

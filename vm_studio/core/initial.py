@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 from .elements import fpe1, fse
+from .ranges import FASCICLE_LENGTH_MIN_L0
 
 __all__ = ["closed_form_length_l0", "equilibrium_length_l0", "initial_length_l0"]
 
@@ -52,21 +53,36 @@ def closed_form_length_l0(path_m: float, l0_m: float, l0t_m: float, lmax_l0: flo
     N = -L0T (kT/k1 Lr1 - LrT - kT ln(c1 k1/(cT kT))), D = 1 + (kT/k1) L0T/(Lmax L0); lengths in any one
     unit (here m).
     """
-    kt, k1 = g["kt"], g["k1"]
-    n = -l0t_m * (kt / k1 * g["lr1"] - g["lrt"] - kt * math.log(g["c1"] * k1 / (g["ct"] * kt)))
-    d = 1.0 + (kt / k1) * l0t_m / (lmax_l0 * l0_m)
-    length_l0 = (float(path_m) - n) / d / l0_m
+    length_l0 = _closed_form(path_m, l0_m, l0t_m, lmax_l0, g)
     if not length_l0 > 0.0:
         raise ValueError(f"path length {path_m!r} m gives a non-positive initial fascicle length (spec 5.6)")
     return length_l0
 
 
+def _closed_form(path_m: float, l0_m: float, l0t_m: float, lmax_l0: float, g: dict) -> float:
+    kt, k1 = g["kt"], g["k1"]
+    n = -l0t_m * (kt / k1 * g["lr1"] - g["lrt"] - kt * math.log(g["c1"] * k1 / (g["ct"] * kt)))
+    d = 1.0 + (kt / k1) * l0t_m / (lmax_l0 * l0_m)
+    return (float(path_m) - n) / d / l0_m
+
+
 def initial_length_l0(
     method: str, path_m: float, l0_m: float, l0t_m: float, lmax_l0: float, g: dict
 ) -> float:
-    """Dispatch on ``method`` in {"equilibrium", "closed_form"}."""
+    """The block's initial CE length in L0: ``method`` in {"equilibrium", "closed_form"}, floored at
+    :data:`~vm_studio.core.ranges.FASCICLE_LENGTH_MIN_L0`.
+
+    The floor applies when the path is shorter than the slack tendon plus a fascicle at the floor: the
+    passive equilibrium then lies below it (FPE1 > 0 at every length, spec 1.1 item 2, meets only the
+    exponential tail of FSE; for a path below ~0.86 L0T it does not exist at any L > 0), and the closed
+    form of spec 5.6 (valid in the exponential regime of both elements only) can be non-positive. The
+    tendon of a floored state is slack: its force is below FPE1 at the floor, c1 k1 softplus((0.5/Lmax -
+    Lr1)/k1) (5.7e-8 F0 for a fascicle Lmax of 1.25 L0 with the shipped coefficients).
+    """
     if method == "equilibrium":
-        return equilibrium_length_l0(path_m, l0_m, l0t_m, lmax_l0, g)
-    if method == "closed_form":
-        return closed_form_length_l0(path_m, l0_m, l0t_m, lmax_l0, g)
-    raise ValueError(f"unknown initial length method {method!r}")
+        length = equilibrium_length_l0(path_m, l0_m, l0t_m, lmax_l0, g)
+    elif method == "closed_form":
+        length = _closed_form(path_m, l0_m, l0t_m, lmax_l0, g)
+    else:
+        raise ValueError(f"unknown initial length method {method!r}")
+    return length if length > FASCICLE_LENGTH_MIN_L0 else FASCICLE_LENGTH_MIN_L0

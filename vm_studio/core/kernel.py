@@ -93,6 +93,18 @@ muscle's trace alone bit for bit, and plain Python gives numba's bits.
    and an interleave factor of 2. The common case needs Tf >= 16 dt: at dt of a few ms most recruited
    units take the scalar path after the vector pass (same results, slower).
 
+Guards for the inputs of the defined ranges (:mod:`vm_studio.core.ranges`; each is the identity on
+every state of the normal regime, so results there keep their bits):
+
+- the fascicle's hard stop: a (sub-)step of any scheme that would end below FASCICLE_LENGTH_MIN_L0 ends
+  at it with V = max(V, 0) (:func:`_stop_fascicle`); extrapolated lengths and Newton iterates below it
+  see FL, FPE2, the falling Tf and nf at the stop (:func:`_stopped`);
+- a Rosenbrock step that is :func:`_implausible` (non-finite, or a velocity change the forces at its ends
+  cannot make: a path jump across the tendon's knee within the step) is redone in sub-steps, whatever the
+  scheme;
+- "sdirk2": the RK4 L_eff rate is limited to |L - L_eff| / h where RK4 would be unstable
+  (:func:`_unit_rates`).
+
 All arrays are float64 (int64 for indices) and modified in place. The code is compiled with numba
 when available, otherwise it runs as plain Python (same source, same operation order).
 """
@@ -117,6 +129,7 @@ from .elements import (
     fv_slopes,
     yield_target,
 )
+from .ranges import FASCICLE_LENGTH_MIN_L0
 from .vmath import vexp, vlog
 
 # --- muscle parameter columns (mpar[m, :])
@@ -161,9 +174,10 @@ N_MSTATE_SAVED = 15
 # ROS2 embedded error estimate of the last step (sum over its mechanics sub-steps of |y2 - y1|, the
 # difference of the 2nd-order result and the embedded 1st-order one y_n + h k1): in L0 and L0/s
 S_ERR_L, S_ERR_V = 15, 16
-# error control ("auto" muscles only; 0 for others): equal sub-steps the last step took (1 = not refined)
+# error control ("auto" muscles): equal sub-steps the last step took (1 = not refined); other Rosenbrock
+# muscles: those of the last step redone because it was implausible (_implausible; 0 before any)
 S_NSUB = 17
-# error control ("auto"): copy of columns 0..N_MSTATE_SAVED-1 at the start of the step
+# error control (Rosenbrock schemes): copy of columns 0..N_MSTATE_SAVED-1 at the start of the step
 S_SAVE = 18
 N_MSTATE = S_SAVE + N_MSTATE_SAVED
 
@@ -175,7 +189,7 @@ N_USTATE = 8
 # the unit is advanced in this call), its type's sag factor and end-of-step yield, and the slow-path flag
 X_IN_U0, X_IN_U1, X_IN_S0, X_IN_S1, X_IN_L, X_IN_V, X_IN_MODE, X_IN_STEP = 8, 9, 10, 11, 12, 13, 14, 15
 X_IN_ESAG, X_IN_YEND, X_SLOW = 16, 17, 18
-# error control ("auto"): copy of the unit state columns 0..N_USTATE-1 at the start of the step
+# error control (Rosenbrock schemes): copy of the unit state columns 0..N_USTATE-1 at the start of the step
 X_SAVE = 19
 N_USTATE_ALL = X_SAVE + N_USTATE
 
@@ -189,7 +203,7 @@ Y_FL, Y_FLL, Y_DT = 7, 8, 9
 Y_ASUB = 10
 #: Columns 0..N_TSTATE_SAVED-1 are restored by a refined step.
 N_TSTATE_SAVED = 11
-# error control ("auto"): copy of columns 0..N_TSTATE_SAVED-1 at the start of the step
+# error control (Rosenbrock schemes): copy of columns 0..N_TSTATE_SAVED-1 at the start of the step
 Y_SAVE = 11
 N_TSTATE = Y_SAVE + N_TSTATE_SAVED
 
@@ -235,6 +249,21 @@ AUTO_TOL_L0 = 2e-5
 AUTO_TOL_V = 5e-4
 AUTO_MAX_SUBSTEPS = 64
 AUTO_TRIGGER = 6.0
+#: Rosenbrock schemes: a step is redone in sub-steps when its velocity change exceeds IMPLAUSIBLE_FACTOR
+#: times what the net forces at its two ends allow, plus IMPLAUSIBLE_G_F0 (F0) for the CE force inside
+#: the step (:func:`_implausible`).
+IMPLAUSIBLE_FACTOR = 10.0
+IMPLAUSIBLE_G_F0 = 2.0
+
+
+@jit_inline
+def _stopped(l_l0):
+    """max(L, FASCICLE_LENGTH_MIN_L0): a fascicle length no shorter than the fascicle's hard stop
+    (ranges.FASCICLE_LENGTH_MIN_L0). The state never lies below it; extrapolated lengths inside a step and
+    Newton iterates may, and the element functions that divide by L or raise it to a power (FL, FPE2,
+    Tf of the falling branch, nf) take the stop's value there instead of a non-finite one. The identity
+    at every length of the normal regime."""
+    return l_l0 if l_l0 > FASCICLE_LENGTH_MIN_L0 else FASCICLE_LENGTH_MIN_L0
 
 
 @jit
@@ -254,15 +283,22 @@ def _f_env(mode, u, stim_pps, threshold, tpar, ti):
 
 
 @jit
-def _unit_rates(fenv, l_l0, y, fint, feff, leff, sag, tpar, ti, use_leff):
-    """Time derivatives of (f_int, f_eff, L_eff, S) of one unit (spec 1.1 items 6-8, 10)."""
+def _unit_rates(fenv, l_l0, y, fint, feff, leff, sag, tpar, ti, use_leff, inv_h):
+    """Time derivatives of (f_int, f_eff, L_eff, S) of one unit (spec 1.1 items 6-8, 10) for an RK4
+    (sub-)step of length 1/inv_h.
+
+    The L_eff rate is limited to |L - L_eff| inv_h: it exceeds that only where explicit RK4 is unstable
+    (local rate 3 (L - L_eff)^2 / tau times h above 3; RK4's stability limit is 2.79), i.e. when even
+    _MAX_SUBSTEPS sub-steps leave L_eff's time constant TL (1 - Af) far below the sub-step (Af within
+    ~1e-7 of 1 and a length gap of a fraction of L0); L_eff then follows L within the sub-step instead of
+    diverging. Never active in a resolved step."""
     lf = leff if use_leff else l_l0
     z = af_power(feff, lf, y, sag, tpar[ti, T_AF], tpar[ti, T_NF0], tpar[ti, T_NF1])
     one_minus_af = math.exp(-z)
     if fint >= feff:  # rising: both stages share the branch's Tf (spec 1.1 item 10)
         tf = tpar[ti, T_TF1] * l_l0 * l_l0 + tpar[ti, T_TF2] * fenv
     else:
-        tf = (tpar[ti, T_TF3] + tpar[ti, T_TF4] * (1.0 - one_minus_af)) / l_l0
+        tf = (tpar[ti, T_TF3] + tpar[ti, T_TF4] * (1.0 - one_minus_af)) / _stopped(l_l0)
     inv_tf = 1.0 / tf
     dfint = (fenv - fint) * inv_tf
     dfeff = (fint - feff) * inv_tf
@@ -270,6 +306,11 @@ def _unit_rates(fenv, l_l0, y, fint, feff, leff, sag, tpar, ti, use_leff):
     if use_leff:
         gap = l_l0 - leff
         dleff = gap * gap * gap / (tpar[ti, T_TL] * one_minus_af)
+        limit = abs(gap) * inv_h
+        if dleff > limit:
+            dleff = limit
+        elif dleff < -limit:
+            dleff = -limit
     dsag = 0.0
     if tpar[ti, T_SAG_ON] != 0.0:
         target = tpar[ti, T_AS1] if feff < 0.1 else tpar[ti, T_AS2]
@@ -304,6 +345,7 @@ def _advance_unit(
     """RK4 over [0, dt] in n_sub equal sub-steps; inputs u(t) = u0 + du t, stim s0 + ds t,
     L(t) = l0 + lslope t, Y(t) = ytgt + (yn - ytgt) exp(-t/TY). Returns the new (f_int, f_eff, L_eff, S)."""
     h = dt / n_sub
+    inv_h = 1.0 / h
     eh = ehalf
     if n_sub > 1 and ty > 0.0:
         eh = math.exp(-0.5 * h / ty)
@@ -322,7 +364,7 @@ def _advance_unit(
         fa = _f_env(mode, u0 + du * ta, s0 + ds * ta, threshold, tpar, ti)
         fm = _f_env(mode, u0 + du * tm, s0 + ds * tm, threshold, tpar, ti)
         fb = _f_env(mode, u0 + du * tb, s0 + ds * tb, threshold, tpar, ti)
-        a1, b1, c1, d1 = _unit_rates(fa, la, ya, fint, feff, leff, sag, tpar, ti, use_leff)
+        a1, b1, c1, d1 = _unit_rates(fa, la, ya, fint, feff, leff, sag, tpar, ti, use_leff, inv_h)
         a2, b2, c2, d2 = _unit_rates(
             fm,
             lm,
@@ -334,6 +376,7 @@ def _advance_unit(
             tpar,
             ti,
             use_leff,
+            inv_h,
         )
         a3, b3, c3, d3 = _unit_rates(
             fm,
@@ -346,9 +389,10 @@ def _advance_unit(
             tpar,
             ti,
             use_leff,
+            inv_h,
         )
         a4, b4, c4, d4 = _unit_rates(
-            fb, lb, yb, fint + h * a3, feff + h * b3, leff + h * c3, sag + h * d3, tpar, ti, use_leff
+            fb, lb, yb, fint + h * a3, feff + h * b3, leff + h * c3, sag + h * d3, tpar, ti, use_leff, inv_h
         )
         sixth = h / 6.0
         fint = fint + sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
@@ -428,22 +472,27 @@ def mechanics_residual(m, l_l0, v_l0_per_s, path_m, w_prev, w_new, mpar, tpar, t
     raw = fpe1(l_l0, v_l0_per_s, lmax, mpar[m, M_C1], mpar[m, M_K1], mpar[m, M_LR1], mpar[m, M_ETA])
     raw_l = fpe1_slope(l_l0, lmax, mpar[m, M_C1], mpar[m, M_K1], mpar[m, M_LR1])
     raw_v = mpar[m, M_ETA]
-    p2 = fpe2(l_l0, mpar[m, M_C2], mpar[m, M_K2], mpar[m, M_LR2])
-    p2_l = fpe2_slope(l_l0, mpar[m, M_C2], mpar[m, M_K2], mpar[m, M_LR2])
+    # FPE2 and FL of a length below the fascicle's stop (a Newton iterate) are those at the stop (_stopped)
+    l_el = _stopped(l_l0)
+    p2 = fpe2(l_el, mpar[m, M_C2], mpar[m, M_K2], mpar[m, M_LR2])
+    p2_l = fpe2_slope(l_el, mpar[m, M_C2], mpar[m, M_K2], mpar[m, M_LR2]) if l_l0 == l_el else 0.0
     for ti in range(t_lo, t_hi):
         a = w_prev * tstate[ti, Y_A] + w_new * tstate[ti, Y_ANEW]
         if a == 0.0:
             continue
         # FL and its slope together (spec 1.1 item 4)
-        lb = l_l0 ** tpar[ti, T_BETA]
+        lb = l_el ** tpar[ti, T_BETA]
         x = (lb - 1.0) / tpar[ti, T_OMEGA]
         ax = abs(x)
         rho = tpar[ti, T_RHO]
-        if ax > 0.0:
+        if ax > 0.0 and l_l0 == l_el:
             axr = ax**rho
             f_l = math.exp(-axr)
             sign = 1.0 if x > 0.0 else -1.0
-            f_l_l = -f_l * rho * (axr / ax) * sign * tpar[ti, T_BETA] * (lb / l_l0) / tpar[ti, T_OMEGA]
+            f_l_l = -f_l * rho * (axr / ax) * sign * tpar[ti, T_BETA] * (lb / l_el) / tpar[ti, T_OMEGA]
+        elif ax > 0.0:
+            f_l = math.exp(-(ax**rho))
+            f_l_l = 0.0
         else:
             f_l = 1.0
             f_l_l = 0.0
@@ -501,6 +550,15 @@ def _solve_stage(m, lc, vc, gdt, path_m, w_prev, w_new, v_guess, mpar, tpar, tst
 
 
 @jit_inline
+def _stop_fascicle(l_l0, v):
+    """The fascicle's hard stop (ranges.FASCICLE_LENGTH_MIN_L0) for a step that ends at L below it: the
+    step ends at the stop, moving outward or at rest (V = max(V, 0)), an inelastic stop. Returns (L, V).
+    Reached only with the CE force clipped at 0 (spec 1.2) and the tendon slack, where nothing else in the
+    model would stop the fascicle before zero length."""
+    return FASCICLE_LENGTH_MIN_L0, (v if v > 0.0 else 0.0)
+
+
+@jit_inline
 def _sdirk2_steps(m, n, h_total, f_a, f_b, l_l0, v, p0, p1_m, mpar, tpar, tstate, t_lo, t_hi):
     """n equal SDIRK2 steps over the fraction [f_a, f_b] of the step (length h_total): path and A_t
     interpolated linearly between step start (p0, Y_A) and end (p1_m, Y_ANEW). Returns (L, V)."""
@@ -529,6 +587,8 @@ def _sdirk2_steps(m, n, h_total, f_a, f_b, l_l0, v, p0, p1_m, mpar, tpar, tstate
         p_end = p1_m if f_end == 1.0 else p0 + f_end * (p1_m - p0)
         v = _solve_stage(m, lc, vc, gdt, p_end, 1.0 - f_end, f_end, v1, mpar, tpar, tstate, t_lo, t_hi)
         l_l0 = lc + gdt * v
+        if l_l0 < FASCICLE_LENGTH_MIN_L0:  # the fascicle's hard stop (_stop_fascicle)
+            l_l0, v = _stop_fascicle(l_l0, v)
     return l_l0, v
 
 
@@ -596,10 +656,11 @@ def _cascade(x1, x2, fa, fb, h, inv_h, tf):
 
 @jit_inline
 def _tf_branch(rising, l_l0, f_env, af_value, tf1, tf2, tf3, tf4):
-    """Rise/fall time constant Tf (s) of the chosen branch (spec 1.1 item 10)."""
+    """Rise/fall time constant Tf (s) of the chosen branch (spec 1.1 item 10); the falling branch divides
+    by L taken at least FASCICLE_LENGTH_MIN_L0 (an extrapolated length can pass the fascicle's stop)."""
     if rising:
         return tf1 * l_l0 * l_l0 + tf2 * f_env
-    return (tf3 + tf4 * af_value) / l_l0
+    return (tf3 + tf4 * af_value) / _stopped(l_l0)
 
 
 @jit_inline
@@ -785,8 +846,8 @@ def _advance_units_vectorised(h, inv_h, upar, ustate, ku_lo, ku_hi):
             upar[ku, U_INV_FHALF], upar[ku, U_TL], upar[ku, U_AS1], upar[ku, U_AS2], upar[ku, U_TS],
             upar[ku, U_SAG_ON],
         )  # fmt: skip
-        # VM 4.0 modes: nf uses the predicted end-of-step fascicle length (spec 6)
-        leff = leff if use_leff else l_n + v_n * h
+        # VM 4.0 modes: nf uses the predicted end-of-step fascicle length (spec 6), at least the stop
+        leff = leff if use_leff else _stopped(l_n + v_n * h)
         put = step & ok
         # every operand loaded unconditionally: a load inside one arm of a select stops the vectoriser
         af_prev0 = ustate[ku, X_AFPREV]
@@ -1039,7 +1100,7 @@ def _ros2_step(
                 tpar[ti, T_SAG_ON],
             )  # fmt: skip
             if not use_leff:
-                leff = l_n + v_n * dt  # VM 4.0 modes: nf uses the predicted end-of-step length (spec 6)
+                leff = _stopped(l_n + v_n * dt)  # VM 4.0 modes: nf uses the predicted end-of-step length
             ustate[ku, X_FINT] = fint
             ustate[ku, X_FEFF] = feff
             ustate[ku, X_LEFF] = leff
@@ -1153,7 +1214,7 @@ def _ros2_step(
                     f_se2 = ct * kt * _softplus(((p_end - l2 * l0) / l0t - lrt) / kt)
                     dl = l2 - mstate[m, S_L]
                     raw2 = mstate[m, S_P1] + dl * (mstate[m, S_P1L] + 0.5 * dl * mstate[m, S_P1LL]) + eta * v2
-                    p2s, _p2s_l = _fpe2_pair(l2, c2, k2, lr2)
+                    p2s, _p2s_l = _fpe2_pair(_stopped(l2), c2, k2, lr2)  # stage value: may pass the stop
                     for ti in range(t_lo, t_hi):
                         a = tstate[ti, Y_ASUB]
                         if a == 0.0:
@@ -1172,6 +1233,8 @@ def _ros2_step(
                     v_new = v_s + h * (1.5 * k1v + 0.5 * k2v)
                     d_l = 0.5 * h * (k1l + k2l)  # ROS2 minus the embedded y_s + h k1
                     d_v = 0.5 * h * (k1v + k2v)
+                    if l_new < FASCICLE_LENGTH_MIN_L0:  # the fascicle's hard stop (_stop_fascicle)
+                        l_new, v_new = _stop_fascicle(l_new, v_new)
                 # G = FSE - FCE and its partials at the new state (path p_end, A_t = Y_ASUB); caches the
                 # Taylor data of FPE1 (elastic part) and FL, and dFCE/dA_t = FL FV + FPE2 (0 if FCE clipped)
                 sp, lg = _softplus_logistic(((p_end - l_new * l0) / l0t - lrt) / kt)
@@ -1321,7 +1384,7 @@ def _step_muscle_implicit(
         eh = tstate[ti, Y_EHALF]
         y_end = tstate[ti, Y_TARGET] + (yn - tstate[ti, Y_TARGET]) * (eh * eh)
         if not use_leff:
-            leff = l_end  # VM 4.0 modes: nf uses the (predicted end-of-step) fascicle length (spec 6)
+            leff = _stopped(l_end)  # VM 4.0 modes: nf uses the (predicted end-of-step) fascicle length
         z = af_power(feff, leff, y_end, sag, tpar[ti, T_AF], tpar[ti, T_NF0], tpar[ti, T_NF1])
         af_value = 1.0 - math.exp(-z)
         ustate[ku, X_FINT] = fint
@@ -1427,6 +1490,24 @@ def _step_error(m, dt, mpar, mstate):
     return e
 
 
+@jit_inline
+def _implausible(m, dt, mpar, mstate):
+    """True if the step muscle m just took (from its saved start state) cannot be a solution: a
+    non-finite force, length or velocity, or a velocity change that the forces at the two ends of the
+    step cannot have made, |V_new - V_n| > IMPLAUSIBLE_FACTOR K dt (|G_n| + |G_new| + IMPLAUSIBLE_G_F0)
+    (spec 5.3: dV/dt = K G). A Rosenbrock step whose path moves the tendon from taut to far past slack
+    inside the step (a path jump of a large fraction of L0T) linearises FSE across its knee and can end
+    there, thousands of L0/s off; such a step is redone in sub-steps (:func:`_refine_muscle`) whatever
+    the scheme. Never the case in a step of the normal regime (the stored hard cases, every scheme)."""
+    f = mstate[m, S_FORCE_F0]
+    length = mstate[m, S_L]
+    v = mstate[m, S_V]
+    if not (f - f == 0.0 and length - length == 0.0 and v - v == 0.0):  # NaN or infinite
+        return True
+    g_span = abs(mstate[m, S_SAVE + S_G]) + abs(mstate[m, S_G]) + IMPLAUSIBLE_G_F0
+    return abs(v - mstate[m, S_SAVE + S_V]) > IMPLAUSIBLE_FACTOR * mpar[m, M_K] * dt * g_span
+
+
 @jit
 def _refine_muscle(
     m, dt, u1, p1_m, s1_pps, schemes, sub_in, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
@@ -1485,21 +1566,26 @@ def _advance_ros2_family(
 ):
     """One step dt of every muscle of the Rosenbrock family, inputs in row n: one vectorised
     :func:`_ros2_step` for all of them; then each "auto" muscle whose error indicator
-    (:func:`_step_error`) exceeds 1 is redone by :func:`_refine_muscle`. Each muscle's result depends
-    on its own inputs and state only (batch = single, bit for bit)."""
+    (:func:`_step_error`) exceeds AUTO_TRIGGER, and each muscle of any of these schemes whose step is
+    :func:`_implausible`, is redone by :func:`_refine_muscle`. Each muscle's result depends on its own
+    inputs and state only (batch = single, bit for bit)."""
     n_m = mpar.shape[0]
     for m in range(n_m):
-        if _is_auto(schemes[m]):
+        if schemes[m] >= SCHEME_ROS2:
             _save_muscle(m, tstart, ustart, mstate, ustate, tstate)
     _ros2_step(
         n, dt, act, path, stim, False, schemes, 0, n_m,
         mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
     )  # fmt: skip
     for m in range(n_m):
-        if not _is_auto(schemes[m]):
+        if schemes[m] < SCHEME_ROS2:
             continue
-        mstate[m, S_NSUB] = 1.0
-        if not _step_error(m, dt, mpar, mstate) <= AUTO_TRIGGER:  # NaN too
+        if _is_auto(schemes[m]):
+            mstate[m, S_NSUB] = 1.0
+            redo = not _step_error(m, dt, mpar, mstate) <= AUTO_TRIGGER  # NaN too
+        else:
+            redo = False
+        if redo or _implausible(m, dt, mpar, mstate):
             _refine_muscle(
                 m, dt, act[n, m], path[n, m], stim[n, m], schemes, sub_in,
                 mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,

@@ -15,10 +15,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import ranges
+
 __all__ = [
     "GLOBAL_KEYS",
     "INITIAL_LENGTH_METHODS",
     "RECRUITMENT_MODES",
+    "SCALAR_RANGES",
     "TYPE_ARRAY_KEYS",
     "UNIT_ARRAY_KEYS",
     "BlockParameters",
@@ -48,6 +51,19 @@ TYPE_ARRAY_KEYS = (
 
 #: Per-unit arrays, in recruitment order.
 UNIT_ARRAY_KEYS = ("unit_type_index", "unit_pcsa_fraction", "unit_threshold")
+
+#: Accepted closed ranges (low, high, unit) of the block's scalar parameters. They hold every value the
+#: muscle editor can produce (its bounds, spec 3.1: mass 1e-4-1e5 g, L0 0.01-100 cm, L0T 0.01-200 cm,
+#: fascicle Lmax up to 5 L0, specific tension 0.1-1000 N/cm^2, so F0 = 9.4e-8-9.4e9 N) with a margin, and
+#: keep every product of the kernel finite (forces of at most a few hundred F0, after the most violent
+#: path jumps of the legal range; the mechanics rate K = F0 / (m L0) at most 1e24 1/s^2).
+SCALAR_RANGES = {
+    "f0_n": (1e-8, 1e10, "N"),
+    "l0_m": (1e-5, 10.0, "m"),
+    "l0t_m": (1e-5, 10.0, "m"),
+    "moving_mass_kg": (1e-9, 100.0, "kg"),
+    "fascicle_lmax_l0": (0.05, 10.0, "L0"),
+}
 
 _FIBER_SCALAR_KEYS = TYPE_ARRAY_KEYS[:-2]  # a fibre type without fraction and rank
 
@@ -121,10 +137,15 @@ class BlockParameters:
 
     def __post_init__(self) -> None:
         self.name = str(self.name)
-        for key in ("f0_n", "l0_m", "l0t_m", "moving_mass_kg", "fascicle_lmax_l0"):
+        for key, (low, high, unit) in SCALAR_RANGES.items():
             value = _finite(f"muscle {self.name!r}: {key}", getattr(self, key))
             if value <= 0.0:
                 raise ValueError(f"muscle {self.name!r}: {key} must be > 0, got {value!r}")
+            if not low <= value <= high:
+                raise ValueError(
+                    f"muscle {self.name!r}: {key} must be in {low:g}..{high:g} {unit} (SCALAR_RANGES), "
+                    f"got {value!r}"
+                )
             setattr(self, key, value)
         self.pcsa_cm2 = _finite(f"muscle {self.name!r}: pcsa_cm2", self.pcsa_cm2)
         self.ur = _finite(f"muscle {self.name!r}: ur", self.ur)
@@ -197,6 +218,21 @@ class BlockParameters:
     def n_units(self) -> int:
         """Number of simulated motor units."""
         return int(self.units["unit_type_index"].shape[0])
+
+    @property
+    def path_lmax_m(self) -> float:
+        """The muscle's path Lmax in m (spec 3.2), from L0, L0T, the fascicle Lmax and the globals:
+        the path whose passive equilibrium puts the fascicle at its Lmax."""
+        return ranges.path_lmax_m(self.l0_m, self.l0t_m, self.fascicle_lmax_l0, self.globals)
+
+    @property
+    def path_length_range_m(self) -> tuple[float, float]:
+        """(lowest, highest) path length in m the block accepts (:func:`ranges.path_length_range_m`):
+        from max(0.5 L0, 0.3 x path Lmax), below which the tendon would be shorter than nothing or folded
+        beyond any joint range, to the path the passive musculotendon stretches to at 10 F0. Inside it
+        every output is finite; a path below the slack tendon gives a slack tendon (~0 force) and a
+        fascicle at or above ranges.FASCICLE_LENGTH_MIN_L0."""
+        return ranges.path_length_range_m(self.l0_m, self.l0t_m, self.fascicle_lmax_l0, self.globals)
 
     # ------------------------------------------------------------------ literal round trip
     def to_literal(self) -> dict:

@@ -333,8 +333,8 @@ def run_block_cli(block_class, argv=None, prog=None):
     )
     add_signal_arguments(parser)
     args = parser.parse_args(argv)
-    block = block_class(dt=args.dt, scheme=args.scheme)
     try:
+        block = block_class(dt=args.dt, scheme=args.scheme)
         times, activation, path, stimulus = inputs_from_args(args, block.params.recruitment_mode)
         result = block.simulate(times, activation, path, stimulus)
         write_csv_output(result, args.output)

@@ -13,14 +13,19 @@ Variables (units in the names and in the ``unit`` attributes):
 
 - inputs ``activation`` (1), ``path_length_m`` (m), and in FES mode ``stimulus_pps`` (pps);
 - outputs ``force_n`` (N), ``force_f0`` (F0), ``fascicle_length_l0`` (L0), ``fascicle_velocity_l0_per_s``
-  (L0/s);
-- parameters (fixed, settable before initialisation): ``dt_s`` (s, the internal step), ``f0_n`` (N),
-  ``l0_m`` (m), ``l0t_m`` (m), ``moving_mass_kg`` (kg), ``fascicle_lmax_l0`` (L0);
+  (L0/s), and the integers ``activation_clipped_count`` (and in FES mode ``stimulus_clipped_count``):
+  inputs saturated so far;
+- parameters (fixed, settable before initialisation, each with its valid range as ``min``/``max``):
+  ``dt_s`` (s, the internal step; the core's DT_RANGE_S), ``f0_n`` (N), ``l0_m`` (m), ``l0t_m`` (m),
+  ``moving_mass_kg`` (kg), ``fascicle_lmax_l0`` (L0) (the core's SCALAR_RANGES);
 - local constants (read only, for information): ``pcsa_cm2``, ``ur``, ``muscle_mass_kg``,
   ``path_lmax_m``, ``n_units``, ``n_fiber_types``.
 
-Inputs are held over a communication step (zero-order hold) and the block is advanced in internal
-steps of ``dt_s``; see :mod:`vm_studio.export.fmu_slave_template` and docs/using-muscles.md.
+The inputs set at a communication point are reached at the end of that communication step (linear
+inside it) and the block is advanced in internal steps of at most ``dt_s``. Activation outside [0, 1]
+is saturated and counted; a parameter outside its range, a path outside the muscle's range or a
+non-finite input is refused with the reason in the FMU's log (see
+:mod:`vm_studio.export.fmu_slave_template` and docs/using-muscles.md).
 
 Run-time needs of the FMU on the target machine: a CPython 3 interpreter with numpy (numba optional,
 for speed). In a Python host (FMPy, PyFMI, ...) the running interpreter is used. A non-Python host on
@@ -45,6 +50,8 @@ from typing import Any
 from xml.dom import minidom
 from xml.etree import ElementTree as ET
 
+from vm_studio.core.parameters import SCALAR_RANGES
+from vm_studio.core.ranges import DT_RANGE_S, MIN_STEP_S, STIMULUS_MAX_PPS
 from vm_studio.export import naming
 from vm_studio.export.package import ExportError, export_blocks
 from vm_studio.export.templates import printable_text
@@ -56,6 +63,7 @@ __all__ = [
     "export_fmus",
     "fmu_variables",
     "is_vm_studio_fmu",
+    "variable_ranges",
 ]
 
 #: Marker written into ``generationTool`` (an FMU with it may be replaced by a new export).
@@ -112,9 +120,10 @@ _SETTABLE = (
 def fmu_variables(fes: bool = False) -> dict[str, list[str]]:
     """Names of the FMU's inputs, outputs and parameters (for documentation and tests)."""
     inputs = ["activation", "path_length_m"] + (["stimulus_pps"] if fes else [])
+    counts = ["activation_clipped_count"] + (["stimulus_clipped_count"] if fes else [])
     return {
         "inputs": inputs,
-        "outputs": ["force_n", "force_f0", "fascicle_length_l0", "fascicle_velocity_l0_per_s"],
+        "outputs": ["force_n", "force_f0", "fascicle_length_l0", "fascicle_velocity_l0_per_s", *counts],
         "parameters": ["dt_s"] + [name for name, _ in _SETTABLE],
         "constants": ["pcsa_cm2", "ur", "muscle_mass_kg", "path_lmax_m", "n_units", "n_fiber_types"],
     }
@@ -193,10 +202,20 @@ def _safe_model_class(module: str) -> str:
     return name
 
 
+def variable_ranges() -> dict[str, tuple[float, float]]:
+    """Valid (min, max) of the range-checked variables: ``dt_s`` (the core's DT_RANGE_S) and the settable
+    parameters (the core's SCALAR_RANGES); written into the modelDescription and checked by the FMU."""
+    ranges = {"dt_s": (float(DT_RANGE_S[0]), float(DT_RANGE_S[1]))}
+    for name, _text in _SETTABLE:
+        low, high, _unit = SCALAR_RANGES[name]
+        ranges[name] = (float(low), float(high))
+    return ranges
+
+
 def _postprocess_model_description(xml_bytes: bytes, tool: str, starts: dict[str, float]) -> bytes:
-    """Add units, InitialUnknowns and the generator mark to pythonfmu's modelDescription.xml, and write
-    the start values in ``starts`` exactly (``repr``; pythonfmu writes 16 significant digits, which does
-    not round-trip every float64)."""
+    """Add units, min/max of the range-checked variables, InitialUnknowns and the generator mark to
+    pythonfmu's modelDescription.xml, and write the start values in ``starts`` exactly (``repr``;
+    pythonfmu writes 16 significant digits, which does not round-trip every float64)."""
     root = ET.fromstring(xml_bytes)
     root.set("generationTool", tool)
     # UnitDefinitions go right after CoSimulation (FMI 2.0 element order)
@@ -215,11 +234,16 @@ def _postprocess_model_description(xml_bytes: bytes, tool: str, starts: dict[str
 
     variables = root.find("ModelVariables")
     initial_unknowns = []
+    limits = variable_ranges()
     for index, sv in enumerate(variables.findall("ScalarVariable"), start=1):
         unit = VARIABLE_UNITS.get(sv.get("name"))
         real = sv.find("Real")
         if unit is not None and real is not None:
             real.set("unit", unit)
+        if real is not None and sv.get("name") in limits:
+            low, high = limits[sv.get("name")]
+            real.set("min", repr(low))
+            real.set("max", repr(high))
         if real is not None and sv.get("name") in starts and real.get("start") is not None:
             real.set("start", repr(float(starts[sv.get("name")])))
         if sv.get("causality") == "output":
@@ -297,6 +321,9 @@ def _build_one(muscle_db: Any, muscle_name: str, work: Path, dest: Path, force: 
         "muscle": muscle_name,
         "fes": fes,
         "dt_s": float(dt_s),
+        "dt_range_s": list(variable_ranges()["dt_s"]),
+        "min_step_s": float(MIN_STEP_S),
+        "stimulus_max_pps": float(STIMULUS_MAX_PPS),
         "initial_path_length_m": rest_path_m,
         "description": (
             f"Virtual Muscle musculotendon block '{printable_text(muscle_name)}' (Cheng, Brown & Loeb "
@@ -307,7 +334,10 @@ def _build_one(muscle_db: Any, muscle_name: str, work: Path, dest: Path, force: 
         ),
         "author": "VM Studio",
         "version": version,
-        "parameters": [(name, float(literal[name]), VARIABLE_UNITS[name], text) for name, text in _SETTABLE],
+        "parameters": [
+            (name, float(literal[name]), VARIABLE_UNITS[name], text, *variable_ranges()[name])
+            for name, text in _SETTABLE
+        ],
         "constants": [
             ("pcsa_cm2", float(literal["pcsa_cm2"]), "cm2", "physiological cross-sectional area (cm^2)"),
             ("ur", float(literal["ur"]), "1", "activation at which all motor units are recruited, Ur"),
@@ -328,7 +358,7 @@ def _build_one(muscle_db: Any, muscle_name: str, work: Path, dest: Path, force: 
     from pythonfmu import __version__ as pythonfmu_version
 
     starts = {"dt_s": float(dt_s), "path_length_m": rest_path_m}
-    starts.update({name: value for name, value, _unit, _text in config["parameters"] + config["constants"]})
+    starts.update({entry[0]: entry[1] for entry in config["parameters"] + config["constants"]})
     _rewrite_fmu(built, f"{FMU_GENERATOR} {version} (PythonFMU {pythonfmu_version})", starts)
     return built
 
@@ -365,7 +395,7 @@ def export_fmus(
     force : bool
         Export despite validation errors (as :func:`vm_studio.export.package.export_blocks`).
     dt_s : float
-        Default internal step of the FMUs in s (the ``dt_s`` parameter; 1 ms).
+        Default internal step of the FMUs in s (the ``dt_s`` parameter; 1 ms), in the core's DT_RANGE_S.
 
     Returns
     -------
@@ -378,8 +408,9 @@ def export_fmus(
         pythonfmu missing, validation errors, unknown muscles, name clashes, unwritable folder, or a
         file in the way. All FMUs are built in a scratch folder first; nothing is written on a refusal.
     """
-    if not (isinstance(dt_s, int | float) and dt_s > 0.0):
-        raise ExportError(f"The internal step dt_s must be > 0 s, got {dt_s!r}.")
+    low, high = DT_RANGE_S
+    if not (isinstance(dt_s, int | float) and not isinstance(dt_s, bool) and low <= dt_s <= high):
+        raise ExportError(f"The internal step dt_s must be in {low:g}..{high:g} s, got {dt_s!r}.")
     _require_pythonfmu()
     output_dir = Path(output_dir).absolute()
     if output_dir.exists() and not output_dir.is_dir():
@@ -392,9 +423,7 @@ def export_fmus(
     known = {m.name for m in muscle_db.muscles}
     missing = [n for n in names if n not in known]
     if missing:
-        raise ExportError(
-            "No muscle of that name in the database.", [f"{n!r}" for n in missing]
-        )
+        raise ExportError("No muscle of that name in the database.", [f"{n!r}" for n in missing])
     modules = {n: naming.module_name(n) for n in names}
     clashes = sorted({m for m in modules.values() if list(modules.values()).count(m) > 1})
     if clashes:

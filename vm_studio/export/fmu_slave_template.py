@@ -1,4 +1,4 @@
-"""FMI 2.0 co-simulation slave of one exported Virtual Muscle block (template; issue 7).
+"""FMI 2.0 co-simulation slave of one exported Virtual Muscle block (template).
 
 :mod:`vm_studio.export.fmu` copies this file into every FMU it builds, replacing the ``CONFIG`` literal
 and the class line marked ``@@CLASS@@``. The FMU's ``resources/`` folder then holds this script, a
@@ -15,9 +15,10 @@ Semantics (documented in docs/using-muscles.md):
   cannot see future inputs, so relative to a signal u(t) sampled by the host this is a delay of one
   communication step: the FMU's output at t_k+1 equals row k+1 of ``vm-studio simulate`` driven by the
   samples (t_k+1, u(t_k)).
-- ``fmi2DoStep(t, h)`` splits ``h`` into ceil(h / dt_s) equal internal steps (as ``vm-studio simulate``
-  splits a sample interval longer than dt), so the internal step (``dt_s``, default 1 ms) is independent
-  of the host's communication step.
+- ``fmi2DoStep(t, h)`` advances exactly ``h`` (any h > 0): in ceil(h / dt_s) equal internal steps (as
+  ``vm-studio simulate`` splits a sample interval longer than dt), so the internal step (``dt_s``,
+  default 1 ms) is independent of the host's communication step; a step shorter than dt_s is one
+  internal step of h (of the core's shortest step, 1e-12 s, if h is shorter still).
 - The initial state is computed when the host leaves initialisation mode
   (``MuscleBlock.reset(path_length_m, activation)`` with the inputs set at that time); the outputs then
   hold the initial values (row 0 of ``vm-studio simulate``).
@@ -25,6 +26,26 @@ Semantics (documented in docs/using-muscles.md):
 - Muscle parameters with a unit are settable before initialisation (causality parameter, variability
   fixed); the block is built from the exported ``PARAMETERS`` with those values substituted, so with
   the defaults the FMU runs exactly the exported block's arithmetic.
+
+Defined ranges (the core's, ``_vm_core.ranges``; written into ``CONFIG`` at export):
+
+- ``dt_s`` and every settable parameter have a valid range (``CONFIG``; the core's DT_RANGE_S and
+  ``BlockParameters`` SCALAR_RANGES; ``min``/``max`` in the modelDescription). A value outside it is
+  refused: its setter logs the parameter, the value and the range through the FMI logger (status
+  error) and keeps the value, and leaving initialisation mode then fails with the same message.
+- Activation outside [0, 1] (and an FES stimulus outside 0..1000 pps) is saturated at the communication
+  point, as the core saturates the samples of ``vm-studio simulate``, and counted (communication points,
+  the initial inputs included) in the outputs ``activation_clipped_count`` (and
+  ``stimulus_clipped_count``); the first saturation is logged as a warning.
+- A path length outside the muscle's range (``MuscleBlock.path_length_range_m``), a non-finite input
+  or a communication step <= 0 stops the run: ``fmi2DoStep`` (or leaving initialisation mode, for the
+  initial inputs) fails with the reason (time, input, value). No output is ever NaN or infinite.
+
+pythonfmu turns a Python exception into status fatal and hands its message to the host's logger
+callback (FMPy shows the FMU's messages with ``debug_logging=True``); every refusal raises with the reason
+in its message. A message logged in the same call as an exception replaces the exception's text in
+pythonfmu's report ("unknown error"), so the setters log (status error) and return, and the refusals
+that follow raise without logging.
 """
 
 from __future__ import annotations
@@ -37,6 +58,7 @@ import sys
 import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.enums import Fmi2Status
 
 # Replaced by vm_studio.export.fmu (one literal per FMU).
 CONFIG = {
@@ -46,11 +68,17 @@ CONFIG = {
     "muscle": "muscle",
     "fes": False,
     "dt_s": 0.001,
+    # the core's DT_RANGE_S (s): valid values of dt_s; MIN_STEP_S: its shortest single step
+    "dt_range_s": [1e-06, 0.01],
+    "min_step_s": 1e-12,
+    # the core's STIMULUS_MAX_PPS: the FES stimulus is saturated to 0..this
+    "stimulus_max_pps": 1000.0,
     "initial_path_length_m": 0.1,
     "description": "Virtual Muscle block",
     "author": "VM Studio",
     "version": "0",
-    # (name, value, unit, description) of the settable scalar parameters (BlockParameters fields)
+    # (name, value, unit, description, lowest, highest) of the settable scalar parameters
+    # (BlockParameters fields; the range is the core's SCALAR_RANGES)
     "parameters": [],
     # (name, value, unit, description) of read-only informative values (local constants)
     "constants": [],
@@ -69,6 +97,9 @@ class VMMuscleSlave(Fmi2Slave):
         self.version = config["version"]
         self.default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=config["dt_s"])
         self._block = None
+        self._start_time_s = 0.0
+        # parameter name -> the message refusing its value (leaving initialisation mode then fails)
+        self._refused = {}
 
         # inputs
         self.activation = 0.0
@@ -105,23 +136,36 @@ class VMMuscleSlave(Fmi2Slave):
             ("fascicle_velocity_l0_per_s", "fascicle (CE) velocity in L0/s, positive = lengthening"),
         ):
             self.register_variable(Real(name, causality=Fmi2Causality.output, description=text))
+        self.activation_clipped_count = 0
+        self.stimulus_clipped_count = 0
+        counts = [("activation_clipped_count", "activation inputs outside 0..1 saturated so far (count)")]
+        if config["fes"]:
+            counts.append(("stimulus_clipped_count", "stimulus inputs outside their range saturated (count)"))
+        for name, text in counts:
+            self.register_variable(
+                Integer(name, causality=Fmi2Causality.output, variability=Fmi2Variability.discrete,
+                        description=text)
+            )
 
-        # parameters
+        # parameters, range-checked by their setters
         self.dt_s = float(config["dt_s"])
+        low, high = config["dt_range_s"]
         self.register_variable(
             Real(
                 "dt_s",
                 causality=Fmi2Causality.parameter,
                 variability=Fmi2Variability.fixed,
-                description="internal integration step of the block (s), independent of the "
-                "communication step",
+                description=f"internal integration step of the block (s), independent of the "
+                f"communication step; {low:g}..{high:g} s",
+                setter=self._range_setter("dt_s", low, high, "s"),
             )
         )
-        for name, value, _unit, text in config["parameters"]:
+        for name, value, unit, text, low, high in config["parameters"]:
             setattr(self, name, float(value))
             self.register_variable(
                 Real(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-                     description=text)
+                     description=f"{text}; {low:g}..{high:g} {unit}",
+                     setter=self._range_setter(name, low, high, unit))
             )
         for name, value, _unit, text in config["constants"]:
             setattr(self, name, float(value))
@@ -136,9 +180,34 @@ class VMMuscleSlave(Fmi2Slave):
                         description=text)
             )
 
+    # ------------------------------------------------------------------ ranges
+    def _range_setter(self, name, low, high, unit):
+        """fmi2SetReal of a range-checked parameter: a value outside [low, high] (or not finite) is kept
+        but logged with status error and remembered, so that leaving initialisation mode fails."""
+
+        def set_value(value):
+            value = float(value)
+            setattr(self, name, value)
+            if math.isfinite(value) and low <= value <= high:
+                self._refused.pop(name, None)
+                return
+            message = (
+                f"parameter {name} = {value!r} {unit} is outside its valid range {low:g}..{high:g} {unit}; "
+                "the FMU cannot be initialised with it"
+            )
+            self._refused[name] = message
+            self.log(message, Fmi2Status.error)
+
+        return set_value
+
+    @staticmethod
+    def _refuse(message):
+        """Raise ``message`` (pythonfmu: status fatal, the message logged through the FMI logger)."""
+        raise ValueError(message)
+
     # ------------------------------------------------------------------ block
     def _block_class(self):
-        """The exported block class, imported from the package in this FMU's resources."""
+        """The exported block module and class, imported from the package in this FMU's resources."""
         folder = self.resources or os.path.dirname(os.path.abspath(__file__))
         if folder not in sys.path:
             sys.path.insert(0, folder)
@@ -147,11 +216,9 @@ class VMMuscleSlave(Fmi2Slave):
 
     def _make_block(self):
         module, cls = self._block_class()
-        if not (math.isfinite(self.dt_s) and self.dt_s > 0.0):
-            raise ValueError(f"dt_s must be > 0 s, got {self.dt_s!r}")
         changes = {
             name: float(getattr(self, name))
-            for name, value, _unit, _text in CONFIG["parameters"]
+            for name, value, _unit, _text, _low, _high in CONFIG["parameters"]
             if float(getattr(self, name)) != float(value)
         }
         if not changes:
@@ -166,35 +233,86 @@ class VMMuscleSlave(Fmi2Slave):
         self.fascicle_length_l0 = float(block.fascicle_length_l0)
         self.fascicle_velocity_l0_per_s = float(block.fascicle_velocity_l0_per_s)
 
-    # ------------------------------------------------------------------ FMI
-    def exit_initialization_mode(self):
-        self._block = self._make_block()
+    def _inputs(self, time_s):
+        """(activation, path, stimulus) set by the host, activation saturated to [0, 1] and the stimulus to
+        0..stimulus_max_pps (counted; the first saturation logged as a warning). Non-finite values pass: the
+        core refuses them."""
         activation, path = float(self.activation), float(self.path_length_m)
         stimulus = float(self.stimulus_pps)
-        self._block.reset(path, activation, stimulus)
+        if activation < 0.0 or activation > 1.0:
+            self.activation_clipped_count += 1
+            self._warn_clipped("activation", activation, time_s, "[0, 1]")
+            activation = 0.0 if activation < 0.0 else 1.0
+        high = float(CONFIG["stimulus_max_pps"])
+        if stimulus < 0.0 or stimulus > high:
+            self.stimulus_clipped_count += 1
+            self._warn_clipped("stimulus_pps", stimulus, time_s, f"0..{high:g} pulses/s")
+            stimulus = 0.0 if stimulus < 0.0 else high
+        return activation, path, stimulus
+
+    def _warn_clipped(self, name, value, time_s, rule):
+        if self.activation_clipped_count + self.stimulus_clipped_count == 1:
+            self.log(
+                f"{name} = {value!r} at t = {time_s!r} s is outside its range and was saturated to {rule}; "
+                "every such input is counted (output activation_clipped_count / stimulus_clipped_count), "
+                "this warning is given once",
+                Fmi2Status.warning,
+            )
+
+    def _run(self, what, call, *args):
+        """``call(*args)`` on the block; a refused input (the core's ValueError, SimulationError among
+        them) is raised again with ``what`` (the FMI call and its time) before the core's reason."""
+        try:
+            call(*args)
+        except ValueError as exc:
+            self._refuse(f"{what}: {exc}")
+
+    # ------------------------------------------------------------------ FMI
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._start_time_s = float(start_time)
+
+    def exit_initialization_mode(self):
+        if self._refused:
+            self._refuse("; ".join(self._refused.values()))
+        try:
+            self._block = self._make_block()
+        except ValueError as exc:
+            self._refuse(f"the parameters do not give a valid block: {exc}")
+        self.activation_clipped_count = 0
+        self.stimulus_clipped_count = 0
+        activation, path, stimulus = self._inputs(self._start_time_s)
+        self._run("initial inputs", self._block.reset, path, activation, stimulus, self._start_time_s)
         self._previous = (activation, path, stimulus)
         self._read_outputs()
 
     def do_step(self, current_time, step_size):
         if self._block is None:  # a host that never entered initialisation mode
             self.exit_initialization_mode()
-        new = (float(self.activation), float(self.path_length_m), float(self.stimulus_pps))
+        h = float(step_size)
+        t0 = float(current_time)
+        if not (math.isfinite(h) and h > 0.0):
+            self._refuse(f"fmi2DoStep at t = {t0!r} s: the communication step must be > 0 s, got {h!r}")
+        new = self._inputs(t0 + h)
         old = self._previous
         block = self._block
+        what = f"fmi2DoStep from t = {t0!r} s by {h!r} s"
         # equal sub-steps of at most dt_s, as vm-studio simulate splits a sample interval
-        steps = max(1, math.ceil(step_size / self.dt_s * (1.0 - 1e-12)))
+        steps = max(1, math.ceil(h / self.dt_s * (1.0 - 1e-12)))
         if steps == 1:
-            block.step(step_size, *new)
+            self._run(what, block.step, max(h, float(CONFIG["min_step_s"])), *new)
         else:
-            t0 = float(current_time)
-            knots_t = np.array([t0, t0 + step_size])
+            knots_t = np.array([t0, t0 + h])
             frac = np.arange(1, steps + 1) / steps
-            fine_t = t0 + frac * step_size
+            fine_t = t0 + frac * h
             fine_t[-1] = knots_t[1]
             fine = [np.interp(fine_t, knots_t, np.array([a, b])) for a, b in zip(old, new, strict=True)]
             fine_dt = np.diff(np.concatenate((knots_t[:1], fine_t)))
-            for j in range(steps):
-                block.step(float(fine_dt[j]), float(fine[0][j]), float(fine[1][j]), float(fine[2][j]))
+
+            def sub_steps():
+                for j in range(steps):
+                    block.step(float(fine_dt[j]), float(fine[0][j]), float(fine[1][j]), float(fine[2][j]))
+
+            self._run(what, sub_steps)
         self._previous = new
         self._read_outputs()
         return True
