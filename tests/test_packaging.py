@@ -65,7 +65,7 @@ def venv(tmp_path_factory):
 def _env():
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
     env["QT_QPA_PLATFORM"] = "offscreen"
-    env["NUMBA_DISABLE_JIT"] = "1"  # the plain-Python core (bit-identical): no cold compile here
+    env["VM_STUDIO_NO_NUMBA"] = "1"  # the plain-Python core (bit-identical): no cold compile here
     return env
 
 

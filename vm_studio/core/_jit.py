@@ -1,7 +1,7 @@
 """Optional numba acceleration (no other dependency than numpy).
 
-``jit`` is ``numba.njit(cache=True)`` when numba is importable and the environment variable
-``VM_STUDIO_NO_NUMBA`` is not set; otherwise it is the identity, so the *same source* runs as plain
+``jit`` is ``numba.njit(cache=True)`` when numba is importable and neither ``VM_STUDIO_NO_NUMBA`` nor
+numba's ``NUMBA_DISABLE_JIT`` is set; otherwise it is the identity, so the *same source* runs as plain
 Python. The arithmetic is written so that both paths follow the same operations in the same order.
 """
 
@@ -12,7 +12,9 @@ import os
 __all__ = ["HAVE_NUMBA", "jit", "jit_inline"]
 
 HAVE_NUMBA = False
-if not os.environ.get("VM_STUDIO_NO_NUMBA"):
+# numba's own switch NUMBA_DISABLE_JIT=1 counts as "no numba" too: the intrinsics of vmath only run
+# compiled, so a half-disabled numba must not be used at all.
+if not os.environ.get("VM_STUDIO_NO_NUMBA") and os.environ.get("NUMBA_DISABLE_JIT", "0").strip() in ("", "0"):
     try:  # pragma: no cover - depends on the environment
         import numba as _numba
 

@@ -1407,18 +1407,13 @@ def _step_muscle_implicit(
     # (a slack tendon pulled taut within the step)
     lt_end = (p1_m - l_end * mpar[m, M_L0]) / mpar[m, M_L0T]
     jl_pred = (
-        -k
-        * fse_slope(lt_end, mpar[m, M_CT], mpar[m, M_KT], mpar[m, M_LRT])
-        * mpar[m, M_L0]
-        / mpar[m, M_L0T]
+        -k * fse_slope(lt_end, mpar[m, M_CT], mpar[m, M_KT], mpar[m, M_LRT]) * mpar[m, M_L0] / mpar[m, M_L0T]
     )
     jl = k * mstate[m, S_GL]
     if jl_pred < jl:
         jl = jl_pred
     n_mech = _mech_substeps(dt, jl, k * mstate[m, S_GV], MECH_OMEGA_H, MECH_ZETA_MAX)
-    l_new, v_new = _sdirk2_steps(
-        m, n_mech, dt, 0.0, 1.0, l_n, v_n, p0, p1_m, mpar, tpar, tstate, t_lo, t_hi
-    )
+    l_new, v_new = _sdirk2_steps(m, n_mech, dt, 0.0, 1.0, l_n, v_n, p0, p1_m, mpar, tpar, tstate, t_lo, t_hi)
     _g, _gl, _gv, f_se, f_ce = mechanics_residual(
         m, l_new, v_new, p1_m, 0.0, 1.0, mpar, tpar, tstate, t_lo, t_hi
     )

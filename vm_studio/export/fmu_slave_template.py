@@ -86,6 +86,7 @@ CONFIG = {
     "integers": [],
 }
 
+
 class VMMuscleSlave(Fmi2Slave):
     """Co-simulation wrapper around the exported ``MuscleBlock`` subclass named in ``CONFIG``."""
 
@@ -143,8 +144,12 @@ class VMMuscleSlave(Fmi2Slave):
             counts.append(("stimulus_clipped_count", "stimulus inputs outside their range saturated (count)"))
         for name, text in counts:
             self.register_variable(
-                Integer(name, causality=Fmi2Causality.output, variability=Fmi2Variability.discrete,
-                        description=text)
+                Integer(
+                    name,
+                    causality=Fmi2Causality.output,
+                    variability=Fmi2Variability.discrete,
+                    description=text,
+                )
             )
 
         # parameters, range-checked by their setters
@@ -163,21 +168,33 @@ class VMMuscleSlave(Fmi2Slave):
         for name, value, unit, text, low, high in config["parameters"]:
             setattr(self, name, float(value))
             self.register_variable(
-                Real(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-                     description=f"{text}; {low:g}..{high:g} {unit}",
-                     setter=self._range_setter(name, low, high, unit))
+                Real(
+                    name,
+                    causality=Fmi2Causality.parameter,
+                    variability=Fmi2Variability.fixed,
+                    description=f"{text}; {low:g}..{high:g} {unit}",
+                    setter=self._range_setter(name, low, high, unit),
+                )
             )
         for name, value, _unit, text in config["constants"]:
             setattr(self, name, float(value))
             self.register_variable(
-                Real(name, causality=Fmi2Causality.local, variability=Fmi2Variability.constant,
-                     description=text)
+                Real(
+                    name,
+                    causality=Fmi2Causality.local,
+                    variability=Fmi2Variability.constant,
+                    description=text,
+                )
             )
         for name, value, text in config["integers"]:
             setattr(self, name, int(value))
             self.register_variable(
-                Integer(name, causality=Fmi2Causality.local, variability=Fmi2Variability.constant,
-                        description=text)
+                Integer(
+                    name,
+                    causality=Fmi2Causality.local,
+                    variability=Fmi2Variability.constant,
+                    description=text,
+                )
             )
 
     # ------------------------------------------------------------------ ranges

@@ -46,6 +46,7 @@ DEFAULT_FIBER_DB = DATABASES_DIR / "human.yaml"
 DEFAULT_MUSCLE_DB = DATABASES_DIR / "human_arm.yaml"
 MAX_RECENT = 8
 
+
 def _qt_ask_unsaved(parent: QWidget, documents: Sequence[Document]) -> str:
     """Modal Save / Discard / Cancel question listing every unsaved document."""
     names = "\n".join(f"  • {d.display_name()} ({d.kind})" for d in documents)
