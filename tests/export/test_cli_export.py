@@ -94,3 +94,17 @@ def test_registered_in_vm_studio_cli(tmp_path, capsys):
     )
     assert status == 0, capsys.readouterr().err
     assert (out / "anconeus.py").is_file()
+
+
+def test_an_existing_fmu_is_replaced_only_with_update(tmp_path, capsys):
+    db = str(DATABASES / "human_arm.yaml")
+    argv = ["export", db, "--muscle", "anconeus", "--format", "fmu"]
+    status, stdout, stderr = run([*argv, "--output", str(tmp_path / "fmus")], capsys)
+    assert status == 0, stderr
+    fmu = tmp_path / "fmus" / "anconeus.fmu"
+    built = fmu.read_bytes()
+    status, _, stderr = run([*argv, "--output", str(tmp_path / "fmus")], capsys)
+    assert status == 1 and "exist already; nothing was written" in stderr and "--update" in stderr
+    assert fmu.read_bytes() == built
+    status, stdout, stderr = run([*argv, "--update", str(tmp_path / "fmus")], capsys)
+    assert status == 0 and stdout.strip() == str(fmu), stderr

@@ -105,14 +105,26 @@ def _run_fmu(fmu: Path, t, inputs: dict[str, np.ndarray], h: float, start_values
     work = Path(tempfile.mkdtemp(prefix="fmu_run_"))
     names = list(inputs)
     np.save(work / "inputs.npy", np.column_stack([t] + [inputs[n] for n in names]))
-    job = {"fmu": str(fmu), "inputs": str(work / "inputs.npy"), "result": str(work / "result.npy"), "h": h,
-           "names": names, "outputs": OUTPUTS, "start_values": start_values or {}}
+    job = {
+        "fmu": str(fmu),
+        "inputs": str(work / "inputs.npy"),
+        "result": str(work / "result.npy"),
+        "h": h,
+        "names": names,
+        "outputs": OUTPUTS,
+        "start_values": start_values or {},
+    }
     (work / "job.json").write_text(json.dumps(job))
     env = {k: v for k, v in os.environ.items() if k != "VM_STUDIO_NO_NUMBA"}
     if not numba:
         env["VM_STUDIO_NO_NUMBA"] = "1"  # plain Python in the FMU: no numba compile of its core copy
-    done = subprocess.run([sys.executable, "-c", _WORKER, str(work / "job.json")], capture_output=True,
-                          text=True, env=env, timeout=300)
+    done = subprocess.run(
+        [sys.executable, "-c", _WORKER, str(work / "job.json")],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     out = np.load(work / "result.npy")
     return {"time": out[:, 0], **{name: out[:, i + 1] for i, name in enumerate(OUTPUTS)}}
@@ -126,7 +138,9 @@ def _reference(params, t, inputs, dt=1e-3):
     """vm-studio simulate (the core's MuscleBlock.simulate) on the samples delayed by one step."""
     block = MuscleBlock(params, dt=dt)
     return block.simulate(
-        t, _delayed(inputs["activation"]), _delayed(inputs["path_length_m"]),
+        t,
+        _delayed(inputs["activation"]),
+        _delayed(inputs["path_length_m"]),
         stimulus_pps=_delayed(inputs["stimulus_pps"]) if "stimulus_pps" in inputs else None,
     )
 
@@ -166,10 +180,22 @@ def test_model_description_ports_parameters_and_units(fmus, arm_db, fes_db):
         assert [v.name for v in md.modelVariables if v.causality == "parameter"] == expected["parameters"]
         for name in expected["constants"]:
             assert by_name[name].variability == "constant"
-        for name, unit in {"activation": "1", "path_length_m": "m", "force_n": "N", "force_f0": "F0",
-                           "fascicle_length_l0": "L0", "fascicle_velocity_l0_per_s": "L0/s", "dt_s": "s",
-                           "f0_n": "N", "l0_m": "m", "l0t_m": "m", "moving_mass_kg": "kg",
-                           "fascicle_lmax_l0": "L0", "pcsa_cm2": "cm2", "ur": "1"}.items():
+        for name, unit in {
+            "activation": "1",
+            "path_length_m": "m",
+            "force_n": "N",
+            "force_f0": "F0",
+            "fascicle_length_l0": "L0",
+            "fascicle_velocity_l0_per_s": "L0/s",
+            "dt_s": "s",
+            "f0_n": "N",
+            "l0_m": "m",
+            "l0t_m": "m",
+            "moving_mass_kg": "kg",
+            "fascicle_lmax_l0": "L0",
+            "pcsa_cm2": "cm2",
+            "ur": "1",
+        }.items():
             assert by_name[name].unit == unit, name
         if fes:
             assert by_name["stimulus_pps"].unit == "pps"
@@ -242,8 +268,9 @@ def test_fmu_runs_without_vm_studio_with_numba(fmus, arm_db, tmp_path):
     )
     env = {k: v for k, v in os.environ.items() if k != "VM_STUDIO_NO_NUMBA"}
     env["PYTHONPATH"] = ""
-    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env,
-                          cwd=tmp_path, timeout=300)
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300
+    )
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout.strip().splitlines()[-1]) == ["vm_studio"]  # only the blocked entry
     out = np.load(tmp_path / "out.npy")
@@ -275,7 +302,11 @@ def test_export_refuses_foreign_file_and_replaces_own(arm_db, tmp_path):
     assert foreign.read_bytes() == b"not mine"
     foreign.unlink()
     first = export_fmus(arm_db, out, ["biceps_long"])[0]
-    again = export_fmus(arm_db, out, ["biceps_long"])[0]  # a VM Studio FMU is rebuilt in place
+    built = first.read_bytes()
+    with pytest.raises(ExportError, match="exist already; nothing was written"):
+        export_fmus(arm_db, out, ["biceps_long"])  # the same rule as a Python export
+    assert first.read_bytes() == built
+    again = export_fmus(arm_db, out, ["biceps_long"], replace=True)[0]  # --update rebuilds it in place
     assert first == again and validate_fmu(str(again)) == []
     with pytest.raises(ExportError):
         export_fmus(arm_db, out, ["no such muscle"])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+import time
 from pathlib import Path
 
 import numpy as np
@@ -623,3 +624,29 @@ def test_export_and_rebuild_actions(qtbot, dbdir: Path, monkeypatch) -> None:
     assert "'moving_mass_kg': 0.03," in (out / f"{first}.py").read_text()  # half of 60 g, in kg
     assert (out / f"{second}.py").read_bytes() == old_second
     assert (out / "my_notes.txt").read_text() == "mine"
+
+
+def test_fmu_export_asks_before_replacing_existing_fmus(qtbot, dbdir: Path, monkeypatch) -> None:
+    from PySide6.QtWidgets import QMessageBox
+
+    ed = MuscleEditor(MuscleDocument.open(dbdir / "human_arm.yaml"))
+    qtbot.addWidget(ed)
+    row = [m.name for m in ed.document.db.muscles].index("anconeus")
+    ed.select_rows([row])
+    out = dbdir / "fmus"
+    out.mkdir()
+    asked = []
+    monkeypatch.setattr(
+        QMessageBox, "question", lambda *a, **k: asked.append(a) or QMessageBox.StandardButton.No
+    )
+    assert ed.export_fmus(out)  # nothing there yet: no question
+    fmu = out / "anconeus.fmu"
+    built = fmu.read_bytes()
+    assert asked == []
+    assert not ed.export_fmus(out)  # declined: nothing written
+    assert len(asked) == 1 and "anconeus.fmu" in asked[0][2] and fmu.read_bytes() == built
+    monkeypatch.setattr(QMessageBox, "question", lambda *a, **k: QMessageBox.StandardButton.Yes)
+    before = fmu.stat().st_mtime_ns
+    time.sleep(0.01)
+    assert ed.export_fmus(out)  # accepted: rebuilt in place
+    assert fmu.stat().st_mtime_ns > before

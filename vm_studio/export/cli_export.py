@@ -3,7 +3,7 @@
 ::
 
     vm-studio export MUSCLE_DB [--muscle NAME ...] --output DIR [--force] [--format python|fmu]
-    vm-studio export MUSCLE_DB [--muscle NAME ...] --update DIR [--force]
+    vm-studio export MUSCLE_DB [--muscle NAME ...] --update DIR [--force] [--format python|fmu]
 
 Registered by ``vm_studio/cli.py`` through :func:`add_parser` and :func:`run`. Exit status: 0 on success,
 1 when the export was refused (validation errors, name clash, not an export, unwritable folder; the
@@ -102,16 +102,15 @@ def run(args: argparse.Namespace) -> int:
         return 2
 
     if args.format == "fmu":
-        if update:
-            print("vm-studio export: error: --update is only for --format python", file=err)
-            return 2
         try:
             from vm_studio.export.fmu import export_fmus
         except ImportError:
             print("vm-studio export: error: FMU export is not available in this installation", file=err)
             return 2
         try:
-            paths = export_fmus(muscle_db, output_dir, muscle_names=args.muscles, force=args.force)
+            paths = export_fmus(
+                muscle_db, output_dir, muscle_names=args.muscles, force=args.force, replace=update
+            )
         except ExportError as exc:
             print(f"vm-studio export: {exc}", file=err)
             return 1

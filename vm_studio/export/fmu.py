@@ -380,6 +380,7 @@ def export_fmus(
     muscle_names: Iterable[str] | None = None,
     force: bool = False,
     dt_s: float = DEFAULT_DT_S,
+    replace: bool = False,
 ) -> list[Path]:
     """Write one FMI 2.0 co-simulation FMU per muscle into ``output_dir`` (``<module>.fmu``).
 
@@ -389,11 +390,16 @@ def export_fmus(
         The loaded muscle database (with its fibre-type database).
     output_dir : path
         Folder for the FMUs (created if missing; its parent must exist). An existing ``<module>.fmu``
-        written by VM Studio is replaced; any other existing file of that name is a refusal.
+        written by VM Studio is replaced only with ``replace`` (``--update``: the same rule as a Python
+        export, which is never written over an existing one); any other existing file of that name is a
+        refusal.
     muscle_names : iterable of str, optional
         Muscles to export (all when None).
     force : bool
-        Export despite validation errors (as :func:`vm_studio.export.package.export_blocks`).
+        As :func:`vm_studio.export.package.export_blocks`: a muscle whose block would depend on a
+        validation error is refused (nothing is built from invalid parameters).
+    replace : bool
+        Replace existing VM Studio FMUs of these muscles (each swapped in atomically).
     dt_s : float
         Default internal step of the FMUs in s (the ``dt_s`` parameter; 1 ms), in the core's DT_RANGE_S.
 
@@ -435,6 +441,13 @@ def export_fmus(
     in_the_way = [str(p) for p in targets.values() if p.exists() and not is_vm_studio_fmu(p)]
     if in_the_way:
         raise ExportError("Files that VM Studio did not write are in the way (move them first).", in_the_way)
+    existing = [str(p) for p in targets.values() if p.exists()]
+    if existing and not replace:
+        raise ExportError(
+            "These FMUs exist already; nothing was written. Rebuild them with --update (or choose a new "
+            "folder).",
+            existing,
+        )
 
     with tempfile.TemporaryDirectory(prefix="vm_studio_fmu_") as tmp:
         work = Path(tmp)

@@ -881,15 +881,42 @@ class MuscleEditor(QWidget):
         )
         return bool(output_dir) and self._run_export("Rebuild", update_export, output_dir)
 
-    def export_fmus(self, output_dir: str | os.PathLike | None = None) -> bool:
-        """Write one FMI 2.0 co-simulation FMU per selected (or every) muscle."""
+    def export_fmus(self, output_dir: str | os.PathLike | None = None, replace: bool | None = None) -> bool:
+        """Write one FMI 2.0 co-simulation FMU per selected (or every) muscle.
+
+        FMUs of these muscles already in the folder are replaced only when ``replace`` is True; None asks
+        (a Yes/No question naming them)."""
         try:
             from vm_studio.export.fmu import export_fmus
+            from vm_studio.export.naming import module_name
         except ImportError as exc:  # pythonfmu is the optional `fmu` extra
             self._refuse(f"FMU export needs the fmu extra (pip install 'vm-studio[fmu]'): {exc}")
             return False
         output_dir = output_dir or ask_existing_dir(self, "Folder for the FMUs", self._start_dir())
-        return bool(output_dir) and self._run_export("FMU export", export_fmus, output_dir)
+        if not output_dir or self._db is None:
+            return False
+        names = self._export_names() or [m.name for m in self._db.muscles]
+        existing = [
+            f"{module_name(n)}.fmu" for n in names if (Path(output_dir) / f"{module_name(n)}.fmu").exists()
+        ]
+        if existing and replace is None:
+            from PySide6.QtWidgets import QMessageBox
+
+            answer = QMessageBox.question(
+                self,
+                "Replace FMUs?",
+                f"{len(existing)} FMU(s) exist in {output_dir} already:\n"
+                + "\n".join(existing[:10])
+                + "\n\nReplace them?",
+            )
+            replace = answer == QMessageBox.StandardButton.Yes
+            if not replace:
+                return False
+
+        def run(db, folder, selected):
+            return export_fmus(db, folder, selected, replace=bool(replace))
+
+        return self._run_export("FMU export", run, output_dir)
 
     # == validation =========================================================================================
     def run_validation(self, show: bool = True) -> list[Any]:
