@@ -965,13 +965,19 @@ def test_output_written_atomically(ws, capsys, monkeypatch):
     write(ws, "out.csv", "previous\n")
     before = tree(ws)
 
-    def failing_chunks(result):
-        yield "time_s,activation\n"
-        yield "0.0,0.5\n"
-        raise OSError(28, "No space left on device")
+    def failing_chunks(*args):
+        def pieces():
+            yield "time_s,activation\n"
+            yield "0.0,0.5\n"
+            raise OSError(28, "No space left on device")
+
+        return pieces()
+
+    import vm_studio.cli
 
     with monkeypatch.context() as patch:
         patch.setattr(block_cli, "_csv_chunks", failing_chunks)
+        patch.setattr(vm_studio.cli, "simulation_csv_chunks", failing_chunks)
         run = cli(["simulate", "human_arm.yaml", *SIM, "--output", "out.csv"], capsys)
     assert_one_error(run, "cannot write", "No space left")
     assert tree(ws) == before and not list(ws.glob(".*partial*"))

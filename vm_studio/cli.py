@@ -23,9 +23,11 @@ from vm_studio.export.block_cli import (
     add_signal_arguments,
     inputs_from_args,
     linear,
+    output_rows,
     read_spec,
+    simulation_csv_chunks,
     time_grid,
-    write_csv_output,
+    write_chunks,
 )
 
 __all__ = ["SUBCOMMAND_MODULES", "CliError", "main", "read_spec"]
@@ -217,22 +219,38 @@ def run_simulate(args) -> int:
     params = compile_muscle(db, args.muscle)
     if (args.osim is None) != (args.motion is None):
         raise CliError("--osim and --motion go together")
-    if args.motion is not None:
-        if args.path_length is not None:
-            raise CliError("give --path-length or --osim with --motion, not both")
-        t, activation, path_m, stimulus = _inputs_from_motion(args, db, params.recruitment_mode)
-    elif args.path_length is None:
+    if args.motion is not None and args.path_length is not None:
+        raise CliError("give --path-length or --osim with --motion, not both")
+    if args.motion is None and args.path_length is None:
         raise CliError("give --path-length SPEC (or --osim MODEL.osim --motion MOTION.mot)")
-    else:
-        t, activation, path_m, stimulus = inputs_from_args(args, params.recruitment_mode)
-    result = MuscleBlock(params, dt=args.dt, scheme=args.scheme).simulate(t, activation, path_m, stimulus)
+    output_rows(args.duration, args.dt, args.max_rows)  # before anything is allocated
+    block = MuscleBlock(params, dt=args.dt, scheme=args.scheme)
     try:
         if args.output and args.output.lower().endswith(".sto"):
             from vm_studio.osim import write_simulation_sto
 
+            if args.motion is not None:
+                t, activation, path_m, stimulus = _inputs_from_motion(args, db, params.recruitment_mode)
+            else:
+                t, activation, path_m, stimulus = inputs_from_args(args, params.recruitment_mode)
+            result = block.simulate(t, activation, path_m, stimulus)
             write_simulation_sto(args.output, result, name=f"VM Studio simulation of {args.muscle}")
             return 0
-        write_csv_output(result, args.output)
+        # CSV: simulated and written a piece at a time (memory independent of the duration)
+        activation_spec = read_spec(args.activation, "--activation")
+        stimulus_spec = read_spec(args.stimulus, "--stimulus") if args.stimulus is not None else None
+        if params.recruitment_mode == "fes" and stimulus_spec is None:
+            raise CliError("this block uses FES recruitment: give --stimulus (pulses/s)")
+        if args.motion is not None:
+            from vm_studio.osim import path_length_input
+
+            path_spec = path_length_input(args.osim, args.motion, db.muscle(args.muscle))
+        else:
+            path_spec = read_spec(args.path_length, "--path-length")
+        chunks = simulation_csv_chunks(
+            block, args.duration, args.dt, activation_spec, path_spec, stimulus_spec, args.max_rows
+        )
+        write_chunks(chunks, args.output)
     except BrokenPipeError:
         raise
     except OSError as exc:

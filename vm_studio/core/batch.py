@@ -458,9 +458,20 @@ class MuscleBatch:
         return np.array(arr, dtype=np.float64, order="C")  # a copy: saturation works in place
 
     def simulate(
-        self, times_s, activation, path_length_m, stimulus_pps=None, internals: bool = False
+        self,
+        times_s,
+        activation,
+        path_length_m,
+        stimulus_pps=None,
+        internals: bool = False,
+        resume: bool = False,
     ) -> BatchResult:
         """Run from the initial state over ``times_s`` (strictly increasing, s).
+
+        With ``resume`` the run continues from the current state instead: ``times_s[0]`` must be the
+        current time and row 0 of the inputs the inputs of the last step (the last row of the previous
+        call; it is not counted again). A long run cut into such pieces gives the bits of one call, so
+        callers can stream results of any duration in bounded memory.
 
         Inputs are numbers, 1-D arrays over time (same for all muscles) or [time, muscle] arrays; they
         are linear between samples. Intervals longer than ``dt`` are split into equal sub-steps of at
@@ -494,9 +505,19 @@ class MuscleBatch:
             self._path_error(path, times)
         n_act = n_stim = 0
         if np.any(act < 0.0) or np.any(act > 1.0):
-            n_act = self._saturate(act, "activation", 1.0, times)
+            first = (act[0] < 0.0) | (act[0] > 1.0)
+            n_act = self._saturate(act, "activation", 1.0, times) - (first if resume else 0)
         if np.any(stim < 0.0) or np.any(stim > STIMULUS_MAX_PPS):
-            n_stim = self._saturate(stim, "stimulus_pps", STIMULUS_MAX_PPS, times)
+            first = (stim[0] < 0.0) | (stim[0] > STIMULUS_MAX_PPS)
+            n_stim = self._saturate(stim, "stimulus_pps", STIMULUS_MAX_PPS, times) - (first if resume else 0)
+        if resume:
+            if not self._ready:
+                raise RuntimeError("simulate(resume=True) continues a run: call reset() or simulate() first")
+            if abs(float(times[0]) - self.time_s) > 1e-9 * max(1.0, abs(self.time_s)):
+                raise ValueError(
+                    f"simulate(resume=True): times_s[0] = {float(times[0])!r} s must be the current time "
+                    f"{self.time_s!r} s"
+                )
         # refine the grid so that no step exceeds dt
         # (a relative slack of 1e-9 keeps grids like round(arange(0, T, dt), 12) at one step per interval)
         n_sub = np.maximum(1, np.ceil(np.diff(times) / self.dt * (1.0 - 1e-9)).astype(np.int64))
@@ -514,7 +535,8 @@ class MuscleBatch:
             fine_path = np.column_stack([np.interp(fine_t, times, path[:, m]) for m in range(self.n_muscles)])
             fine_stim = np.column_stack([np.interp(fine_t, times, stim[:, m]) for m in range(self.n_muscles)])
             pick = np.concatenate(([0], np.cumsum(n_sub)))
-        self.reset(path[0], act[0], stim[0], time_s=times[0])  # zeroes the counts
+        if not resume:
+            self.reset(path[0], act[0], stim[0], time_s=times[0])  # zeroes the counts
         self._activation_clipped += n_act
         self._stimulus_clipped += n_stim
         n_f = fine_t.shape[0]

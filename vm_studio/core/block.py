@@ -174,12 +174,19 @@ class MuscleBlock:
         return self._batch.unit_internals()
 
     def simulate(
-        self, times_s, activation, path_length_m, stimulus_pps=None, internals: bool = False
+        self,
+        times_s,
+        activation,
+        path_length_m,
+        stimulus_pps=None,
+        internals: bool = False,
+        resume: bool = False,
     ) -> SimulationResult:
-        """Whole traces from the initial state; inputs are numbers or arrays over ``times_s`` (see
-        :meth:`MuscleBatch.simulate`). Every trace is finite; the ``activation`` (and ``stimulus_pps``) of
-        the result are the saturated inputs the block used."""
-        r = self._batch.simulate(times_s, activation, path_length_m, stimulus_pps, internals)
+        """Whole traces from the initial state (``resume``: from the current state, see
+        :meth:`MuscleBatch.simulate`); inputs are numbers or arrays over ``times_s``. Every trace is
+        finite; the ``activation`` (and ``stimulus_pps``) of the result are the saturated inputs the block
+        used."""
+        r = self._batch.simulate(times_s, activation, path_length_m, stimulus_pps, internals, resume)
         extra = {}
         if internals:
             extra = {name: values for name, values in r.units.items()}

@@ -226,6 +226,58 @@ def write_csv_output(result, output):
     write_chunks(_csv_chunks(result), output)
 
 
+def _chunk_times(duration_s, dt_s, k0, k1, last):
+    t = np.round(np.arange(k0, k1 + 1) * dt_s, 12)
+    if last and duration_s - t[-1] > 1e-9 * dt_s:
+        t = np.append(t, duration_s)
+    return t
+
+
+def _pieces(duration_s, dt_s, activation, path, stimulus):
+    """(t, activation, path, stimulus) of each piece of the grid, inputs checked (SpecError)."""
+    n = math.floor(duration_s / dt_s + 1e-9)
+    k0 = 0
+    while True:
+        k1 = min(n, k0 + CSV_CHUNK_ROWS)
+        t = _chunk_times(duration_s, dt_s, k0, k1, k1 == n)
+        path_m = linear(path, t)
+        if np.any(path_m <= 0.0):
+            raise SpecError("--path-length must be positive (metres)")
+        act = linear(activation, t)
+        stim = None if stimulus is None else linear(stimulus, t)
+        check_signal_ranges(act, stim)
+        yield t, act, path_m, stim
+        if k1 == n:
+            return
+        k0 = k1
+
+
+def simulation_csv_chunks(block, duration_s, dt_s, activation, path, stimulus=None, max_rows=MAX_OUTPUT_ROWS):
+    """The CSV text of a run (header first), simulated and formatted :data:`CSV_CHUNK_ROWS` rows at a
+    time, so memory does not grow with the duration.
+
+    ``activation``, ``path`` and ``stimulus`` are SPECs (:func:`read_spec`: a number or (times, values)).
+    The grid is :func:`time_grid`'s; each piece continues the previous one (``simulate(resume=True)``),
+    which gives the bits of one call over the whole grid. Every input is checked against the command
+    line's ranges (:class:`SpecError`) in a first pass, before anything is simulated or yielded.
+    """
+    output_rows(duration_s, dt_s, max_rows)
+    for _ in _pieces(duration_s, dt_s, activation, path, stimulus):
+        pass
+    return _simulated_chunks(block, duration_s, dt_s, activation, path, stimulus)
+
+
+def _simulated_chunks(block, duration_s, dt_s, activation, path, stimulus):
+    first = True
+    for t, act, path_m, stim in _pieces(duration_s, dt_s, activation, path, stimulus):
+        result = block.simulate(t, act, path_m, stim, resume=not first)
+        columns = [np.asarray(getattr(result, c), dtype=np.float64)[0 if first else 1 :] for c in CSV_COLUMNS]
+        text = "".join(",".join(repr(x) for x in row) + "\n" for row in np.column_stack(columns).tolist())
+        # the header goes out with the first piece: a run refused at its start writes nothing
+        yield (",".join(CSV_HEADER) + "\n" + text) if first else text
+        first = False
+
+
 def check_signal_ranges(activation, stimulus=None):
     """The defined input ranges of the command line: activation in [0, 1] (a percentage typed for a
     fraction is refused, not saturated), stimulus in [0, MAX_STIMULUS_PPS] pulses/s. Raises
@@ -334,10 +386,17 @@ def run_block_cli(block_class, argv=None, prog=None):
     add_signal_arguments(parser)
     args = parser.parse_args(argv)
     try:
+        output_rows(args.duration, args.dt, args.max_rows)
         block = block_class(dt=args.dt, scheme=args.scheme)
-        times, activation, path, stimulus = inputs_from_args(args, block.params.recruitment_mode)
-        result = block.simulate(times, activation, path, stimulus)
-        write_csv_output(result, args.output)
+        activation = read_spec(args.activation, "--activation")
+        path = read_spec(args.path_length, "--path-length")
+        stimulus = read_spec(args.stimulus, "--stimulus") if args.stimulus is not None else None
+        if block.params.recruitment_mode == "fes" and stimulus is None:
+            raise SpecError("this block uses FES recruitment: give --stimulus (pulses/s)")
+        chunks = simulation_csv_chunks(
+            block, args.duration, args.dt, activation, path, stimulus, args.max_rows
+        )
+        write_chunks(chunks, args.output)
     except (SpecError, ValueError) as exc:
         print(f"{parser.prog}: error: {exc}", file=sys.stderr)
         return 2
