@@ -1,4 +1,4 @@
-"""vm_studio.core imports and runs without PySide6, yaml, scipy or the rest of vm_studio (issue 3)."""
+"""vm_studio.core imports and runs without PySide6, yaml, scipy or the rest of vm_studio."""
 
 import shutil
 import subprocess

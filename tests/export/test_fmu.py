@@ -1,4 +1,4 @@
-"""FMU export (issue 7 items 1-2): every exported FMU passes FMPy's validation and, simulated with
+"""FMU export: every exported FMU passes FMPy's validation and, simulated with
 ``fmpy.simulate_fmu`` on a sinusoidal activation and path, matches ``vm-studio simulate`` within 1e-9
 relative.
 
