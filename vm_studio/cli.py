@@ -21,10 +21,10 @@ from vm_studio.export.block_cli import (
     MAX_OUTPUT_ROWS,
     _positive_float,
     add_signal_arguments,
-    inputs_from_args,
     linear,
     output_rows,
     read_spec,
+    signals_on_grid,
     simulation_csv_chunks,
     time_grid,
     write_chunks,
@@ -185,23 +185,6 @@ def _load_muscle_db(path: str):
     return load_muscle_db(path)
 
 
-def _inputs_from_motion(args, db, recruitment_mode: str):
-    """(times_s, activation, path_length_m, stimulus) with the path length computed by OpenSim from a
-    model and a motion (first frame at t = 0, held after the last), the other inputs from their SPECs."""
-    from vm_studio.export.block_cli import check_signal_ranges, linear
-    from vm_studio.osim import path_length_input
-
-    motion_t, motion_path_m = path_length_input(args.osim, args.motion, db.muscle(args.muscle))
-    t = time_grid(args.duration, args.dt, args.max_rows)
-    path_m = np.interp(t, motion_t, motion_path_m)
-    activation = linear(read_spec(args.activation, "--activation"), t)
-    stimulus = None if args.stimulus is None else linear(read_spec(args.stimulus, "--stimulus"), t)
-    if recruitment_mode == "fes" and stimulus is None:
-        raise CliError("this block uses FES recruitment: give --stimulus (pulses/s)")
-    check_signal_ranges(activation, stimulus)
-    return t, activation, path_m, stimulus
-
-
 def run_simulate(args) -> int:
     """``vm-studio simulate``."""
     from vm_studio.core import MuscleBlock
@@ -225,28 +208,25 @@ def run_simulate(args) -> int:
         raise CliError("give --path-length SPEC (or --osim MODEL.osim --motion MOTION.mot)")
     output_rows(args.duration, args.dt, args.max_rows)  # before anything is allocated
     block = MuscleBlock(params, dt=args.dt, scheme=args.scheme)
+    activation_spec = read_spec(args.activation, "--activation")
+    stimulus_spec = read_spec(args.stimulus, "--stimulus") if args.stimulus is not None else None
+    if params.recruitment_mode == "fes" and stimulus_spec is None:
+        raise CliError("this block uses FES recruitment: give --stimulus (pulses/s)")
+    if args.motion is not None:  # OpenSim computes the path at every frame (first frame at t = 0)
+        from vm_studio.osim import path_length_input
+
+        path_spec = path_length_input(args.osim, args.motion, db.muscle(args.muscle))
+    else:
+        path_spec = read_spec(args.path_length, "--path-length")
     try:
         if args.output and args.output.lower().endswith(".sto"):
             from vm_studio.osim import write_simulation_sto
 
-            if args.motion is not None:
-                t, activation, path_m, stimulus = _inputs_from_motion(args, db, params.recruitment_mode)
-            else:
-                t, activation, path_m, stimulus = inputs_from_args(args, params.recruitment_mode)
-            result = block.simulate(t, activation, path_m, stimulus)
+            t = time_grid(args.duration, args.dt, args.max_rows)
+            result = block.simulate(t, *signals_on_grid(t, activation_spec, path_spec, stimulus_spec))
             write_simulation_sto(args.output, result, name=f"VM Studio simulation of {args.muscle}")
             return 0
         # CSV: simulated and written a piece at a time (memory independent of the duration)
-        activation_spec = read_spec(args.activation, "--activation")
-        stimulus_spec = read_spec(args.stimulus, "--stimulus") if args.stimulus is not None else None
-        if params.recruitment_mode == "fes" and stimulus_spec is None:
-            raise CliError("this block uses FES recruitment: give --stimulus (pulses/s)")
-        if args.motion is not None:
-            from vm_studio.osim import path_length_input
-
-            path_spec = path_length_input(args.osim, args.motion, db.muscle(args.muscle))
-        else:
-            path_spec = read_spec(args.path_length, "--path-length")
         chunks = simulation_csv_chunks(
             block, args.duration, args.dt, activation_spec, path_spec, stimulus_spec, args.max_rows
         )

@@ -42,6 +42,8 @@ __all__ = [
     "output_rows",
     "read_spec",
     "run_block_cli",
+    "signals_on_grid",
+    "simulation_csv_chunks",
     "time_grid",
     "write_chunks",
     "write_csv_output",
@@ -240,13 +242,7 @@ def _pieces(duration_s, dt_s, activation, path, stimulus):
     while True:
         k1 = min(n, k0 + CSV_CHUNK_ROWS)
         t = _chunk_times(duration_s, dt_s, k0, k1, k1 == n)
-        path_m = linear(path, t)
-        if np.any(path_m <= 0.0):
-            raise SpecError("--path-length must be positive (metres)")
-        act = linear(activation, t)
-        stim = None if stimulus is None else linear(stimulus, t)
-        check_signal_ranges(act, stim)
-        yield t, act, path_m, stim
+        yield (t, *signals_on_grid(t, activation, path, stimulus))
         if k1 == n:
             return
         k0 = k1
@@ -276,6 +272,18 @@ def _simulated_chunks(block, duration_s, dt_s, activation, path, stimulus):
         # the header goes out with the first piece: a run refused at its start writes nothing
         yield (",".join(CSV_HEADER) + "\n" + text) if first else text
         first = False
+
+
+def signals_on_grid(t, activation, path, stimulus=None):
+    """(activation, path_length_m, stimulus or None) of the SPECs at times ``t``, checked against the
+    command line's ranges (:class:`SpecError`)."""
+    path_m = linear(path, t)
+    if np.any(path_m <= 0.0):
+        raise SpecError("--path-length must be positive (metres)")
+    act = linear(activation, t)
+    stim = None if stimulus is None else linear(stimulus, t)
+    check_signal_ranges(act, stim)
+    return act, path_m, stim
 
 
 def check_signal_ranges(activation, stimulus=None):
