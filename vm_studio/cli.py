@@ -223,12 +223,20 @@ def run_simulate(args) -> int:
             from vm_studio.osim import write_simulation_sto
 
             t = time_grid(args.duration, args.dt, args.max_rows)
-            result = block.simulate(t, *signals_on_grid(t, activation_spec, path_spec, stimulus_spec))
+            signals = signals_on_grid(t, activation_spec, path_spec, stimulus_spec)
+            result = block.simulate(t, *signals, interpolation=args.interpolation)
             write_simulation_sto(args.output, result, name=f"VM Studio simulation of {args.muscle}")
             return 0
         # CSV: simulated and written a piece at a time (memory independent of the duration)
         chunks = simulation_csv_chunks(
-            block, args.duration, args.dt, activation_spec, path_spec, stimulus_spec, args.max_rows
+            block,
+            args.duration,
+            args.dt,
+            activation_spec,
+            path_spec,
+            stimulus_spec,
+            args.max_rows,
+            args.interpolation,
         )
         write_chunks(chunks, args.output)
     except BrokenPipeError:

@@ -199,6 +199,23 @@ def test_scheme_option_matches_simulate(example_databases, fresh_python, tmp_pat
             assert app != (tmp_path / "default.csv").read_bytes(), (name, scheme)
 
 
+def test_interpolation_option_matches_simulate(example_databases, fresh_python, tmp_path):
+    """``--interpolation hold`` (inputs held over each step, the FMUs' convention) gives the exported
+    block the bytes of ``vm-studio simulate --interpolation hold``, and a trace other than linear's."""
+    db = example_databases["human_arm.yaml"]
+    name = "brachialis"
+    report = package.export_blocks(db, tmp_path / "arm_hold", muscle_names=[name])
+    muscle = db.muscles[db.muscle_index(name)]
+    args = simulate_args(muscle, db.recruitment_mode, tmp_path)
+    app_simulate_csv(Path(db.path), name, [*args, "--interpolation", "hold"], tmp_path / "app.csv")
+    app_simulate_csv(Path(db.path), name, args, tmp_path / "linear.csv")
+    out = tmp_path / "blk.csv"
+    module = f"arm_hold.{report.modules[name]}"
+    fresh_python.run(["-m", module, *args, "--interpolation", "hold", "--output", out], cwd=tmp_path)
+    assert out.read_bytes() == (tmp_path / "app.csv").read_bytes()
+    assert out.read_bytes() != (tmp_path / "linear.csv").read_bytes()
+
+
 def test_block_cli_errors(example_databases, fresh_python, tmp_path):
     """Bad inputs give one error line and exit status 2, as vm-studio simulate does."""
     db = example_databases["human_arm.yaml"].copy()

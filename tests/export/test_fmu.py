@@ -2,9 +2,10 @@
 ``fmpy.simulate_fmu`` on a sinusoidal activation and path, matches ``vm-studio simulate`` within 1e-9
 relative.
 
-Convention compared (docs/using-muscles.md): the inputs set at communication point t_k are the inputs the
-block reaches at t_k + h, so the FMU's output at t_k+1 equals row k+1 of ``vm-studio simulate`` driven by
-the samples (t_k+1, u(t_k)) - the host's samples delayed by one communication step.
+Convention compared (FMI 2.0 co-simulation; docs/using-muscles.md): the inputs set at communication
+point t_k are the values at t_k, held over the step, so the FMU's output at t_k+1 equals row k+1 of
+``vm-studio simulate --interpolation hold`` (``MuscleBlock.simulate(..., interpolation="hold")``) driven
+by the same samples.
 
 Every FMU runs in a child interpreter (``fmpy.simulate_fmu`` there; pytest's process never loads an FMU,
 see ``_run_fmu``). Speed: the children run the FMU's core in plain Python (``VM_STUDIO_NO_NUMBA=1``;
@@ -130,18 +131,15 @@ def _run_fmu(fmu: Path, t, inputs: dict[str, np.ndarray], h: float, start_values
     return {"time": out[:, 0], **{name: out[:, i + 1] for i, name in enumerate(OUTPUTS)}}
 
 
-def _delayed(x: np.ndarray) -> np.ndarray:
-    return np.concatenate((x[:1], x[:-1]))
-
-
 def _reference(params, t, inputs, dt=1e-3):
-    """vm-studio simulate (the core's MuscleBlock.simulate) on the samples delayed by one step."""
+    """vm-studio simulate (the core's MuscleBlock.simulate) on the same samples, each held over its step."""
     block = MuscleBlock(params, dt=dt)
     return block.simulate(
         t,
-        _delayed(inputs["activation"]),
-        _delayed(inputs["path_length_m"]),
-        stimulus_pps=_delayed(inputs["stimulus_pps"]) if "stimulus_pps" in inputs else None,
+        inputs["activation"],
+        inputs["path_length_m"],
+        stimulus_pps=inputs.get("stimulus_pps"),
+        interpolation="hold",
     )
 
 

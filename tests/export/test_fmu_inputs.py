@@ -4,9 +4,11 @@
   logged by its setter (status error, naming the parameter, the value and the range) and initialisation
   then fails with the same message (pythonfmu: status fatal), instead of NaN outputs or a hang;
 - activation outside [0, 1] is saturated at the communication point and counted in the output
-  ``activation_clipped_count`` (one warning in the log);
+  ``activation_clipped_count`` (one warning in the log, status warning);
 - a communication step far below dt_s is one step of that length (no hang), equal to the core's;
-- a path outside the muscle's range stops ``fmi2DoStep`` with the core's message (time, input, value).
+- a path outside the muscle's range, or a non-finite input, refuses ``fmi2DoStep`` (fmi2Discard, the
+  FMU terminates at the last good time with finite outputs) with the core's message (time, input,
+  value) logged with status error.
 
 One FMU (biceps_long) is built; every run is ``fmpy.simulate_fmu`` in a child interpreter on the core's
 plain-Python path (as in test_fmu.py), with FMPy's debug logging on so that the FMU's log reaches stdout.
@@ -134,7 +136,7 @@ def test_activation_is_saturated_and_counted(fmu, params):
     full, _ = _run(fmu, t, np.where(t < 0.02, 0.5, 1.0), path, 1e-3)
     assert over["error"] is None and full["error"] is None
     np.testing.assert_array_equal(over["force_n"], full["force_n"])  # 1.7 acts as 1.0
-    # the inputs set at t_k are reached at t_k+1: the count steps at the first communication point past 0.02 s
+    # the inputs set at t_k are held over the step to t_k+1: the count steps at the first point past 0.02 s
     np.testing.assert_array_equal(over["activation_clipped_count"], np.maximum(0, np.arange(51) - 20))
     assert log.count("[WARNING] activation = 1.7 at t = 0.02") == 1 and log.count("saturated") == 1
 
@@ -147,7 +149,7 @@ def test_tiny_communication_step_is_one_step_of_that_length(fmu, params):
     assert result["error"] is None
     block = MuscleBlock(params)
     block.reset(float(path[0]), 0.5)
-    reference = [block.force_n] + [block.step(h, 0.5, float(p)) for p in path[:-1]]  # one step per h
+    reference = [block.force_n] + [block.step(h, 0.5, float(p), hold=True) for p in path[:-1]]
     np.testing.assert_allclose(result["force_n"], reference, rtol=1e-12)
     assert result["force_n"][-1] > 1.5 * result["force_n"][0]
 
@@ -156,6 +158,20 @@ def test_path_outside_the_range_stops_the_step_with_the_reason(fmu, params):
     t = np.arange(0, 101) * 1e-3
     path = np.where(t < 0.05, params.l0_m + params.l0t_m, 0.01)
     result, log = _run(fmu, t, 0.5, path, 1e-3)
-    assert result["error"] == "FMICallException: fmi2DoStep failed with status 4 (fatal)."
-    assert "fmi2DoStep from t = 0.05" in log
-    assert "path_length_m = 0.01 m at t = 0.051" in log and "is outside the path length range" in log
+    assert result["error"] is None  # fmi2Discard: FMPy ends the run at the FMU's last successful time
+    assert result["time"][-1] == pytest.approx(0.05) and np.all(np.isfinite(result["force_n"]))
+    assert result["force_n"][-1] == result["force_n"][-2]  # the refused step changed nothing
+    assert "[ERROR] fmi2DoStep from t = 0.05 s" in log
+    assert "path_length_m = 0.01 m at t = 0.05 s" in log and "is outside the path length range" in log
+
+
+def test_non_finite_activation_refuses_the_step_and_keeps_the_state(fmu, params):
+    t = np.arange(0, 51) * 1e-3
+    activation = np.where(np.isclose(t, 0.03), np.nan, 0.4)
+    result, log = _run(fmu, t, activation, params.l0_m + params.l0t_m, 1e-3)
+    assert result["error"] is None
+    assert result["time"][-1] == pytest.approx(0.03) and np.all(np.isfinite(result["force_n"]))
+    assert (
+        "[ERROR] fmi2DoStep from t = 0.03 s" in log
+        and "activation = nan at t = 0.03 s is not a finite number" in log
+    )

@@ -28,7 +28,7 @@ from .ranges import (
     SimulationError,
 )
 
-__all__ = ["DEFAULT_DT_S", "BatchResult", "MuscleBatch"]
+__all__ = ["DEFAULT_DT_S", "INTERPOLATIONS", "BatchResult", "MuscleBatch"]
 
 #: Default fixed step, 1 ms (decisions item 8).
 DEFAULT_DT_S = 1e-3
@@ -39,6 +39,10 @@ _SCHEMES = {
     "ros2_resolved": kern.SCHEME_ROS2_RESOLVED,
     "sdirk2": kern.SCHEME_SDIRK2,
 }
+#: How inputs between samples are taken by :meth:`MuscleBatch.simulate`: "linear" (default) between
+#: samples; "hold" = zero-order hold, sample k held over [t_k, t_k+1) (the FMI 2.0 co-simulation
+#: convention: the inputs set before doStep(t, h) are the values at t, held over the step).
+INTERPOLATIONS = ("linear", "hold")
 UNIT_FIELDS = ("f_int", "f_eff", "l_eff", "sag", "af", "f_env", "yield_")
 _UNIT_COLUMNS = (kern.X_FINT, kern.X_FEFF, kern.X_LEFF, kern.X_SAG, kern.X_AF, kern.X_FENV, kern.X_YIELD)
 
@@ -112,8 +116,9 @@ class MuscleBatch:
     Notes
     -----
     Ports are SI (decisions item 7): activation 0..1, path length in m, force in N, time in s, FES
-    stimulus in pulses/s. :meth:`step` takes the inputs at the *end* of the step; the activation and
-    stimulus are interpolated linearly from the previous tick inside the step.
+    stimulus in pulses/s. :meth:`step` takes the inputs at the *end* of the step, linear from the
+    previous tick inside the step; with ``hold=True`` it takes the inputs from the current time on, held
+    over the step (the FMI 2.0 co-simulation convention; :meth:`simulate` with ``interpolation="hold"``).
 
     Input ranges (:mod:`vm_studio.core.ranges`); every output is finite or the call raises
     :class:`~vm_studio.core.ranges.SimulationError` naming the time and the input:
@@ -338,18 +343,20 @@ class MuscleBatch:
             return stim / p.tpar[ti, kern.T_FHALF] if u >= threshold else 0.0
         return frequency_envelope(u, threshold, p.tpar[ti, kern.T_FMIN], p.tpar[ti, kern.T_FMAX])
 
-    def step(self, dt, activation, path_length_m, stimulus_pps=0.0) -> np.ndarray:
+    def step(self, dt, activation, path_length_m, stimulus_pps=0.0, hold: bool = False) -> np.ndarray:
         """Advance all muscles by ``dt`` s to the given end-of-step inputs; returns the tendon forces in N.
 
         ``activation`` (0..1), ``path_length_m`` (m) and ``stimulus_pps`` (FES only) are numbers or one
         value per muscle. Call :meth:`reset` first. ``dt`` (None = the batch's dt) from MIN_STEP_S to the
-        top of DT_RANGE_S. Raises SimulationError for a path outside a muscle's range or a non-finite
-        state (the batch must then be reset).
+        top of DT_RANGE_S. Without ``hold`` the inputs are linear over the step from the last step's
+        inputs; with ``hold`` they are the inputs from the current time on, held over the step (they
+        jump here if they differ from the last ones: ``kernel.jump_inputs``). Raises SimulationError
+        for a path outside a muscle's range or a non-finite state (the batch must then be reset).
         """
-        self._advance(dt, activation, path_length_m, stimulus_pps)
+        self._advance(dt, activation, path_length_m, stimulus_pps, hold)
         return self.force_n
 
-    def _advance(self, dt, activation, path_length_m, stimulus_pps) -> float:
+    def _advance(self, dt, activation, path_length_m, stimulus_pps, hold: bool = False) -> float:
         """:meth:`step` without building the returned array; returns the tendon force (F0) of muscle 0."""
         if not self._ready:
             raise RuntimeError(
@@ -375,10 +382,16 @@ class MuscleBatch:
             path[0] = path_length_m
             stim[0] = stimulus_pps
         else:
-            act = self._per_muscle("activation", activation, buf[0], t_end)
-            path = self._per_muscle("path_length_m", path_length_m, buf[1], t_end)
-            stim = self._per_muscle("stimulus_pps", stimulus_pps, buf[2], t_end)
-            self._admit(act, path, stim, t_end)
+            t_in = self.time_s if hold else t_end  # the time the inputs are the values of
+            act = self._per_muscle("activation", activation, buf[0], t_in)
+            path = self._per_muscle("path_length_m", path_length_m, buf[1], t_in)
+            stim = self._per_muscle("stimulus_pps", stimulus_pps, buf[2], t_in)
+            self._admit(act, path, stim, t_in)
+        if hold:
+            kern.jump_inputs(
+                act, path, stim, p.mpar, p.tpar, p.upar, p.utype, p.tstart, p.ustart,
+                self.mstate, self.ustate, self.tstate,
+            )  # fmt: skip
         kern.step_batch(
             dt,
             act,
@@ -465,6 +478,7 @@ class MuscleBatch:
         stimulus_pps=None,
         internals: bool = False,
         resume: bool = False,
+        interpolation: str = "linear",
     ) -> BatchResult:
         """Run from the initial state over ``times_s`` (strictly increasing, s).
 
@@ -473,10 +487,14 @@ class MuscleBatch:
         call; it is not counted again). A long run cut into such pieces gives the bits of one call, so
         callers can stream results of any duration in bounded memory.
 
-        Inputs are numbers, 1-D arrays over time (same for all muscles) or [time, muscle] arrays; they
-        are linear between samples. Intervals longer than ``dt`` are split into equal sub-steps of at
-        most ``dt`` with linearly interpolated inputs. Row 0 is the initial state (decisions item 9);
-        row n is the state after stepping to ``times_s[n]``, with the tendon force at that path.
+        Inputs are numbers, 1-D arrays over time (same for all muscles) or [time, muscle] arrays. With
+        ``interpolation="linear"`` (default) they are linear between samples; with ``"hold"`` sample k
+        is held over [t_k, t_k+1) (zero-order hold: the FMI 2.0 co-simulation convention, so an FMU fed
+        the same samples by a standard master gives this trace) and the last sample only counts for the
+        checks. Intervals longer than ``dt`` are split into equal sub-steps of at most ``dt`` (inputs
+        linear inside the interval, or held). Row 0 is the initial state (decisions item 9); row n is the
+        state after stepping to ``times_s[n]``, with the tendon force at the path reached there (with
+        "hold": the path of sample n - 1, the left limit before the jump to sample n).
 
         Activation samples outside [0, 1] and stimulus samples outside 0..STIMULUS_MAX_PPS are saturated
         (the result's ``activation`` / ``stimulus_pps`` hold the values used) and counted. Raises
@@ -485,6 +503,11 @@ class MuscleBatch:
         non-finite state (which the kernel never reaches inside the ranges: the check is the guarantee
         that no NaN or infinity is returned).
         """
+        if interpolation not in INTERPOLATIONS:
+            raise ValueError(
+                f"interpolation must be one of {', '.join(INTERPOLATIONS)}, got {interpolation!r}"
+            )
+        hold = interpolation == "hold"
         times = np.ascontiguousarray(np.asarray(times_s, dtype=np.float64).reshape(-1))
         if times.shape[0] < 1 or not np.all(np.isfinite(times)):
             raise ValueError("times_s must be a non-empty array of finite times in s")
@@ -523,6 +546,22 @@ class MuscleBatch:
         n_sub = np.maximum(1, np.ceil(np.diff(times) / self.dt * (1.0 - 1e-9)).astype(np.int64))
         if np.all(n_sub == 1):
             fine_t, fine_act, fine_path, fine_stim, pick = times, act, path, stim, None
+            if hold:  # the step to row n holds sample n - 1, jumped to at t_n-1
+                fine_act, fine_path, fine_stim = (np.concatenate((x[:1], x[:-1])) for x in (act, path, stim))
+            jumps = np.full(n_t, hold, dtype=np.bool_)
+        elif hold:
+            interval = np.repeat(np.arange(n_t - 1), n_sub)
+            first = np.repeat(np.cumsum(n_sub) - n_sub, n_sub)
+            frac = (np.arange(interval.shape[0]) - first + 1) / n_sub[interval]
+            fine_t = np.concatenate(
+                (times[:1], times[interval] + frac * (times[interval + 1] - times[interval]))
+            )
+            pick = np.concatenate(([0], np.cumsum(n_sub)))
+            fine_t[pick] = times  # output times exactly
+            row = np.concatenate(([0], interval))  # the sample each fine step holds
+            fine_act, fine_path, fine_stim = act[row], path[row], stim[row]
+            jumps = np.zeros(fine_t.shape[0], dtype=np.bool_)
+            jumps[pick[:-1] + 1] = True  # the first sub-step of each interval
         else:
             interval = np.repeat(np.arange(n_t - 1), n_sub)
             first = np.repeat(np.cumsum(n_sub) - n_sub, n_sub)
@@ -535,6 +574,7 @@ class MuscleBatch:
             fine_path = np.column_stack([np.interp(fine_t, times, path[:, m]) for m in range(self.n_muscles)])
             fine_stim = np.column_stack([np.interp(fine_t, times, stim[:, m]) for m in range(self.n_muscles)])
             pick = np.concatenate(([0], np.cumsum(n_sub)))
+            jumps = np.zeros(fine_t.shape[0], dtype=np.bool_)
         if not resume:
             self.reset(path[0], act[0], stim[0], time_s=times[0])  # zeroes the counts
         self._activation_clipped += n_act
@@ -569,6 +609,7 @@ class MuscleBatch:
             out_v,
             bool(internals),
             out_units,
+            jumps,
         )
         self.time_s = float(times[-1])
         finite = np.isfinite(out_force) & np.isfinite(out_l) & np.isfinite(out_v)

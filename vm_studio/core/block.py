@@ -138,11 +138,15 @@ class MuscleBlock:
         :meth:`MuscleBatch.reset`."""
         self._batch.reset(path_length_m, activation, stimulus_pps, time_s)
 
-    def step(self, dt, activation: float, path_length_m: float, stimulus_pps: float = 0.0) -> float:
-        """Advance by ``dt`` s (None = the block's dt; MIN_STEP_S to 1e-2 s) to the end-of-step inputs;
-        returns the tendon force in N (finite; see the class notes for the input ranges)."""
+    def step(
+        self, dt, activation: float, path_length_m: float, stimulus_pps: float = 0.0, hold: bool = False
+    ) -> float:
+        """Advance by ``dt`` s (None = the block's dt; MIN_STEP_S to 1e-2 s) to the end-of-step inputs,
+        linear from the last step's inputs; with ``hold`` the inputs are the values from the current
+        time on, held over the step (FMI 2.0 co-simulation; :meth:`MuscleBatch.step`). Returns the
+        tendon force in N (finite; see the class notes for the input ranges)."""
         # = float(self._batch.force_n[0]), the same product, without the per-tick array
-        return self._batch._advance(dt, activation, path_length_m, stimulus_pps) * self._f0_n
+        return self._batch._advance(dt, activation, path_length_m, stimulus_pps, hold) * self._f0_n
 
     @property
     def time_s(self) -> float:
@@ -181,12 +185,15 @@ class MuscleBlock:
         stimulus_pps=None,
         internals: bool = False,
         resume: bool = False,
+        interpolation: str = "linear",
     ) -> SimulationResult:
         """Whole traces from the initial state (``resume``: from the current state, see
-        :meth:`MuscleBatch.simulate`); inputs are numbers or arrays over ``times_s``. Every trace is
-        finite; the ``activation`` (and ``stimulus_pps``) of the result are the saturated inputs the block
-        used."""
-        r = self._batch.simulate(times_s, activation, path_length_m, stimulus_pps, internals, resume)
+        :meth:`MuscleBatch.simulate`); inputs are numbers or arrays over ``times_s``, linear between
+        samples or held (``interpolation="hold"``, the FMI 2.0 convention). Every trace is finite; the
+        ``activation`` (and ``stimulus_pps``) of the result are the saturated inputs the block used."""
+        r = self._batch.simulate(
+            times_s, activation, path_length_m, stimulus_pps, internals, resume, interpolation
+        )
         extra = {}
         if internals:
             extra = {name: values for name, values in r.units.items()}

@@ -1315,6 +1315,25 @@ def prime_batch(mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate)
 
 
 @jit
+def jump_inputs(u, p_m, s_pps, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate):
+    """The inputs of every muscle jump, at the current time, to the per-muscle values u (activation,
+    saturated), p_m (path, m) and s_pps (stimulus, pulses/s, saturated): the next step starts from them
+    instead of from the last step's end-of-step inputs, so a step to the same values holds them over the
+    step (zero-order hold, the FMI 2.0 co-simulation convention). The mechanics caches are refilled for
+    the new path (:func:`prime_batch`) and each unit's f_env is the new inputs' envelope; the states (L,
+    V, the motor units, the last step's outputs) do not change. Jumping to the last step's inputs changes
+    nothing a following Rosenbrock-family step reads."""
+    for m in range(mpar.shape[0]):
+        mstate[m, S_UPREV] = u[m]
+        mstate[m, S_PPREV] = p_m[m]
+        mstate[m, S_STIMPREV] = s_pps[m]
+        mode = int(mpar[m, M_MODE])
+        for ku in range(ustart[m], ustart[m + 1]):
+            ustate[ku, X_FENV] = _f_env(mode, u[m], s_pps[m], upar[ku, U_THRESHOLD], tpar, utype[ku])
+    prime_batch(mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate)
+
+
+@jit
 def _step_muscle_implicit(
     m, dt, u1, p1_m, s1_pps, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
 ):
@@ -1626,11 +1645,13 @@ def step_batch(
 @jit
 def run_batch(
     times_s, activation, path_m, stimulus_pps, schemes, mpar, tpar, upar, utype, tstart, ustart,
-    mstate, ustate, tstate, out_force_f0, out_length_l0, out_velocity, record_units, out_units,
+    mstate, ustate, tstate, out_force_f0, out_length_l0, out_velocity, record_units, out_units, jumps,
 ):  # fmt: skip
     """Step through whole input arrays (rows = sample times, columns = muscles), muscle m with the
     scheme code schemes[m]. Row 0 of the outputs must already hold the initial state; row n holds the
-    state after the step to times_s[n]."""
+    state after the step to times_s[n]. Where jumps[n] is set, the inputs jump to row n's at
+    times_s[n - 1] (:func:`jump_inputs`) before that step, so the step holds them; elsewhere the inputs
+    are linear from row n - 1 to row n over the step."""
     _check_shapes(upar, ustate, mstate, tstate)
     n_m = mpar.shape[0]
     any_ros2 = False
@@ -1639,6 +1660,11 @@ def run_batch(
     sub_in = np.zeros((3, n_m))
     for n in range(1, times_s.shape[0]):
         dt = times_s[n] - times_s[n - 1]
+        if jumps[n]:
+            jump_inputs(
+                activation[n], path_m[n], stimulus_pps[n], mpar, tpar, upar, utype, tstart, ustart,
+                mstate, ustate, tstate,
+            )  # fmt: skip
         if any_ros2:
             _advance_ros2_family(
                 n, dt, activation, path_m, stimulus_pps, schemes, sub_in,

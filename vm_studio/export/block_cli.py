@@ -248,25 +248,29 @@ def _pieces(duration_s, dt_s, activation, path, stimulus):
         k0 = k1
 
 
-def simulation_csv_chunks(block, duration_s, dt_s, activation, path, stimulus=None, max_rows=MAX_OUTPUT_ROWS):
+def simulation_csv_chunks(
+    block, duration_s, dt_s, activation, path, stimulus=None, max_rows=MAX_OUTPUT_ROWS, interpolation="linear"
+):
     """The CSV text of a run (header first), simulated and formatted :data:`CSV_CHUNK_ROWS` rows at a
     time, so memory does not grow with the duration.
 
     ``activation``, ``path`` and ``stimulus`` are SPECs (:func:`read_spec`: a number or (times, values)).
     The grid is :func:`time_grid`'s; each piece continues the previous one (``simulate(resume=True)``),
-    which gives the bits of one call over the whole grid. Every input is checked against the command
-    line's ranges (:class:`SpecError`) in a first pass, before anything is simulated or yielded.
+    which gives the bits of one call over the whole grid. ``interpolation`` is the block's: "linear"
+    between the rows of the grid, or "hold" (each row's inputs held until the next row, FMI 2.0
+    co-simulation). Every input is checked against the command line's ranges (:class:`SpecError`) in a
+    first pass, before anything is simulated or yielded.
     """
     output_rows(duration_s, dt_s, max_rows)
     for _ in _pieces(duration_s, dt_s, activation, path, stimulus):
         pass
-    return _simulated_chunks(block, duration_s, dt_s, activation, path, stimulus)
+    return _simulated_chunks(block, duration_s, dt_s, activation, path, stimulus, interpolation)
 
 
-def _simulated_chunks(block, duration_s, dt_s, activation, path, stimulus):
+def _simulated_chunks(block, duration_s, dt_s, activation, path, stimulus, interpolation):
     first = True
     for t, act, path_m, stim in _pieces(duration_s, dt_s, activation, path, stimulus):
-        result = block.simulate(t, act, path_m, stim, resume=not first)
+        result = block.simulate(t, act, path_m, stim, resume=not first, interpolation=interpolation)
         columns = [np.asarray(getattr(result, c), dtype=np.float64)[0 if first else 1 :] for c in CSV_COLUMNS]
         text = "".join(",".join(repr(x) for x in row) + "\n" for row in np.column_stack(columns).tolist())
         # the header goes out with the first piece: a run refused at its start writes nothing
@@ -318,6 +322,8 @@ def _positive_float(text):
 #: The --scheme choices: the scheme names of vm_studio.core.batch (this file cannot import it; a test
 #: checks that the two lists agree).
 SCHEMES = ("auto", "ros2", "ros2_resolved", "sdirk2")
+#: The --interpolation choices: vm_studio.core.batch.INTERPOLATIONS (a test checks that they agree).
+INTERPOLATIONS = ("linear", "hold")
 
 
 def add_signal_arguments(parser):
@@ -338,6 +344,14 @@ def add_signal_arguments(parser):
         help="integration scheme. auto (default): error-controlled, sub-steps inside a step where the "
         "error estimate asks (slack tendons, impacts, kinks, fast transients); ros2, ros2_resolved, sdirk2: "
         "fixed steps, fast but not accurate under slack-tendon transients (README, 'Speed and accuracy')",
+    )
+    parser.add_argument(
+        "--interpolation",
+        choices=INTERPOLATIONS,
+        default="linear",
+        help="inputs between the rows of the time grid: linear (default), or hold (each row's inputs held "
+        "over the step to the next row: the FMI 2.0 co-simulation convention, the trace an exported FMU "
+        "gives when a standard master feeds it these rows)",
     )
     parser.add_argument("--output", metavar="FILE.csv", help="output CSV (default: standard output)")
     parser.add_argument(
@@ -402,7 +416,7 @@ def run_block_cli(block_class, argv=None, prog=None):
         if block.params.recruitment_mode == "fes" and stimulus is None:
             raise SpecError("this block uses FES recruitment: give --stimulus (pulses/s)")
         chunks = simulation_csv_chunks(
-            block, args.duration, args.dt, activation, path, stimulus, args.max_rows
+            block, args.duration, args.dt, activation, path, stimulus, args.max_rows, args.interpolation
         )
         write_chunks(chunks, args.output)
     except (SpecError, ValueError) as exc:

@@ -21,9 +21,12 @@ Variables (units in the names and in the ``unit`` attributes):
 - local constants (read only, for information): ``pcsa_cm2``, ``ur``, ``muscle_mass_kg``,
   ``path_lmax_m``, ``n_units``, ``n_fiber_types``.
 
-The inputs set at a communication point are reached at the end of that communication step (linear
-inside it) and the block is advanced in internal steps of at most ``dt_s``. Activation outside [0, 1]
-is saturated and counted; a parameter outside its range, a path outside the muscle's range or a
+FMI 2.0 co-simulation input semantics: the inputs set before ``fmi2DoStep(t, h)`` are the values at t,
+held over the step (``canInterpolateInputs`` false), so the FMU fed a host's samples gives the trace
+of ``vm-studio simulate --interpolation hold`` on them; the block is advanced in internal steps of at
+most ``dt_s``. ``canGetAndSetFMUstate`` and ``canSerializeFMUstate`` (exact). Inputs and parameters
+carry ``min``/``max`` and a ``quantity`` where one exists. Activation outside [0, 1] is saturated,
+counted and warned about; a parameter outside its range, a path outside the muscle's range or a
 non-finite input is refused with the reason in the FMU's log (see
 :mod:`vm_studio.export.fmu_slave_template` and docs/using-muscles.md).
 
@@ -50,7 +53,7 @@ from typing import Any
 from xml.dom import minidom
 from xml.etree import ElementTree as ET
 
-from vm_studio.core.parameters import SCALAR_RANGES
+from vm_studio.core.parameters import SCALAR_RANGES, BlockParameters
 from vm_studio.core.ranges import DT_RANGE_S, MIN_STEP_S, STIMULUS_MAX_PPS
 from vm_studio.export import naming
 from vm_studio.export.package import ExportError, export_blocks
@@ -105,6 +108,35 @@ VARIABLE_UNITS = {
     "ur": "1",
     "muscle_mass_kg": "kg",
     "path_lmax_m": "m",
+}
+
+#: FMI ``quantity`` of the variables that have one (the physical quantity, whatever the unit).
+QUANTITIES = {
+    "path_length_m": "Length",
+    "stimulus_pps": "Frequency",
+    "force_n": "Force",
+    "force_f0": "Force",
+    "fascicle_length_l0": "Length",
+    "fascicle_velocity_l0_per_s": "Velocity",
+    "dt_s": "Time",
+    "f0_n": "Force",
+    "l0_m": "Length",
+    "l0t_m": "Length",
+    "moving_mass_kg": "Mass",
+    "fascicle_lmax_l0": "Length",
+    "pcsa_cm2": "Area",
+    "muscle_mass_kg": "Mass",
+    "path_lmax_m": "Length",
+}
+
+#: CoSimulation capability flags written into every FMU (pythonfmu's wrapper implements the state
+#: functions through the slave's _get_fmu_state / _set_fmu_state / _fmu_state_to_bytes; it answers
+#: fmi2SetRealInputDerivatives with "not supported", so inputs are held, not interpolated).
+CAPABILITIES = {
+    "canHandleVariableCommunicationStepSize": "true",
+    "canInterpolateInputs": "false",
+    "canGetAndSetFMUstate": "true",
+    "canSerializeFMUstate": "true",
 }
 
 #: Settable BlockParameters scalars: (name, description).
@@ -202,22 +234,35 @@ def _safe_model_class(module: str) -> str:
     return name
 
 
-def variable_ranges() -> dict[str, tuple[float, float]]:
-    """Valid (min, max) of the range-checked variables: ``dt_s`` (the core's DT_RANGE_S) and the settable
-    parameters (the core's SCALAR_RANGES); written into the modelDescription and checked by the FMU."""
+def variable_ranges(path_range_m: tuple[float, float] | None = None) -> dict[str, tuple[float, float]]:
+    """Valid (min, max) of the range-checked variables: ``dt_s`` (the core's DT_RANGE_S), the settable
+    parameters (the core's SCALAR_RANGES), the inputs ``activation`` (saturated to 0..1 beyond) and
+    ``stimulus_pps`` (0..STIMULUS_MAX_PPS), and with ``path_range_m`` the input ``path_length_m`` (the
+    block's path_length_range_m with the exported parameters); written into the modelDescription and
+    checked by the FMU."""
     ranges = {"dt_s": (float(DT_RANGE_S[0]), float(DT_RANGE_S[1]))}
     for name, _text in _SETTABLE:
         low, high, _unit = SCALAR_RANGES[name]
         ranges[name] = (float(low), float(high))
+    ranges["activation"] = (0.0, 1.0)
+    ranges["stimulus_pps"] = (0.0, float(STIMULUS_MAX_PPS))
+    if path_range_m is not None:
+        ranges["path_length_m"] = (float(path_range_m[0]), float(path_range_m[1]))
     return ranges
 
 
-def _postprocess_model_description(xml_bytes: bytes, tool: str, starts: dict[str, float]) -> bytes:
-    """Add units, min/max of the range-checked variables, InitialUnknowns and the generator mark to
-    pythonfmu's modelDescription.xml, and write the start values in ``starts`` exactly (``repr``;
-    pythonfmu writes 16 significant digits, which does not round-trip every float64)."""
+def _postprocess_model_description(
+    xml_bytes: bytes, tool: str, starts: dict[str, float], limits: dict[str, tuple[float, float]]
+) -> bytes:
+    """Add units, quantities, the ``limits`` (min, max) of the range-checked variables, the capability
+    flags, InitialUnknowns and the generator mark to pythonfmu's modelDescription.xml, and write the
+    start values in ``starts`` exactly (``repr``; pythonfmu writes 16 significant digits, which does not
+    round-trip every float64)."""
     root = ET.fromstring(xml_bytes)
     root.set("generationTool", tool)
+    cosim = root.find("CoSimulation")
+    for flag, value in CAPABILITIES.items():
+        cosim.set(flag, value)
     # UnitDefinitions go right after CoSimulation (FMI 2.0 element order)
     units = ET.Element("UnitDefinitions")
     for name, spec in UNITS.items():
@@ -234,10 +279,11 @@ def _postprocess_model_description(xml_bytes: bytes, tool: str, starts: dict[str
 
     variables = root.find("ModelVariables")
     initial_unknowns = []
-    limits = variable_ranges()
     for index, sv in enumerate(variables.findall("ScalarVariable"), start=1):
         unit = VARIABLE_UNITS.get(sv.get("name"))
         real = sv.find("Real")
+        if real is not None and sv.get("name") in QUANTITIES:
+            real.set("quantity", QUANTITIES[sv.get("name")])
         if unit is not None and real is not None:
             real.set("unit", unit)
         if real is not None and sv.get("name") in limits:
@@ -264,13 +310,15 @@ def _postprocess_model_description(xml_bytes: bytes, tool: str, starts: dict[str
     return minidom.parseString(ET.tostring(root, encoding="utf-8")).toprettyxml(indent="  ", encoding="UTF-8")
 
 
-def _rewrite_fmu(path: Path, tool: str, starts: dict[str, float]) -> None:
+def _rewrite_fmu(
+    path: Path, tool: str, starts: dict[str, float], limits: dict[str, tuple[float, float]]
+) -> None:
     tmp = path.with_name(path.name + ".tmp")
     with zipfile.ZipFile(path) as src, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as dst:
         for item in src.infolist():
             data = src.read(item.filename)
             if item.filename == "modelDescription.xml":
-                data = _postprocess_model_description(data, tool, starts)
+                data = _postprocess_model_description(data, tool, starts, limits)
             dst.writestr(item.filename, data)
     os.replace(tmp, path)
 
@@ -328,9 +376,9 @@ def _build_one(muscle_db: Any, muscle_name: str, work: Path, dest: Path, force: 
         "description": (
             f"Virtual Muscle musculotendon block '{printable_text(muscle_name)}' (Cheng, Brown & Loeb "
             f"2000), exported by VM Studio {version}; recruitment {literal.get('recruitment_mode')}; "
-            f"F0 {float(literal['f0_n']):.6g} N. The inputs set at a communication point are reached at "
-            "the end of that communication step (linear inside it); internal step dt_s. Needs Python 3 "
-            "with numpy at run time."
+            f"F0 {float(literal['f0_n']):.6g} N. FMI 2.0 inputs: the values set before doStep(t, h) are "
+            "the inputs at t, held over the step; internal step dt_s. Needs Python 3 with numpy at run "
+            "time."
         ),
         "author": "VM Studio",
         "version": version,
@@ -359,7 +407,8 @@ def _build_one(muscle_db: Any, muscle_name: str, work: Path, dest: Path, force: 
 
     starts = {"dt_s": float(dt_s), "path_length_m": rest_path_m}
     starts.update({entry[0]: entry[1] for entry in config["parameters"] + config["constants"]})
-    _rewrite_fmu(built, f"{FMU_GENERATOR} {version} (PythonFMU {pythonfmu_version})", starts)
+    limits = variable_ranges(BlockParameters.from_literal(literal).path_length_range_m)
+    _rewrite_fmu(built, f"{FMU_GENERATOR} {version} (PythonFMU {pythonfmu_version})", starts, limits)
     return built
 
 

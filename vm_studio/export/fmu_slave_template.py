@@ -8,13 +8,11 @@ is used when present, for speed only), and never imports ``vm_studio``.
 
 Semantics (documented in docs/using-muscles.md):
 
-- Inputs ``activation`` (1), ``path_length_m`` (m) [and ``stimulus_pps`` (pps) in FES mode]: the values
-  set before ``fmi2DoStep(t, h)`` are the inputs the block reaches at the END of that communication
-  step, ``t + h``; inside the step they are linear from the values of the previous communication point
-  (the core's own convention: ``MuscleBlock.step`` takes end-of-step inputs). A co-simulation element
-  cannot see future inputs, so relative to a signal u(t) sampled by the host this is a delay of one
-  communication step: the FMU's output at t_k+1 equals row k+1 of ``vm-studio simulate`` driven by the
-  samples (t_k+1, u(t_k)).
+- Inputs ``activation`` (1), ``path_length_m`` (m) [and ``stimulus_pps`` (pps) in FES mode] follow FMI 2.0
+  co-simulation: the values set before ``fmi2DoStep(t, h)`` are the inputs at t and are held over the
+  step (zero-order hold; ``canInterpolateInputs`` is false: pythonfmu's wrapper does not pass
+  ``fmi2SetRealInputDerivatives`` on). The FMU's output at t_k+1 is therefore row k+1 of
+  ``vm-studio simulate --interpolation hold`` driven by the host's samples (t_k, u(t_k)).
 - ``fmi2DoStep(t, h)`` advances exactly ``h`` (any h > 0): in ceil(h / dt_s) equal internal steps (as
   ``vm-studio simulate`` splits a sample interval longer than dt), so the internal step (``dt_s``,
   default 1 ms) is independent of the host's communication step; a step shorter than dt_s is one
@@ -22,35 +20,47 @@ Semantics (documented in docs/using-muscles.md):
 - The initial state is computed when the host leaves initialisation mode
   (``MuscleBlock.reset(path_length_m, activation)`` with the inputs set at that time); the outputs then
   hold the initial values (row 0 of ``vm-studio simulate``).
+- ``canGetAndSetFMUstate`` and ``canSerializeFMUstate``: a state holds every variable and the block's
+  whole state (its arrays copied); restoring it and stepping again gives the same bits as the first
+  time. Serialised states are JSON (the arrays' bytes in base64), refused with a message if they do not
+  fit this FMU.
 - Read-only facts of the muscle (PCSA, Ur, numbers of units and types) are local constants.
 - Muscle parameters with a unit are settable before initialisation (causality parameter, variability
   fixed); the block is built from the exported ``PARAMETERS`` with those values substituted, so with
   the defaults the FMU runs exactly the exported block's arithmetic.
 
-Defined ranges (the core's, ``_vm_core.ranges``; written into ``CONFIG`` at export):
+Defined ranges (the core's, ``_vm_core.ranges``; written into ``CONFIG`` and the modelDescription's
+``min``/``max`` at export):
 
-- ``dt_s`` and every settable parameter have a valid range (``CONFIG``; the core's DT_RANGE_S and
-  ``BlockParameters`` SCALAR_RANGES; ``min``/``max`` in the modelDescription). A value outside it is
-  refused: its setter logs the parameter, the value and the range through the FMI logger (status
-  error) and keeps the value, and leaving initialisation mode then fails with the same message.
+- ``dt_s`` and every settable parameter have a valid range (the core's DT_RANGE_S and
+  ``BlockParameters`` SCALAR_RANGES). A value outside it is refused: its setter logs the parameter, the
+  value and the range through the FMI logger (status error) and keeps the value, and leaving
+  initialisation mode then fails with the same message.
 - Activation outside [0, 1] (and an FES stimulus outside 0..1000 pps) is saturated at the communication
   point, as the core saturates the samples of ``vm-studio simulate``, and counted (communication points,
   the initial inputs included) in the outputs ``activation_clipped_count`` (and
-  ``stimulus_clipped_count``); the first saturation is logged as a warning.
-- A path length outside the muscle's range (``MuscleBlock.path_length_range_m``), a non-finite input
-  or a communication step <= 0 stops the run: ``fmi2DoStep`` (or leaving initialisation mode, for the
-  initial inputs) fails with the reason (time, input, value). No output is ever NaN or infinite.
+  ``stimulus_clipped_count``); the first saturation is logged with status fmi2Warning.
+- A path length outside the muscle's range (``MuscleBlock.path_length_range_m``; the defaults' range is
+  the input's ``min``/``max``), a non-finite input, a communication step <= 0 or a
+  ``currentCommunicationPoint`` that is not the FMU's time refuses the step: the reason (time, input,
+  value) is logged with status fmi2Error and ``fmi2DoStep`` returns fmi2Discard with the FMU's state
+  and outputs unchanged (the host may correct the inputs and step again, or restore a saved state).
+  No output is ever NaN or infinite.
 
-pythonfmu turns a Python exception into status fatal and hands its message to the host's logger
-callback (FMPy shows the FMU's messages with ``debug_logging=True``); every refusal raises with the reason
-in its message. A message logged in the same call as an exception replaces the exception's text in
-pythonfmu's report ("unknown error"), so the setters log (status error) and return, and the refusals
-that follow raise without logging.
+pythonfmu 0.7 returns only fmi2OK, fmi2Discard (``do_step`` returned False) and fmi2Fatal (any Python
+exception) from its FMI functions: warnings and step errors reach the host as logged messages with
+status fmi2Warning / fmi2Error (FMPy shows them with ``debug_logging=True``), and refusals that cannot
+be a discarded step (leaving initialisation mode with refused parameters, a state that does not fit)
+raise, which pythonfmu reports as fmi2Fatal. A message logged in the same call as an exception replaces
+the exception's text in pythonfmu's report ("unknown error"), so the setters log (status error) and
+return, and the refusals that raise do not log.
 """
 
 from __future__ import annotations
 
+import base64
 import importlib
+import json
 import math
 import os
 import sys
@@ -284,6 +294,105 @@ class VMMuscleSlave(Fmi2Slave):
         except ValueError as exc:
             self._refuse(f"{what}: {exc}")
 
+    # ------------------------------------------------------------------ FMU state
+    # Names of the slave's own values in a state (every FMI variable is saved as well).
+    _STATE_EXTRA = ("_start_time_s",)
+
+    def _block_arrays(self):
+        batch = self._block._batch
+        return {
+            "mstate": batch.mstate,
+            "ustate": batch.ustate,
+            "tstate": batch.tstate,
+            "activation_clipped": batch._activation_clipped,
+            "stimulus_clipped": batch._stimulus_clipped,
+        }
+
+    def _capture(self):
+        """Everything the FMU's future depends on, copied: every variable, the refused parameters and,
+        once initialised, the block's state arrays, clock and clipping counts."""
+        values = {v.name: getattr(self, v.name) for v in self.vars.values()}
+        for name in self._STATE_EXTRA:
+            values[name] = getattr(self, name)
+        block = None
+        if self._block is not None:
+            batch = self._block._batch
+            block = {name: np.array(arr, copy=True) for name, arr in self._block_arrays().items()}
+            block["time_s"] = float(batch.time_s)
+            block["ready"] = bool(batch._ready)
+        return {"values": values, "refused": dict(self._refused), "block": block}
+
+    def _restore(self, state):
+        """Put a :meth:`_capture` back (bit for bit); a state that does not fit this FMU is refused."""
+        try:
+            values = dict(state["values"])
+            refused = dict(state["refused"])
+            block = state["block"]
+        except (KeyError, TypeError) as exc:
+            self._refuse(f"fmi2SetFMUstate: not a state of this FMU ({exc!r})")
+        names = {v.name for v in self.vars.values()} | set(self._STATE_EXTRA)
+        if set(values) != names:
+            self._refuse("fmi2SetFMUstate: the state's variables are not this FMU's")
+        if block is not None and self._block is None:
+            for name in names:  # the block is built from the state's parameter values
+                setattr(self, name, values[name])
+            try:
+                self._block = self._make_block()
+            except ValueError as exc:
+                self._refuse(f"fmi2SetFMUstate: the state's parameters do not give a valid block: {exc}")
+        if block is not None:
+            live = self._block_arrays()
+            for name, arr in live.items():
+                saved = np.asarray(block.get(name))
+                if saved.shape != arr.shape or saved.dtype != arr.dtype:
+                    self._refuse(f"fmi2SetFMUstate: the state's {name} does not fit this FMU's block")
+            for name, arr in live.items():
+                np.copyto(arr, block[name])
+            batch = self._block._batch
+            batch.time_s = float(block["time_s"])
+            batch._ready = bool(block["ready"])
+        else:
+            self._block = None
+        for name in names:
+            setattr(self, name, values[name])
+        self._refused = refused
+
+    def _get_fmu_state(self):
+        return self._capture()
+
+    def _set_fmu_state(self, state):
+        self._restore(state)
+
+    @staticmethod
+    def _fmu_state_to_bytes(state):
+        """JSON; arrays as dtype, shape and base64 of their bytes (exact); floats round-trip (repr)."""
+
+        def encode(obj):
+            if isinstance(obj, np.ndarray):
+                data = base64.b64encode(np.ascontiguousarray(obj).tobytes()).decode("ascii")
+                return {"__ndarray__": data, "dtype": obj.dtype.str, "shape": list(obj.shape)}
+            if isinstance(obj, np.generic):
+                return obj.item()
+            raise TypeError(f"cannot serialise {type(obj).__name__}")
+
+        return json.dumps({"vm_studio_fmu_state": 1, "state": state}, default=encode).encode("utf-8")
+
+    @staticmethod
+    def _fmu_state_from_bytes(data):
+        def decode(obj):
+            if "__ndarray__" in obj:
+                raw = base64.b64decode(obj["__ndarray__"])
+                return np.frombuffer(raw, dtype=np.dtype(obj["dtype"])).reshape(obj["shape"]).copy()
+            return obj
+
+        try:
+            doc = json.loads(bytes(data).decode("utf-8"), object_hook=decode)
+            if doc.get("vm_studio_fmu_state") != 1:
+                raise ValueError("not a serialised VM Studio FMU state")
+            return doc["state"]
+        except (ValueError, TypeError, KeyError, AttributeError) as exc:
+            raise ValueError(f"fmi2DeSerializeFMUstate: not a state of this FMU ({exc})") from None
+
     # ------------------------------------------------------------------ FMI
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self._start_time_s = float(start_time)
@@ -299,38 +408,46 @@ class VMMuscleSlave(Fmi2Slave):
         self.stimulus_clipped_count = 0
         activation, path, stimulus = self._inputs(self._start_time_s)
         self._run("initial inputs", self._block.reset, path, activation, stimulus, self._start_time_s)
-        self._previous = (activation, path, stimulus)
         self._read_outputs()
+
+    def _discard(self, message, saved):
+        """Refuse this communication step: log ``message`` (status error), put the state back to its
+        start (``saved``) and return False (pythonfmu: fmi2Discard)."""
+        self._restore(saved)
+        self.log(message, Fmi2Status.error)
+        return False
 
     def do_step(self, current_time, step_size):
         if self._block is None:  # a host that never entered initialisation mode
             self.exit_initialization_mode()
         h = float(step_size)
         t0 = float(current_time)
-        if not (math.isfinite(h) and h > 0.0):
-            self._refuse(f"fmi2DoStep at t = {t0!r} s: the communication step must be > 0 s, got {h!r}")
-        new = self._inputs(t0 + h)
-        old = self._previous
-        block = self._block
         what = f"fmi2DoStep from t = {t0!r} s by {h!r} s"
-        # equal sub-steps of at most dt_s, as vm-studio simulate splits a sample interval
-        steps = max(1, math.ceil(h / self.dt_s * (1.0 - 1e-12)))
-        if steps == 1:
-            self._run(what, block.step, max(h, float(CONFIG["min_step_s"])), *new)
-        else:
-            knots_t = np.array([t0, t0 + h])
-            frac = np.arange(1, steps + 1) / steps
-            fine_t = t0 + frac * h
-            fine_t[-1] = knots_t[1]
-            fine = [np.interp(fine_t, knots_t, np.array([a, b])) for a, b in zip(old, new, strict=True)]
-            fine_dt = np.diff(np.concatenate((knots_t[:1], fine_t)))
-
-            def sub_steps():
-                for j in range(steps):
-                    block.step(float(fine_dt[j]), float(fine[0][j]), float(fine[1][j]), float(fine[2][j]))
-
-            self._run(what, sub_steps)
-        self._previous = new
+        saved = self._capture()
+        if not (math.isfinite(h) and h > 0.0):
+            return self._discard(f"{what}: the communication step must be > 0 s", saved)
+        block = self._block
+        if not math.isfinite(t0) or abs(t0 - block.time_s) > 1e-9 * max(1.0, abs(block.time_s)):
+            return self._discard(f"{what}: the FMU is at t = {block.time_s!r} s", saved)
+        activation, path, stimulus = self._inputs(t0)  # the inputs at t0, held over the step
+        try:
+            if h < float(CONFIG["min_step_s"]):
+                block.step(float(CONFIG["min_step_s"]), activation, path, stimulus, hold=True)
+            elif h <= self.dt_s / (1.0 - 1e-9):  # one internal step: simulate's arithmetic, without arrays
+                block.step(h, activation, path, stimulus, hold=True)
+            else:
+                # the arithmetic of vm-studio simulate --interpolation hold on the samples (t0, t0 + h)
+                times = np.array([t0, t0 + h])
+                block.simulate(
+                    times,
+                    np.array([activation, activation]),
+                    np.array([path, path]),
+                    np.array([stimulus, stimulus]) if CONFIG["fes"] else None,
+                    resume=True,
+                    interpolation="hold",
+                )
+        except ValueError as exc:  # the core's SimulationError among them
+            return self._discard(f"{what}: {exc}", saved)
         self._read_outputs()
         return True
 
