@@ -15,29 +15,34 @@ from vm_studio.core import BlockParameters, FiberParameters
 from vm_studio.core.parameters import GLOBAL_KEYS, TYPE_ARRAY_KEYS
 from vm_studio.model import derived, validation
 from vm_studio.model.recruitment import recruitment_order
+from vm_studio.model.schema import COEFFICIENTS, FIRST_LEVEL
 
-__all__ = ["compile_fiber", "compile_muscle", "fiber_type_coefficients"]
+__all__ = [
+    "CORE_TYPE_VALUES",
+    "compile_fiber",
+    "compile_muscle",
+    "core_type_values",
+    "fiber_type_coefficients",
+]
 
-#: Database keys in ms and their core counterparts in s (spec 0: "the block divides every one by 1000").
-_MS_TO_S = {
-    "tl_ms": "tl_s",
-    "ts_ms": "ts_s",
-    "ty_ms": "ty_s",
-    "tf1_ms": "tf1_s",
-    "tf2_ms": "tf2_s",
-    "tf3_ms": "tf3_s",
-    "tf4_ms": "tf4_s",
+#: Model key -> (core key, divisor to the core's unit) of every fibre-type value the core takes
+#: (schema first-level values and coefficients whose core_key is one of TYPE_ARRAY_KEYS).
+CORE_TYPE_VALUES: dict[str, tuple[str, float]] = {
+    param.key: (param.core_key, param.core_divisor)
+    for param in FIRST_LEVEL + COEFFICIENTS
+    if param.core_key in TYPE_ARRAY_KEYS and param.core_key not in ("fraction", "rank")
 }
-_PLAIN = [k for k in TYPE_ARRAY_KEYS if k not in _MS_TO_S.values() and k not in ("fraction", "rank")]
+
+
+def core_type_values(values) -> dict:
+    """The core's coefficients (TYPE_ARRAY_KEYS without fraction/rank, times in s) of a mapping of
+    fibre-type values in the model's keys and units (a FiberType's ``values``, a database row)."""
+    return {core: float(values[key]) / divisor for key, (core, divisor) in CORE_TYPE_VALUES.items()}
 
 
 def fiber_type_coefficients(fiber_type) -> dict:
     """Core coefficients (TYPE_ARRAY_KEYS without fraction/rank) of a model FiberType, times in s."""
-    values = fiber_type.values
-    out = {key: float(values[key]) for key in _PLAIN}
-    for ms_key, s_key in _MS_TO_S.items():
-        out[s_key] = float(values[ms_key]) / 1000.0
-    return out
+    return core_type_values(fiber_type.values)
 
 
 def _globals(fiber_db) -> dict:

@@ -77,6 +77,17 @@ class Param:
         """Column/row header with its unit, e.g. ``"f0.5 (pps)"``."""
         return f"{self.symbol} ({self.unit})" if self.unit else self.symbol
 
+    @property
+    def core_key(self) -> str:
+        """The core's name of this value (``vm_studio.core.parameters``): a time in ms (``tf1_ms``) is
+        the core's time in s (``tf1_s``); every other key is the core's own."""
+        return self.key[: -len("_ms")] + "_s" if self.unit == "ms" else self.key
+
+    @property
+    def core_divisor(self) -> float:
+        """The core's value is the model's divided by this (1000 for ms -> s, else 1)."""
+        return 1000.0 if self.unit == "ms" else 1.0
+
     def bounds_text(self) -> str:
         """Human-readable bounds, e.g. ``"> 0"``, ``"in (0, 1)"`` or ``""``."""
         lo, hi = self.lower, self.upper

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from vm_studio.core import BlockParameters, FiberParameters, recruitment_plan
+from vm_studio.model.compile import core_type_values
 
 __all__ = ["HUMAN_GLOBALS", "HUMAN_TYPES", "human_fiber", "mixed_muscle"]
 
@@ -43,25 +44,10 @@ HUMAN_TYPES = {
     },
 }  # fmt: skip
 
-_MS_KEYS = {
-    "tl_ms": "tl_s",
-    "ts_ms": "ts_s",
-    "ty_ms": "ty_s",
-    "tf1_ms": "tf1_s",
-    "tf2_ms": "tf2_s",
-    "tf3_ms": "tf3_s",
-    "tf4_ms": "tf4_s",
-}
-
 
 def _model_units(values: dict) -> dict:
-    out = {}
-    for key, value in values.items():
-        if key in _MS_KEYS:
-            out[_MS_KEYS[key]] = value / 1000.0
-        else:
-            out[key] = value
-    return out
+    """The core's coefficients of a fibre type given in the database's keys and units (with its rank)."""
+    return {**core_type_values(values), "rank": values["rank"]}
 
 
 def human_fiber(name: str, lmax_l0: float = 1.3) -> FiberParameters:
