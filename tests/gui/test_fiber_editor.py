@@ -72,7 +72,8 @@ def test_first_level_sheet_is_generated_from_the_schema(human):
     assert model.data(f_half) == "12"
     assert model.data(f_half, Qt.ItemDataRole.EditRole) == "12"
     tooltip = model.data(f_half, Qt.ItemDataRole.ToolTipRole)
-    assert "half-maximal" in tooltip and "spec 1.4" in tooltip and "pps" in tooltip
+    assert "half-maximal" in tooltip and "f_half_pps" in tooltip and "pps" in tooltip
+    assert "spec" not in tooltip  # users do not have the specification
     assert model.data(f_half, Qt.ItemDataRole.TextAlignmentRole) & int(Qt.AlignmentFlag.AlignRight)
     globals_headers = [
         human.globals_model.headerData(r, Qt.Orientation.Vertical)
@@ -86,7 +87,7 @@ def test_values_shown_at_human_precision_and_edited_at_full_precision(feline):
     model = feline.first_level_model
     index = cell_index(model, "v_half_l0_per_s", 0)
     full = feline.db.types[0]["v_half_l0_per_s"]
-    assert model.data(index) == f"{full:.5g}"
+    assert model.data(index) == f"{full:.6g}"
     assert float(model.data(index, Qt.ItemDataRole.EditRole)) == full
 
 
@@ -165,9 +166,9 @@ def test_refusal_is_shown_in_a_message_box(qtbot, human):
     human.message_box.accept()
 
 
-def test_positive_v_half_is_taken_as_shortening(qtbot, human):
+def test_negative_v_half_is_accepted(qtbot, human):
     human.scaling_chooser = lambda request: len(request.options) - 1  # "don't scale"
-    edit_type_value(qtbot, human, "v_half_l0_per_s", 1, "1.2")
+    edit_type_value(qtbot, human, "v_half_l0_per_s", 1, "-1.2")
     assert human.db.types[1]["v_half_l0_per_s"] == -1.2
 
 

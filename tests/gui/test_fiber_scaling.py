@@ -194,6 +194,9 @@ def test_help_button_opens_the_scaling_page(qtbot, feline):
     viewer = help_viewer._viewer
     assert viewer is not None and viewer.current_page == "scaling.md"
     assert "scal" in viewer.browser.toPlainText().lower()
+    # at the f0.5 section, not the top of the page
+    assert viewer.current_anchor == "f05-one-fibre-type"
+    assert viewer.browser.textCursor().block().text() == "f0.5 (one fibre type)"
     assert feline.scaling_dialog is not None  # help does not close the question
     answer_dialog(qtbot, feline, None)
     viewer.close()

@@ -32,7 +32,8 @@ def test_opens_the_shipped_human_databases(window):
     window.open_initial()
     assert window.fiber_document.path.name == "human.yaml"
     assert window.fiber_document.db.names() == ["SS", "S", "F"]
-    assert window.windowTitle() == "VM Studio — human.yaml"
+    # the shipped files open as templates (Save asks for a new file)
+    assert window.windowTitle() == "VM Studio — human.yaml (shipped template)"
     assert window.tabs.tabText(0) == "Fibre types" and window.tabs.tabText(1) == "Muscles"
     if window.muscle_document is not None:
         assert window.muscle_document.path.name == "human_arm.yaml"

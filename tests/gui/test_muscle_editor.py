@@ -110,7 +110,10 @@ def test_headers_name_their_units(editor: MuscleEditor) -> None:
     ]
     # one "x/n" column per fibre type of the linked database, in rank order (SS, S, F for human)
     assert headers[9:] == ["SS: fraction/units", "S: fraction/units", "F: fraction/units"]
-    assert "Fibre-type database" in editor.fiber_label.text() and "human.yaml" in editor.fiber_label.text()
+    assert (
+        "Fibre-type database" in editor.fiber_label.full_text()
+        and "human.yaml" in editor.fiber_label.full_text()
+    )
 
 
 def append_row(ed: MuscleEditor) -> int:
@@ -512,7 +515,7 @@ def test_change_fiber_database_with_mapping(editor: MuscleEditor, dbdir: Path, q
     ]
     assert "slow: fraction/units" in headers and "S: fraction/units" not in headers
     assert float(editor.table_model.edit_text(0, "f0_n")) == pytest.approx(9.43396 * 25.0, rel=1e-6)
-    assert "renamed.yaml" in editor.fiber_label.text()
+    assert "renamed.yaml" in editor.fiber_label.full_text()
     assert editor.pcsa_editor.model.type_names[:2] == ["SS", "slow"]
     # fibre-type edits of the new database reach the sheet
     db.fiber_db.set_global("specific_tension_n_per_cm2", 30.0)
@@ -604,7 +607,7 @@ def test_export_and_rebuild_actions(qtbot, dbdir: Path, monkeypatch) -> None:
     monkeypatch.setattr(editor_mod, "ask_export_dir", lambda parent, start="": str(out))
     assert ed.export_action.isEnabled()
     with qtbot.waitSignal(ed.status_message, timeout=60000) as blocker:
-        ed.export_action.trigger()
+        ed.export_blocks()  # the selected rows (the menu action opens the export dialog instead)
     assert blocker.args[0] == f"Export to {out}: added 2, replaced 0, unchanged 0, left alone 0"
     first, second = (m.name for m in ed.document.db.muscles[:2])
     assert (out / f"{first}.py").is_file() and (out / f"{second}.py").is_file()

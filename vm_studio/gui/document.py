@@ -9,19 +9,61 @@ succeeded. Domain commands are all-or-nothing (``vm_studio.model.commands``), so
 database exactly as it was and the stack unchanged; the refusal is reported through
 :attr:`Document.edit_refused` and the return value. :meth:`begin_macro` / :meth:`end_macro` group pushes
 into one domain :class:`~vm_studio.model.commands.Macro` with the same guarantee.
+
+Shipped databases are templates: a document whose file lies in the shipped databases folder
+(:data:`SHIPPED_DIR`) reports :attr:`Document.is_template`; the main window never saves into that folder.
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
 from PySide6.QtCore import QObject, Signal
 from PySide6.QtGui import QUndoStack
 
+from vm_studio.data import databases_dir
 from vm_studio.gui.undo import DomainUndoCommand
 from vm_studio.model import storage
 from vm_studio.model.commands import REFUSALS, Macro, refusal_message
+
+#: Folder of the shipped databases: read-only templates, never written by the editors.
+SHIPPED_DIR: Path = databases_dir()
+#: A relative fibre-type link climbs at most this many folders ("../../x.yaml" is 2).
+MAX_LINK_CLIMB = 2
+
+
+def is_shipped(path: str | os.PathLike | None) -> bool:
+    """True when ``path`` lies in (or is) the shipped databases folder."""
+    if path is None:
+        return False
+    try:
+        target = Path(path).resolve()
+        shipped = Path(SHIPPED_DIR).resolve()
+    except OSError:
+        return False
+    return target == shipped or shipped in target.parents
+
+
+def fiber_link(fiber_path: str | os.PathLike, muscle_path: str | os.PathLike) -> str:
+    """How a muscle database file at ``muscle_path`` names its fibre-type database at ``fiber_path``.
+
+    Relative (POSIX separators) when the relative path climbs at most :data:`MAX_LINK_CLIMB` folders and
+    does not lead from a user folder into the shipped databases folder; otherwise the absolute path, so
+    the link does not break when either file is moved within its own folder tree.
+    """
+    fiber = Path(fiber_path).resolve()
+    muscle_dir = Path(muscle_path).resolve().parent
+    if is_shipped(fiber) and not is_shipped(muscle_dir):
+        return fiber.as_posix()
+    try:
+        relative = Path(os.path.relpath(fiber, muscle_dir))
+    except ValueError:  # another drive (Windows)
+        return fiber.as_posix()
+    if sum(1 for part in relative.parts if part == "..") > MAX_LINK_CLIMB:
+        return fiber.as_posix()
+    return relative.as_posix()
 
 
 class Document(QObject):
@@ -157,6 +199,11 @@ class Document(QObject):
     def display_name(self) -> str:
         return self.path.name if self.path else f"untitled {self.kind}"
 
+    @property
+    def is_template(self) -> bool:
+        """True when the file is one of the shipped databases (saved only under another name)."""
+        return is_shipped(self.path)
+
     # -- files -----------------------------------------------------------------------------------------
     def _save_to(self, path: Path) -> None:  # pragma: no cover - overridden
         raise NotImplementedError
@@ -219,4 +266,17 @@ class MuscleDocument(Document):
         return cls(storage.load_muscle_db(path), path, parent)
 
     def _save_to(self, path: Path) -> None:
-        storage.save_muscle_db(self.db, path)
+        """Write atomically; the fibre-type link is re-derived for ``path`` by :func:`fiber_link`.
+
+        A failed save changes nothing, not even the link.
+        """
+        previous = self.db.fiber_db_path
+        fiber_path = getattr(self.db.fiber_db, "path", None)
+        if fiber_path is not None:
+            self.db.fiber_db_path = fiber_link(fiber_path, path)
+        try:
+            storage.atomic_write_text(path, storage.dumps_muscle_db(self.db))
+        except BaseException:
+            self.db.fiber_db_path = previous
+            raise
+        self.db.path = Path(path).resolve()

@@ -28,6 +28,7 @@ from PySide6.QtWidgets import (
 )
 
 from vm_studio.gui.plot_panel import PlotPanel
+from vm_studio.gui.user_text import for_users
 from vm_studio.gui.worker import LatestJobRunner
 
 #: Lengths (L0) at which FV is drawn, with their line styles.
@@ -177,11 +178,18 @@ class FiberCurvesPanel(QWidget):
             self.protocol_plot,
         ]
         for plot in self.plots:
-            plot.setMinimumSize(220, 160)
+            plot.setMinimumSize(220, 140)
+        # legends where the curves leave room: rising curves keep the top left free
+        for plot in (self.fv_plot, self.pe_plot, self.fse_plot):
+            plot.place_legend("top-left")
+        self.af_plot.place_legend("bottom-right")
+        self.fl_plot.place_legend("bottom-center")  # under the FL peak
+        for plot in (self.fl_plot, self.fv_plot, self.af_plot, self.protocol_plot):
+            plot.set_legend_columns(3)  # one entry per fibre type, short names
 
         self.lmax_spin = QDoubleSpinBox(decimals=3, minimum=1.0, maximum=3.0, singleStep=0.05, value=1.3)
         self.lmax_spin.setSuffix(" L0")
-        self.lmax_spin.setToolTip("Fascicle Lmax used for FPE1 and the protocol run (spec 1.1 item 2, 3.2)")
+        self.lmax_spin.setToolTip("Fascicle Lmax (in L0) used for FPE1 and the protocol run")
         self.lmax_spin.valueChanged.connect(lambda _v: self.schedule())
         self.protocol_combo = QComboBox()
         for key, label in PROTOCOLS.items():
@@ -325,10 +333,10 @@ class FiberCurvesPanel(QWidget):
     def _draw_protocol(self, traces: list[ProtocolTrace]) -> None:
         self.protocol_error = ""
         self.protocol_plot.clear()
-        self.protocol_plot.title_label.setText(
-            f"<b>Isolated fibre (L = 1): {SHORT_TITLES[self.current_protocol()]}</b>"
+        self.protocol_plot.set_title(
+            f"Isolated fibre (L = 1): {SHORT_TITLES[self.current_protocol()]}",
+            PROTOCOLS.get(self.current_protocol(), ""),
         )
-        self.protocol_plot.title_label.setToolTip(PROTOCOLS.get(self.current_protocol(), ""))
         seen: set[int] = set()
         for trace in traces:
             item = self.protocol_plot.add_curve(
@@ -349,7 +357,5 @@ class FiberCurvesPanel(QWidget):
         self.protocol_error = message
         self.protocol_plot.clear()
         first = message.strip().splitlines()[0] if message.strip() else "failed"
-        self.protocol_plot.title_label.setText(
-            f"<b>Isolated fibre</b> <span style='color:#a00'>({first})</span>"
-        )
+        self.protocol_plot.set_title(f"Isolated fibre ({for_users(first)})", error=True)
         self.protocol_drawn.emit()

@@ -56,6 +56,7 @@ from vm_studio.gui.scaling_dialogs import (
     sarcomere_length_request,
     v_half_request,
 )
+from vm_studio.gui.user_text import for_users
 from vm_studio.gui.validation_panel import ValidationPanel
 from vm_studio.model import commands, schema, storage
 from vm_studio.model.errors import VMFileError
@@ -192,6 +193,11 @@ class FiberEditor(QWidget):
         The scaling dialog currently open (non-modal ``open()``), for tests.
     last_error : str
         The last refusal message (also shown in a message box and the status bar).
+    type_users : callable or None
+        ``name -> list of muscle names`` using that fibre type (set by the main window for the muscle
+        database linked to this fibre-type database); deleting a used type asks first.
+    confirm : callable
+        ``(title, message) -> bool``, the Yes/No question (default No) before deleting used types.
     """
 
     status_message = Signal(str)
@@ -207,6 +213,8 @@ class FiberEditor(QWidget):
         self.message_box: QMessageBox | None = None
         self.show_message_boxes = True
         self.last_error = ""
+        self.type_users: Callable[[str], list[str]] | None = None
+        self.confirm: Callable[[str, str], bool] = self._qt_confirm
         self.issues: list[Any] = []
 
         self.first_level_model = FiberTypeSheetModel(first_level_rows(), parent=self)
@@ -243,6 +251,7 @@ class FiberEditor(QWidget):
         self.comments_edit = QPlainTextEdit()
         self.comments_edit.setObjectName("database_comments")
         self.comments_edit.setPlaceholderText("Comments on this database (sources, changes)…")
+        self.comments_edit.setMinimumHeight(40)  # the sheets keep their room in a 700 px window
         self.comments_edit.installEventFilter(_FocusOutFilter(self.commit_comments, self))
 
         first_globals = QGroupBox("Database (all fibre types)")
@@ -408,6 +417,7 @@ class FiberEditor(QWidget):
     # ------------------------------------------------------------------------------------------------
     def refuse(self, message: str, title: str = "Value not accepted") -> None:
         """Tell the user an entry was refused (the old value stays)."""
+        message = for_users(message)
         self.last_error = message
         self.status_message.emit(message)
         if self.show_message_boxes:
@@ -418,7 +428,7 @@ class FiberEditor(QWidget):
             box.open()
 
     def _status(self, message: str) -> None:
-        self.status_message.emit(message)
+        self.status_message.emit(for_users(message))
 
     # ------------------------------------------------------------------------------------------------
     # cell edits
@@ -426,16 +436,20 @@ class FiberEditor(QWidget):
     def parse_entry(self, key: str, text: Any) -> Any:
         """Typed value of an entry (``ValueError`` with a message if it is not acceptable).
 
-        V0.5 typed as a positive number is taken as its negative (spec 0: the editor forces V0.5 < 0).
+        V0.5 is a shortening velocity and must be negative; a positive entry is refused with a message
+        that names the negative value meant (the sign is never changed silently).
         """
         if key == "v_half_l0_per_s" and isinstance(text, str):
             stripped = text.strip()
             try:
-                if float(stripped) > 0:
-                    text = f"-{stripped.lstrip('+')}"
-                    self._status("V0.5 is a shortening velocity: taken as negative (spec 0)")
+                positive = float(stripped) > 0
             except ValueError:
-                pass
+                positive = False
+            if positive:
+                raise ValueError(
+                    f"V0.5 is a shortening velocity and must be negative (L0/s): {stripped} is not "
+                    f"accepted. Did you mean -{stripped.lstrip('+')}?"
+                )
         group = "global" if key in schema.GLOBALS else None
         return schema.parse_value(key, text, group)
 
@@ -504,7 +518,7 @@ class FiberEditor(QWidget):
             return
         dialog = ScalingDialog(request, self)
         dialog.setAttribute(Qt.WidgetAttribute.WA_DeleteOnClose)
-        dialog.help_requested.connect(lambda: show_help("scaling.md", self))
+        dialog.help_requested.connect(lambda: show_help("scaling.md", self, anchor=request.help_anchor))
         self.scaling_dialog = dialog
 
         def finished(result: int) -> None:
@@ -713,9 +727,44 @@ class FiberEditor(QWidget):
             self._status("Select the fibre-type columns to delete")
             return
         names = [self.db.types[i]["name"] for i in indices]
+        if not self._confirm_delete(names):
+            self._status("Nothing deleted")
+            return
         cmds = [commands.RemoveType(self.db, i) for i in sorted(indices, reverse=True)]
         self.push(cmds[0] if len(cmds) == 1 else commands.Macro(text, cmds))
         self._status(f"Deleted fibre type(s) {', '.join(names)}")
+
+    def _confirm_delete(self, names: Sequence[str]) -> bool:
+        """True when no muscle uses the types ``names``, or the user agrees to delete them anyway."""
+        if self.type_users is None:
+            return True
+        used = {name: self.type_users(name) for name in names}
+        used = {name: muscles for name, muscles in used.items() if muscles}
+        if not used:
+            return True
+        lines = []
+        for name, muscles in used.items():
+            listing = ", ".join(muscles[:6]) + (f" and {len(muscles) - 6} more" if len(muscles) > 6 else "")
+            lines.append(
+                f"  • {name}: used by {len(muscles)} muscle{'s' if len(muscles) != 1 else ''} ({listing})"
+            )
+        message = (
+            "These fibre types are used by muscles of the open muscle database:\n"
+            + "\n".join(lines)
+            + "\n\nDelete them anyway? Those muscles then refer to a missing fibre type (an error in "
+            "their Issues list) until you undo or link another type."
+        )
+        return bool(self.confirm("Delete fibre types in use?", message))
+
+    def _qt_confirm(self, title: str, message: str) -> bool:
+        answer = QMessageBox.question(
+            self,
+            title,
+            message,
+            QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.No,
+            QMessageBox.StandardButton.No,
+        )
+        return answer == QMessageBox.StandardButton.Yes
 
     def edit_move(self, offset: int) -> None:
         """Move the selected columns ``offset`` places (negative = left)."""
@@ -853,7 +902,11 @@ class FiberEditor(QWidget):
 
     def show_issues(self) -> None:
         issues = self.validate()
-        text = "No problems found." if not issues else "\n".join(f"{i.severity}: {i.message}" for i in issues)
+        text = (
+            "No problems found."
+            if not issues
+            else "\n".join(f"{i.severity}: {for_users(i.message)}" for i in issues)
+        )
         box = QMessageBox(
             QMessageBox.Icon.Information,
             "Fibre-type database check",

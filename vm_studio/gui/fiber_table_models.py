@@ -18,6 +18,7 @@ from typing import Any
 from PySide6.QtCore import QAbstractTableModel, QModelIndex, QPersistentModelIndex, Qt
 from PySide6.QtGui import QBrush, QColor, QFont
 
+from vm_studio.gui.user_text import for_users
 from vm_studio.model import schema
 
 #: Global parameters shown beside the first-level sheet (the rest are on the coefficient sheet).
@@ -50,8 +51,12 @@ EditHandler = Callable[[int | None, str, Any], bool]
 
 
 # -- formatting (shared with the dialogs) -------------------------------------------------------------
-def format_short(value: Any) -> str:
-    """Human precision: 5 significant digits for floats, as-is for ints and text."""
+#: Significant digits of a number shown in a cell or a dialog (the full value is edited and copied).
+DISPLAY_DIGITS = 6
+
+
+def format_short(value: Any, digits: int = DISPLAY_DIGITS) -> str:
+    """Human precision: ``digits`` significant digits for floats, as-is for ints and text."""
     if isinstance(value, bool) or value is None:
         return "" if value is None else str(value)
     if isinstance(value, int):
@@ -59,7 +64,7 @@ def format_short(value: Any) -> str:
     if isinstance(value, float):
         if math.isnan(value):
             return "nan"
-        text = f"{value:.5g}"
+        text = f"{value:.{digits}g}"
         return "0" if text == "-0" else text
     return str(value)
 
@@ -94,13 +99,13 @@ def param_label(key: str) -> str:
 
 
 def param_tooltip(key: str, value: Any = None, extra: Sequence[str] = ()) -> str:
-    """Tooltip: symbol, unit, description, spec section, full value and any validation messages."""
+    """Tooltip: symbol, unit, description, bounds, YAML key, full value and any validation messages."""
     try:
         p = param(key)
     except KeyError:
         return key
     lines = [f"<b>{getattr(p, 'symbol', key)}</b>" + (f" [{unit_text(key)}]" if unit_text(key) else "")]
-    description = getattr(p, "description", "")
+    description = for_users(getattr(p, "description", ""))
     if description:
         lines.append(description)
     bounds = []
@@ -111,13 +116,11 @@ def param_tooltip(key: str, value: Any = None, extra: Sequence[str] = ()) -> str
         bounds.append(("< " if getattr(p, "upper_open", False) else "≤ ") + format_full(upper))
     if bounds:
         lines.append("allowed: " + ", ".join(bounds))
-    spec = getattr(p, "spec", "")
-    if spec:
-        lines.append(f"<i>spec {spec}</i> · key <code>{key}</code>")
+    lines.append(f"key <code>{key}</code>")
     if value is not None and value != "":
         lines.append(f"value: <code>{format_full(value)}</code>")
     for message in extra:
-        lines.append(f"<span style='color:#a00000'>⚠ {message}</span>")
+        lines.append(f"<span style='color:#a00000'>⚠ {for_users(message)}</span>")
     return "<br>".join(lines)
 
 

@@ -3,16 +3,21 @@
 Pages link to each other with relative links (``[scaling](scaling.md)``); the viewer follows them,
 keeps a back/forward history, and opens web links in the system browser. One viewer window is shared
 by the whole application (:func:`show_help`), so the scaling dialogs' Help buttons and the Help menu
-land in the same window.
+land in the same window. The viewer is a separate window owned by the main window it was opened from:
+it closes with it, so quitting never leaves a help window keeping the application alive.
+
+Sections are addressed by the slug of their heading (:func:`heading_slug`, GitHub style:
+``## V0.5 (one fibre type)`` is ``v05-one-fibre-type``); an anchor may be a prefix of the slug.
 """
 
 from __future__ import annotations
 
+import functools
 import re
 from pathlib import Path
 
-from PySide6.QtCore import Qt, QUrl
-from PySide6.QtGui import QDesktopServices, QKeySequence
+from PySide6.QtCore import Qt, QTimer, QUrl
+from PySide6.QtGui import QDesktopServices, QKeySequence, QTextCursor
 from PySide6.QtWidgets import (
     QListWidget,
     QListWidgetItem,
@@ -51,6 +56,12 @@ def page_title(path: Path) -> str:
     return path.stem.replace("_", " ").capitalize()
 
 
+def heading_slug(text: str) -> str:
+    """The anchor of a heading: lower case, punctuation dropped, spaces as hyphens."""
+    kept = "".join(c for c in text.strip().lower() if c.isalnum() or c in " -_")
+    return "-".join(kept.split())
+
+
 class HelpViewer(QWidget):
     """A help window: the list of pages at the left, the page at the right.
 
@@ -66,6 +77,7 @@ class HelpViewer(QWidget):
         self.setWindowTitle("VM Studio help")
         self.resize(900, 650)
         self.current_page: str | None = None
+        self.current_anchor = ""
         self._history: list[tuple[str, str]] = []
         self._future: list[tuple[str, str]] = []
 
@@ -115,8 +127,9 @@ class HelpViewer(QWidget):
             return False
         self.browser.setMarkdown(path.read_text(encoding="utf-8"))
         self.current_page = name
+        self.current_anchor = ""
         if anchor:
-            self.browser.scrollToAnchor(anchor)
+            self.scroll_to_section(anchor)
         for row in range(self.contents.count()):
             item = self.contents.item(row)
             if item.data(Qt.ItemDataRole.UserRole) == name:
@@ -124,6 +137,41 @@ class HelpViewer(QWidget):
         self.setWindowTitle(f"VM Studio help — {page_title(path)}")
         self._update_actions()
         return True
+
+    def section_slugs(self) -> list[str]:
+        """The slugs of the current page's headings, in page order."""
+        slugs = []
+        block = self.browser.document().begin()
+        while block.isValid():
+            if block.blockFormat().headingLevel() > 0:
+                slugs.append(heading_slug(block.text()))
+            block = block.next()
+        return slugs
+
+    def scroll_to_section(self, anchor: str) -> bool:
+        """Scroll so that the heading ``anchor`` (its slug or a prefix of it) is at the top."""
+        wanted = anchor.lstrip("#").lower()
+        block = self.browser.document().begin()
+        while block.isValid():
+            if block.blockFormat().headingLevel() > 0 and heading_slug(block.text()).startswith(wanted):
+                self.browser.setTextCursor(QTextCursor(block))
+                self.current_anchor = heading_slug(block.text())
+                position = block.position()
+                self._scroll_to_block(position)
+                # once more when the window has its final size (the scroll range depends on it)
+                QTimer.singleShot(0, self, functools.partial(self._scroll_to_block, position))
+                return True
+            block = block.next()
+        self.browser.scrollToAnchor(anchor)
+        return False
+
+    def _scroll_to_block(self, position: int) -> None:
+        document = self.browser.document()
+        block = document.findBlock(position)
+        if not block.isValid():
+            return
+        top = document.documentLayout().blockBoundingRect(block).top()
+        self.browser.verticalScrollBar().setValue(int(top))
 
     def back(self) -> None:
         if self._history:
@@ -147,7 +195,7 @@ class HelpViewer(QWidget):
             return
         target = url.path()
         if not target:  # in-page anchor
-            self.browser.scrollToAnchor(url.fragment())
+            self.scroll_to_section(url.fragment())
             return
         name = Path(target).name
         if not name.endswith(".md"):
@@ -158,17 +206,36 @@ class HelpViewer(QWidget):
 _viewer: HelpViewer | None = None
 
 
-def show_help(page: str = "index.md", parent: QWidget | None = None) -> HelpViewer:
-    """Open (or raise) the application's help window at ``page``."""
+def _owner_window(widget: QWidget | None) -> QWidget | None:
+    """The top-level window that owns ``widget`` (a dialog's main window, not the dialog)."""
+    while widget is not None and widget.parentWidget() is not None:
+        widget = widget.parentWidget()
+    return widget
+
+
+def show_help(page: str = "index.md", parent: QWidget | None = None, anchor: str = "") -> HelpViewer:
+    """Open (or raise) the application's help window at ``page`` (and section ``anchor``).
+
+    The window is owned by ``parent``'s top-level window (it stays a window of its own, and is closed
+    and destroyed with its owner).
+    """
     global _viewer
+    owner = _owner_window(parent)
     if _viewer is None:
-        _viewer = HelpViewer()
+        _viewer = HelpViewer(parent=owner)
         _viewer.destroyed.connect(_forget_viewer)
         _viewer.setAttribute(Qt.WidgetAttribute.WA_DeleteOnClose, False)
-    _viewer.open_page(page)
+    elif owner is not None and _viewer.parentWidget() is not owner:
+        _viewer.setParent(owner, Qt.WindowType.Window)
+    _viewer.open_page(page, anchor)
     _viewer.show()
     _viewer.raise_()
     _viewer.activateWindow()
+    return _viewer
+
+
+def current_viewer() -> HelpViewer | None:
+    """The help window, if one is open."""
     return _viewer
 
 

@@ -6,8 +6,11 @@ database is opened, the fibre-type editor shows the muscle database's own fibre-
 (``muscle_db.fiber_db``), so fibre-type edits reach the muscle sheet's derived columns.
 
 Questions that would block (unsaved changes, file names) go through small replaceable callables
-(:attr:`MainWindow.ask_unsaved`, :attr:`MainWindow.ask_save_path`, :attr:`MainWindow.ask_open_path`) so
-that tests drive the window without modal dialogs.
+(:attr:`MainWindow.ask_unsaved`, :attr:`MainWindow.ask_save_path`, :attr:`MainWindow.ask_open_path`,
+:attr:`MainWindow.ask_save_linked`) so that tests drive the window without modal dialogs.
+
+The shipped databases open as templates (:attr:`Document.is_template`): their first Save asks for a new
+file, no save ever writes into the shipped folder, and Save As starts in the user's last folder (or home).
 """
 
 from __future__ import annotations
@@ -21,7 +24,6 @@ from PySide6.QtCore import QSettings, Qt
 from PySide6.QtGui import QAction, QCloseEvent, QKeySequence, QUndoGroup
 from PySide6.QtWidgets import (
     QFileDialog,
-    QLabel,
     QMainWindow,
     QMenu,
     QMessageBox,
@@ -33,10 +35,12 @@ from PySide6.QtWidgets import (
 
 import vm_studio
 from vm_studio.data import databases_dir
-from vm_studio.gui.document import Document, FiberDocument, MuscleDocument
+from vm_studio.gui.document import Document, FiberDocument, MuscleDocument, fiber_link, is_shipped
 from vm_studio.gui.fiber_editor import FiberEditor
-from vm_studio.gui.help_viewer import show_help
+from vm_studio.gui.help_viewer import current_viewer, show_help
 from vm_studio.gui.muscle_editor import MuscleEditor
+from vm_studio.gui.plot_panel import ElidedLabel
+from vm_studio.gui.user_text import for_users
 from vm_studio.model.fibertypes import FiberTypeDatabase
 
 APP_NAME = "VM Studio"
@@ -45,26 +49,80 @@ DATABASES_DIR = databases_dir()
 DEFAULT_FIBER_DB = DATABASES_DIR / "human.yaml"
 DEFAULT_MUSCLE_DB = DATABASES_DIR / "human_arm.yaml"
 MAX_RECENT = 8
+#: Widest the status bar's file name may get (px); the status messages keep the rest.
+PATH_LABEL_WIDTH = 420
+#: Longest toolbar label of the undo/redo actions (characters, "…" included).
+TOOLBAR_LABEL_CHARS = 22
 
 
-def _qt_ask_unsaved(parent: QWidget, documents: Sequence[Document]) -> str:
-    """Modal Save / Discard / Cancel question listing every unsaved document."""
-    names = "\n".join(f"  • {d.display_name()} ({d.kind})" for d in documents)
+def elide(text: str, limit: int) -> str:
+    """``text`` cut to at most ``limit`` characters, ending in "…" when cut."""
+    return text if len(text) <= limit else text[: max(limit - 1, 0)].rstrip() + "…"
+
+
+def home_dir() -> Path:
+    """The user's home folder (where Save As starts for a shipped template before any save)."""
+    return Path.home()
+
+
+def unsaved_changes_box(parent: QWidget | None, documents: Sequence[Document]) -> QMessageBox:
+    """The Save / Discard / Cancel question listing every unsaved document.
+
+    "Save" is the default button only when no listed document is a shipped template (saving one asks
+    for a new file); otherwise "Cancel" is, so Enter never starts writing.
+    """
+    names = "\n".join(
+        f"  • {d.display_name()} ({d.kind}{', shipped template' if d.is_template else ''})" for d in documents
+    )
+    note = (
+        "\n\nShipped templates are not overwritten: saving one asks for a new file."
+        if any(d.is_template for d in documents)
+        else ""
+    )
     box = QMessageBox(
         QMessageBox.Icon.Warning,
         "Unsaved changes",
-        f"These databases have unsaved changes:\n{names}\n\nSave them before closing?",
+        f"These databases have unsaved changes:\n{names}\n\nSave them before closing?{note}",
         QMessageBox.StandardButton.Save
         | QMessageBox.StandardButton.Discard
         | QMessageBox.StandardButton.Cancel,
         parent,
     )
-    box.setDefaultButton(QMessageBox.StandardButton.Save)
-    answer = box.exec()
+    template = any(d.is_template for d in documents)
+    box.setDefaultButton(QMessageBox.StandardButton.Cancel if template else QMessageBox.StandardButton.Save)
+    box.setEscapeButton(QMessageBox.StandardButton.Cancel)
+    return box
+
+
+def _qt_ask_unsaved(parent: QWidget, documents: Sequence[Document]) -> str:
+    """Modal Save / Discard / Cancel question; "save", "discard" or "cancel"."""
+    answer = unsaved_changes_box(parent, documents).exec()
     return {
         QMessageBox.StandardButton.Save: "save",
         QMessageBox.StandardButton.Discard: "discard",
     }.get(QMessageBox.StandardButton(answer), "cancel")
+
+
+def _qt_ask_save_linked(parent: QWidget, muscle_doc: Document, fiber_doc: Document) -> str:
+    """Modal question before saving a muscle database whose fibre-type database has unsaved edits:
+    "save" (save the fibre types first), "skip" (save only the muscles) or "cancel"."""
+    box = QMessageBox(
+        QMessageBox.Icon.Question,
+        "Unsaved fibre types",
+        f"{muscle_doc.display_name()} uses the fibre-type database {fiber_doc.display_name()}, "
+        "which has unsaved changes.\n\nSave the fibre types first? (Otherwise the saved muscle database "
+        "links the fibre-type file as it is on disk.)",
+        QMessageBox.StandardButton.Save | QMessageBox.StandardButton.No | QMessageBox.StandardButton.Cancel,
+        parent,
+    )
+    box.button(QMessageBox.StandardButton.Save).setText("Save fibre types first")
+    box.button(QMessageBox.StandardButton.No).setText("Save muscles only")
+    box.setDefaultButton(QMessageBox.StandardButton.Save)
+    box.setEscapeButton(QMessageBox.StandardButton.Cancel)
+    answer = QMessageBox.StandardButton(box.exec())
+    return {QMessageBox.StandardButton.Save: "save", QMessageBox.StandardButton.No: "skip"}.get(
+        answer, "cancel"
+    )
 
 
 class MainWindow(QMainWindow):
@@ -82,6 +140,9 @@ class MainWindow(QMainWindow):
         self.ask_unsaved: Callable[[Sequence[Document]], str] = lambda docs: _qt_ask_unsaved(self, docs)
         self.ask_save_path: Callable[[Document], str | None] = self._qt_ask_save_path
         self.ask_open_path: Callable[[str], str | None] = self._qt_ask_open_path
+        self.ask_save_linked: Callable[[Document, Document], str] = lambda m, f: _qt_ask_save_linked(
+            self, m, f
+        )
         self.last_error = ""
         self.resize(1480, 940)
 
@@ -91,6 +152,7 @@ class MainWindow(QMainWindow):
 
         self.fiber_editor = FiberEditor(self.fiber_document)
         self.fiber_editor.status_message.connect(self.show_status)
+        self.fiber_editor.type_users = self.muscles_using_type
         self.muscle_editor = MuscleEditor()
         self.tabs = QTabWidget()
         self.tabs.setObjectName("editor_tabs")
@@ -105,8 +167,9 @@ class MainWindow(QMainWindow):
         self._make_actions()
         self._make_menus()
         self._make_toolbar()
-        self.path_label = QLabel("")
-        self.statusBar().addPermanentWidget(self.path_label)
+        self.path_label = ElidedLabel("", bold=False, mode=Qt.TextElideMode.ElideMiddle)
+        self.path_label.setMaximumWidth(PATH_LABEL_WIDTH)
+        self.statusBar().addPermanentWidget(self.path_label, 1)
         self.tabs.currentChanged.connect(self._on_tab_changed)
         self._on_tab_changed(self.tabs.currentIndex())
 
@@ -151,6 +214,12 @@ class MainWindow(QMainWindow):
             "&Save", self.save_current, key.Save, sp.SP_DialogSaveButton, "Save the current tab's database"
         )
         self.save_as_action = self._action("Save &As…", lambda: self.save_current_as(), key.SaveAs)
+        self.save_all_action = self._action(
+            "Save a&ll",
+            self.save_all,
+            "Ctrl+Alt+S",
+            tip="Save the fibre-type database and the muscle database",
+        )
         self.quit_action = self._action("&Quit", self.close, key.Quit)
         self.undo_action = self.undo_group.createUndoAction(self, "&Undo")
         self.undo_action.setShortcut(QKeySequence(key.Undo))
@@ -158,6 +227,10 @@ class MainWindow(QMainWindow):
         self.redo_action = self.undo_group.createRedoAction(self, "&Redo")
         self.redo_action.setShortcut(QKeySequence(key.Redo))
         self.redo_action.setIcon(self.style().standardIcon(sp.SP_ArrowForward))
+        self.undo_group.undoTextChanged.connect(lambda text: self._label_step(self.undo_action, "Undo", text))
+        self.undo_group.redoTextChanged.connect(lambda text: self._label_step(self.redo_action, "Redo", text))
+        self._label_step(self.undo_action, "Undo", "")
+        self._label_step(self.redo_action, "Redo", "")
         self.cut_action = self._action(
             "Cu&t", lambda: self._route("edit_cut"), key.Cut, tip="Cut the selected fibre types / cells"
         )
@@ -205,6 +278,14 @@ class MainWindow(QMainWindow):
             "Open the help screens",
         )
 
+    @staticmethod
+    def _label_step(action: QAction, verb: str, text: str) -> None:
+        """Toolbar label of an undo/redo action: the verb and the step's text elided to
+        :data:`TOOLBAR_LABEL_CHARS`; the menu keeps the whole text and the tooltip says it all."""
+        full = f"{verb} {text}".strip()
+        action.setIconText(elide(full, TOOLBAR_LABEL_CHARS))
+        action.setToolTip(full if text else f"{verb} (nothing to {verb.lower()})")
+
     def _make_menus(self) -> None:
         bar = self.menuBar()
         file_menu = bar.addMenu("&File")
@@ -217,6 +298,7 @@ class MainWindow(QMainWindow):
         file_menu.addSeparator()
         file_menu.addAction(self.save_action)
         file_menu.addAction(self.save_as_action)
+        file_menu.addAction(self.save_all_action)
         file_menu.addSeparator()
         file_menu.addAction(self.quit_action)
         self._fill_recent_menu()
@@ -330,7 +412,13 @@ class MainWindow(QMainWindow):
             action.setEnabled(
                 has_editor and (document is not None or action not in (self.save_action, self.save_as_action))
             )
+        self._update_save_all()
         self.update_title()
+
+    def _update_save_all(self) -> None:
+        self.save_all_action.setEnabled(
+            any(d is not None and d.dirty for d in (self.fiber_document, self.muscle_document))
+        )
 
     # ------------------------------------------------------------------------------------------------
     # documents
@@ -348,23 +436,32 @@ class MainWindow(QMainWindow):
 
     def _on_document_state(self, *_args: Any) -> None:
         if shiboken6.isValid(self) and shiboken6.isValid(self.tabs):
+            self._update_save_all()
             self.update_title()
 
     def update_title(self) -> None:
         document = self.current_document()
         if document is None:
             self.setWindowTitle(APP_NAME)
-            self.path_label.setText("") if hasattr(self, "path_label") else None
+            self.path_label.set_full_text("") if hasattr(self, "path_label") else None
             return
         mark = "*" if document.dirty else ""
-        self.setWindowTitle(f"{APP_NAME} — {document.display_name()}{mark}")
+        template = " (shipped template)" if document.is_template else ""
+        self.setWindowTitle(f"{APP_NAME} — {document.display_name()}{template}{mark}")
         if hasattr(self, "path_label"):
-            self.path_label.setText(str(document.path) if document.path else "not saved yet")
+            if document.is_template:
+                self.path_label.set_full_text(
+                    f"Shipped template {document.path.name}: Save asks for a new file", str(document.path)
+                )
+            else:
+                text = str(document.path) if document.path else "not saved yet"
+                self.path_label.set_full_text(text, text)
 
     def show_status(self, message: str) -> None:
-        self.statusBar().showMessage(message, 10000)
+        self.statusBar().showMessage(for_users(message), 10000)
 
     def _error(self, title: str, message: str) -> None:
+        message = for_users(message)
         self.last_error = message
         self.show_status(message.splitlines()[0] if message else title)
         box = QMessageBox(QMessageBox.Icon.Critical, title, message, QMessageBox.StandardButton.Ok, self)
@@ -380,8 +477,24 @@ class MainWindow(QMainWindow):
         if answer == "discard":
             return True
         if answer == "save":
-            return all(self.save_document(d) for d in dirty)
+            return self._save_in_order(dirty)
         return False
+
+    def _save_in_order(self, documents: Sequence[Document]) -> bool:
+        """Save fibre-type databases before muscle databases (the muscle file links the saved one).
+
+        A muscle database whose link changed because its fibre-type database was saved to a new file
+        is saved as well, so the files on disk stay linked.
+        """
+        ordered = sorted(documents, key=lambda d: not isinstance(d, FiberDocument))
+        for document in ordered:
+            if document.dirty and not self.save_document(document, ask_linked=False):
+                return False
+        muscle = self.muscle_document
+        relinked = muscle is not None and muscle not in ordered and muscle.dirty
+        if relinked and any(isinstance(d, FiberDocument) and d.db is muscle.db.fiber_db for d in ordered):
+            return self.save_document(muscle, ask_linked=False)
+        return True
 
     def set_fiber_document(self, document: FiberDocument) -> None:
         old = self.fiber_document
@@ -402,6 +515,19 @@ class MainWindow(QMainWindow):
         if old is not None and old is not document:
             self._drop_document(old)
         self._on_tab_changed(self.tabs.currentIndex())
+
+    def muscles_using_type(self, type_name: str) -> list[str]:
+        """Names of the muscles of the open muscle database that use fibre type ``type_name``, when that
+        database is linked to the fibre-type database being edited."""
+        muscle = self.muscle_document
+        if muscle is None or muscle.db.fiber_db is not self.fiber_document.db:
+            return []
+        return [
+            m.name
+            for m in muscle.db.muscles
+            if type_name in m.composition
+            and (m.composition[type_name].n_units > 0 or m.composition[type_name].fraction > 0)
+        ]
 
     def _on_muscle_fiber_db_changed(self, fiber_db: Any) -> None:
         """The muscle database was linked to another fibre-type database (spec 3.5): show that one."""
@@ -501,12 +627,29 @@ class MainWindow(QMainWindow):
         self.set_muscle_document(MuscleDocument(db, None, self))
         self.show_status("New muscle database using the open fibre-type database")
 
-    def save_document(self, document: Document, path: str | Path | None = None) -> bool:
-        """Save ``document`` (to ``path``, its own path, or one asked for); False if not saved."""
-        if path is None and document.path is None:
+    def save_document(
+        self, document: Document, path: str | Path | None = None, ask_linked: bool = True
+    ) -> bool:
+        """Save ``document`` (to ``path``, its own path, or one asked for); False if not saved.
+
+        A shipped template (or a document without a file) asks for a path; a path in the shipped
+        databases folder is refused. Saving the muscle database whose linked fibre-type database has
+        unsaved edits first offers to save that one (``ask_linked``).
+        """
+        if path is None and (document.path is None or document.is_template):
             path = self.ask_save_path(document)
             if not path:
                 return False
+        target = Path(path) if path else document.path
+        if is_shipped(target):
+            self._error(
+                "Save refused",
+                f"{target} is in the shipped databases folder; the shipped databases are read-only "
+                "templates. Save under another folder (File > Save As).",
+            )
+            return False
+        if ask_linked and isinstance(document, MuscleDocument) and not self._offer_linked_save(document):
+            return False
         try:
             saved = document.save(path)
         except Exception as exc:
@@ -514,9 +657,42 @@ class MainWindow(QMainWindow):
             return False
         kind = "fiber" if isinstance(document, FiberDocument) else "muscle"
         self.add_recent(kind, saved)
+        self.settings.setValue("paths/last_dir", str(Path(saved).resolve().parent))
+        if isinstance(document, FiberDocument):
+            self._relink_muscles(document)
+        elif hasattr(self.muscle_editor, "refresh_top_bar"):
+            self.muscle_editor.refresh_top_bar()
         self.show_status(f"Saved {saved}")
         self.update_title()
         return True
+
+    def _linked_fiber_document(self, muscle_document: Document) -> FiberDocument | None:
+        fiber = self.fiber_document
+        return fiber if fiber.db is getattr(muscle_document.db, "fiber_db", None) else None
+
+    def _offer_linked_save(self, muscle_document: Document) -> bool:
+        """Before a muscle save: offer to save its unsaved fibre-type database; False to stop."""
+        fiber = self._linked_fiber_document(muscle_document)
+        if fiber is None or not fiber.dirty:
+            return True
+        answer = self.ask_save_linked(muscle_document, fiber)
+        if answer == "save":
+            return self.save_document(fiber)
+        return answer == "skip"
+
+    def _relink_muscles(self, fiber_document: FiberDocument) -> None:
+        """After the linked fibre-type database moved to another file, the muscle database's link
+        changes too (an undoable edit, so the muscle file is marked unsaved)."""
+        from vm_studio.model import commands
+
+        muscle = self.muscle_document
+        if muscle is None or muscle.db.fiber_db is not fiber_document.db or fiber_document.path is None:
+            return
+        if muscle.path is None or muscle.is_template:
+            return  # its first save asks for a file and writes the link then
+        link = fiber_link(fiber_document.path, muscle.path)
+        if link != muscle.db.fiber_db_path:
+            muscle.push(commands.SetDatabaseField(muscle.db, "fiber_db_path", link))
 
     def save_current(self) -> bool:
         document = self.current_document()
@@ -532,6 +708,13 @@ class MainWindow(QMainWindow):
                 return False
         return self.save_document(document, path)
 
+    def save_all(self) -> bool:
+        """Save every open database with unsaved edits (fibre types first); False if one was not saved."""
+        documents = [d for d in (self.fiber_document, self.muscle_document) if d is not None and d.dirty]
+        ok = self._save_in_order(documents)
+        self._update_save_all()
+        return ok
+
     # ------------------------------------------------------------------------------------------------
     # file names (replaceable for tests)
     # ------------------------------------------------------------------------------------------------
@@ -541,8 +724,23 @@ class MainWindow(QMainWindow):
             return str(Path(document.path).parent)
         return str(DATABASES_DIR)
 
+    def user_dir(self) -> Path:
+        """The folder the user last saved into (never the shipped folder), else the home folder."""
+        last = self.settings.value("paths/last_dir", "")
+        if last and Path(str(last)).is_dir() and not is_shipped(str(last)):
+            return Path(str(last))
+        return home_dir()
+
+    def save_start_path(self, document: Document) -> str:
+        """Where the Save As dialog starts for ``document``: its own file, unless that is a shipped
+        template or there is none; then the template's (or a default) name in :meth:`user_dir`."""
+        if document.path is not None and not document.is_template:
+            return str(document.path)
+        name = document.path.name if document.path is not None else "untitled.yaml"
+        return str(self.user_dir() / name)
+
     def _qt_ask_save_path(self, document: Document) -> str | None:
-        start = str(document.path) if document.path else self._start_dir()
+        start = self.save_start_path(document)
         path, _ = QFileDialog.getSaveFileName(self, f"Save {document.kind} as", start, document.file_filter)
         if path and not Path(path).suffix:
             path += ".yaml"
@@ -605,6 +803,9 @@ class MainWindow(QMainWindow):
     def closeEvent(self, event: QCloseEvent) -> None:
         if self._confirm([self.fiber_document, self.muscle_document]):
             self.fiber_editor.curves.runner.wait(5000)
+            viewer = current_viewer()
+            if viewer is not None and viewer.parentWidget() is self:
+                viewer.close()
             event.accept()
         else:
             event.ignore()

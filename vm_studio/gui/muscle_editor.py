@@ -41,6 +41,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from vm_studio.gui.document import fiber_link, is_shipped
+from vm_studio.gui.export_dialog import FMU, PYTHON_PACKAGE, ExportDialog
 from vm_studio.gui.muscle_force_plots import MuscleForcePlots
 from vm_studio.gui.muscle_table_model import (
     COMPOSITION_PREFIX,
@@ -50,7 +52,9 @@ from vm_studio.gui.muscle_table_model import (
     push_checked,
 )
 from vm_studio.gui.pcsa_editor import PcsaEditor, ask_geometric_g
+from vm_studio.gui.plot_panel import ElidedLabel
 from vm_studio.gui.retarget_dialog import ask_type_mapping
+from vm_studio.gui.user_text import for_users
 from vm_studio.gui.validation_panel import ValidationPanel
 from vm_studio.model import commands, schema, storage
 from vm_studio.model import muscles as muscles_mod
@@ -210,17 +214,19 @@ class MuscleEditor(QWidget):
         self._syncing = False
 
         # top bar
-        self.fiber_label = QLabel("Fibre-type database: –")
-        self.fiber_label.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
-        self.change_fiber_button = QPushButton("Change…")
-        self.change_fiber_button.setToolTip(
-            "Link another fibre-type database, mapping the types in use (spec 3.5)"
+        # a long (absolute) link is shortened in the middle, never widening the window
+        self.fiber_label = ElidedLabel(
+            "Fibre-type database: –", bold=False, mode=Qt.TextElideMode.ElideMiddle
         )
+        self.change_fiber_button = QPushButton("Change…")
+        self.change_fiber_button.setToolTip("Link another fibre-type database, mapping the types in use")
         self.change_fiber_button.clicked.connect(lambda: self.change_fiber_database())
         self.mode_combo = QComboBox()
         for mode, label in RECRUITMENT_LABELS.items():
             self.mode_combo.addItem(label, mode)
-        self.mode_combo.setToolTip("Recruitment strategy of every block built from this database (spec 4, 6)")
+        self.mode_combo.setToolTip(
+            "Recruitment strategy of every block built from this database (Help > Recruitment)"
+        )
         self.mode_combo.currentIndexChanged.connect(self._on_mode_combo)
         top = QHBoxLayout()
         top.addWidget(self.fiber_label, 1)
@@ -280,6 +286,7 @@ class MuscleEditor(QWidget):
         layout.addLayout(top)
         layout.addWidget(self.splitter, 1)
 
+        self.export_dialog: ExportDialog | None = None
         self._build_menu()
         if document is not None:
             self.set_document(document)
@@ -378,14 +385,20 @@ class MuscleEditor(QWidget):
             self._db.muscles[row].comments if row is not None else None,
         )
 
+    def refresh_top_bar(self) -> None:
+        """Show the current fibre-type link and recruitment mode (e.g. after a save re-derived the link)."""
+        self._update_top_bar()
+
     def _update_top_bar(self) -> None:
         db = self._db
         if db is None:
-            self.fiber_label.setText("Fibre-type database: –")
+            self.fiber_label.set_full_text("Fibre-type database: –")
             return
         names = ", ".join(db.type_columns()) or "no types"
-        self.fiber_label.setText(f"Fibre-type database: <b>{db.fiber_db_path or '(unsaved)'}</b> ({names})")
-        self.fiber_label.setToolTip(str(getattr(db.fiber_db, "path", "") or db.fiber_db_path))
+        self.fiber_label.set_full_text(
+            f"Fibre-type database: {db.fiber_db_path or '(unsaved)'} ({names})",
+            str(getattr(db.fiber_db, "path", "") or db.fiber_db_path),
+        )
         self._syncing = True
         try:
             i = self.mode_combo.findData(db.recruitment_mode)
@@ -397,12 +410,13 @@ class MuscleEditor(QWidget):
 
     # == messages ===========================================================================================
     def _on_refused(self, message: str) -> None:
+        message = for_users(message)
         self.message_label.setText(f"Refused: {message}")
         self.status_message.emit(f"Refused: {message}")
 
     def _say(self, message: str) -> None:
         self.message_label.setText("")
-        self.status_message.emit(message)
+        self.status_message.emit(for_users(message))
 
     def _refuse(self, message: str) -> None:
         self._on_refused(message)
@@ -670,6 +684,12 @@ class MuscleEditor(QWidget):
         path = getattr(self._document, "path", None)
         return str(Path(path).parent) if path else ""
 
+    def _user_start_dir(self) -> str:
+        """Where to start choosing a folder to write into: the muscle file's folder, or the home folder
+        when that is the shipped databases folder (never written) or there is no file."""
+        start = self._start_dir()
+        return str(Path.home()) if not start or is_shipped(start) else start
+
     def import_muscles(self, path: str | os.PathLike | None = None, names: list[str] | None = None) -> bool:
         """Copy muscles from another muscle database file (spec 3.5 import), one undo step."""
         if self._db is None:
@@ -695,15 +715,12 @@ class MuscleEditor(QWidget):
         return self.insert_muscles(chosen, len(self._db.muscles), "Import muscles")
 
     def relative_fiber_path(self, path: str | os.PathLike) -> str:
-        """``path`` relative to the muscle file's folder (POSIX separators), absolute if unsaved."""
-        path = Path(path).resolve()
+        """How this muscle file links ``path`` (:func:`~vm_studio.gui.document.fiber_link`: relative when
+        short, absolute otherwise); absolute while the muscle database has no file."""
         doc_path = getattr(self._document, "path", None)
         if doc_path:
-            try:
-                return Path(os.path.relpath(path, Path(doc_path).resolve().parent)).as_posix()
-            except ValueError:  # other drive (Windows)
-                return path.as_posix()
-        return path.as_posix()
+            return fiber_link(path, doc_path)
+        return Path(path).resolve().as_posix()
 
     def change_fiber_database(
         self, path: str | os.PathLike | None = None, mapping: dict[str, str] | None = None
@@ -763,9 +780,9 @@ class MuscleEditor(QWidget):
         self.model_menu.addSeparator()
         self.export_action = QAction("Export blocks…", self)
         self.export_action.setToolTip(
-            "Export the selected muscles (all if none) as a standalone Python package"
+            "Export muscles (chosen in a list, all checked) as a Python block package or as FMUs"
         )
-        self.export_action.triggered.connect(lambda: self.export_blocks())
+        self.export_action.triggered.connect(lambda: self.open_export_dialog(PYTHON_PACKAGE))
         self.model_menu.addAction(self.export_action)
         self.rebuild_action = QAction("Rebuild existing export…", self)
         self.rebuild_action.setToolTip(
@@ -774,8 +791,8 @@ class MuscleEditor(QWidget):
         self.rebuild_action.triggered.connect(lambda: self.rebuild_export())
         self.model_menu.addAction(self.rebuild_action)
         self.fmu_action = QAction("Export FMUs…", self)
-        self.fmu_action.setToolTip("Write one FMI 2.0 co-simulation FMU per selected muscle (all if none)")
-        self.fmu_action.triggered.connect(lambda: self.export_fmus())
+        self.fmu_action.setToolTip("Write one FMI 2.0 co-simulation FMU per muscle (chosen in a list)")
+        self.fmu_action.triggered.connect(lambda: self.open_export_dialog(FMU))
         self.model_menu.addAction(self.fmu_action)
         self._update_actions()
 
@@ -864,11 +881,25 @@ class MuscleEditor(QWidget):
         self._say(f"{what} to {output_dir}: {summary}")
         return True
 
+    def open_export_dialog(self, fmt: str = PYTHON_PACKAGE) -> ExportDialog | None:
+        """Show the export dialog (every muscle listed and checked, format ``fmt``); returns it."""
+        if self._db is None:
+            return None
+        if self.export_dialog is not None:
+            self.export_dialog.close()
+        dialog = ExportDialog(self._db, self._user_start_dir(), fmt, parent=self)
+        dialog.setAttribute(Qt.WidgetAttribute.WA_DeleteOnClose)
+        dialog.exported.connect(lambda outcome: self.status_message.emit(outcome.summary))
+        dialog.destroyed.connect(lambda *_: setattr(self, "export_dialog", None))
+        self.export_dialog = dialog
+        dialog.open()
+        return dialog
+
     def export_blocks(self, output_dir: str | os.PathLike | None = None) -> bool:
         """Export the selected muscles (all when none is selected) as a block package."""
         from vm_studio.export import export_blocks
 
-        output_dir = output_dir or ask_export_dir(self, self._start_dir())
+        output_dir = output_dir or ask_export_dir(self, self._user_start_dir())
         return bool(output_dir) and self._run_export("Export", export_blocks, output_dir)
 
     def rebuild_export(self, output_dir: str | os.PathLike | None = None) -> bool:
@@ -877,7 +908,7 @@ class MuscleEditor(QWidget):
         from vm_studio.export import update_export
 
         output_dir = output_dir or ask_existing_dir(
-            self, "Rebuild an existing VM Studio export", self._start_dir()
+            self, "Rebuild an existing VM Studio export", self._user_start_dir()
         )
         return bool(output_dir) and self._run_export("Rebuild", update_export, output_dir)
 
@@ -892,7 +923,7 @@ class MuscleEditor(QWidget):
         except ImportError as exc:  # pythonfmu is the optional `fmu` extra
             self._refuse(f"FMU export needs the fmu extra (pip install 'vm-studio[fmu]'): {exc}")
             return False
-        output_dir = output_dir or ask_existing_dir(self, "Folder for the FMUs", self._start_dir())
+        output_dir = output_dir or ask_existing_dir(self, "Folder for the FMUs", self._user_start_dir())
         if not output_dir or self._db is None:
             return False
         names = self._export_names() or [m.name for m in self._db.muscles]
@@ -954,7 +985,7 @@ class MuscleEditor(QWidget):
             loc = getattr(issue, "location", {}) or {}
             same = loc.get("row") == row if loc.get("row") is not None else loc.get("muscle") == name
             if same and loc.get("type"):
-                result[str(loc["type"])] = f"{issue.severity}: {issue.message}"
+                result[str(loc["type"])] = f"{issue.severity}: {for_users(issue.message)}"
         return result
 
     def apply_fix(self, issue: Any, fix: Any) -> bool:

@@ -139,12 +139,12 @@ def compute_force_curves(params: Any, settings: ForceSettings) -> ForceResult:
 
 
 def _add_f0_axis(panel: PlotPanel, f0_n: float) -> None:
-    """Show a right axis in units of F0 (same curves, scale 1/F0)."""
+    """Show a right axis in units of F0 (same curves, scale 1/F0; tick labels never SI-prefixed)."""
     item = panel.plot_item
-    item.showAxis("right")
     axis = item.getAxis("right")
-    axis.enableAutoSIPrefix(False)
-    axis.setLabel("force", units="F0")
+    if axis.labelUnits != "F0":
+        item.showAxis("right")
+        axis.setLabel("force", units="F0")
     axis.setScale(1.0 / f0_n if f0_n and math.isfinite(f0_n) and f0_n > 0 else 1.0)
 
 
@@ -184,7 +184,9 @@ class MuscleForcePlots(QWidget):
         self.path_spin.setEnabled(False)
         self.path_spin.setKeyboardTracking(False)
         self.stim_spin = QDoubleSpinBox(decimals=1, minimum=0.0, maximum=1000.0, value=40.0, suffix=" pps")
-        self.stim_spin.setToolTip("Stimulus frequency for FES recruitment (spec 4.5)")
+        self.stim_spin.setToolTip(
+            "Stimulus frequency of intramuscular FES (every recruited unit fires at this rate)"
+        )
         self.stim_label = QLabel("FES stimulus:")
         self.busy_label = QLabel("")
         self.auto_path.toggled.connect(self._on_auto_toggled)
@@ -195,8 +197,8 @@ class MuscleForcePlots(QWidget):
         self.time_plot = PlotPanel("Tetanus (U = 1) and twitch-like pulse", "time", "s", "force", "N")
         self.length_plot = PlotPanel("Isometric force against path length", "path length", "cm", "force", "N")
         for panel in (self.ramp_plot, self.length_plot):
-            if panel.legend is not None:
-                panel.legend.anchor(itemPos=(0, 0), parentPos=(0, 0), offset=(10, 10))
+            panel.place_legend("top-left")
+        self.time_plot.place_legend("center-right")  # after the tetanus, beside its decay
 
         controls = QHBoxLayout()
         controls.addWidget(QLabel("Path length (cm):"))
@@ -315,8 +317,8 @@ class MuscleForcePlots(QWidget):
         self.last_error = None
         s = result.settings
         self.ramp_plot.clear()
-        self.ramp_plot.title_label.setText(
-            f"<b>Isometric force, U ramp 0→1 ({s.ramp_duration_s:g} s), path {s.path_length_cm:.4g} cm</b>"
+        self.ramp_plot.set_title(
+            f"Isometric force, U ramp 0→1 ({s.ramp_duration_s:g} s), path {s.path_length_cm:.4g} cm"
         )
         self.ramp_plot.add_curve(result.ramp_activation, result.ramp_force_n, "force", 0)
         self.time_plot.clear()

@@ -20,6 +20,7 @@ from typing import Any
 from PySide6.QtCore import QAbstractTableModel, QModelIndex, QObject, QPersistentModelIndex, Qt, Signal
 from PySide6.QtGui import QBrush, QColor
 
+from vm_studio.gui.user_text import for_users
 from vm_studio.model import commands, derived, schema
 from vm_studio.model import muscles as muscles_mod
 
@@ -360,14 +361,14 @@ class MuscleTableModel(QAbstractTableModel):
             name = key[len(COMPOSITION_PREFIX) :]
             return (
                 f"Fibre type {name}: 'x/n' = fraction x of the whole-muscle PCSA and number n of simulated "
-                "motor units (spec 3.3). Editing re-apportions the units."
+                "motor units. Editing re-apportions the units."
             )
         param = schema_param(key)
         text = header_text(key)
         if param is not None:
-            text = param.tooltip()
+            text = for_users(param.tooltip())
         if key in DERIVED_KEYS:
-            text += "\nDerived (read-only), recomputed on every edit (spec 3.2)."
+            text += "\nDerived (read-only), recomputed on every edit."
         return text
 
     def flags(self, index: QModelIndex | QPersistentModelIndex) -> Qt.ItemFlag:
@@ -464,7 +465,7 @@ class MuscleTableModel(QAbstractTableModel):
         issue = self.cell_issue(row, key)
         if issue is not None:
             parts.append(f"{issue.severity}: {issue.message}")
-        return "\n".join(parts)
+        return for_users("\n".join(parts))
 
     # -- editing -----------------------------------------------------------------------------------------
     def make_set_command(self, row: int, key: str, text: Any) -> Any:

@@ -199,12 +199,12 @@ class PcsaTableModel(QAbstractTableModel):
             name = self.type_of_column(section)
             if section % 2 == 0:
                 if role == Qt.ItemDataRole.ToolTipRole:
-                    return f"{name}: unit PCSA as a fraction of the whole-muscle PCSA (spec 3.3)"
+                    return f"{name}: unit PCSA as a fraction of the whole-muscle PCSA"
                 return f"{name}: unit PCSA\n(fraction of muscle)"
             if role == Qt.ItemDataRole.ToolTipRole:
                 return (
                     f"{name}: recruitment threshold (activation U) - Ur x cumulative PCSA including the "
-                    "unit, in recruitment order (spec 4.3; FES mode: spec 4.5)"
+                    "unit, in recruitment order (FES mode: the cumulative PCSA itself)"
                 )
             return f"{name}: threshold\n(activation U)"
         if section == 0:
@@ -348,7 +348,7 @@ class PcsaEditor(QWidget):
         self.model.edit_refused.connect(self.edit_refused)
         self.title = QLabel("<b>Motor units</b> - select a muscle")
         self.default_button = QPushButton(
-            "Default sizes", toolTip="Units grow linearly with rank + index (spec 4.1)"
+            "Default sizes", toolTip="Units grow linearly with rank + index (Help > Recruitment)"
         )
         self.geometric_button = QPushButton("Geometric…", toolTip="Each unit (1 + g) times the previous one")
         self.equal_button = QPushButton("Equal sizes", toolTip="x / n for every unit")
@@ -473,15 +473,19 @@ class PcsaEditor(QWidget):
 
     # -- plots ----------------------------------------------------------------------------------------------
     def plot_data(self) -> dict[str, Any]:
-        """Envelope curves per unit and the effective activation, against U (for plots and tests).
+        """What the Fig. 2 and Fig. 6 plots show for the database's recruitment mode (plots and tests).
 
-        Natural recruitment thresholds (spec 4.3) are used in every mode except FES (spec 4.5), whose
-        U-thresholds the FES order defines; the envelope is the natural fmin -> fmax ramp (spec 4.4).
+        - natural modes: each unit's firing-frequency envelope against U (thresholds Ur x cumulative
+          PCSA) and the PCSA-weighted effective activation;
+        - natural continuous: one lumped unit per type (its envelope from the exclusive type threshold)
+          and the type weights w_t at a held activation (U_eff = U);
+        - FES: no U-driven envelope (every recruited unit fires at the stimulus frequency); the
+          recruited PCSA against the recruitment level, in the FES order.
         """
         db, row = self.model.db, self.model.muscle_row
         muscle = db.muscles[row]
         mode = getattr(db, "recruitment_mode", "natural")
-        order_mode = mode if mode in NATURAL_MODES or mode == "fes" else "natural"
+        order_mode = mode if mode in (*NATURAL_MODES, "natural_continuous", "fes") else "natural"
         order = recruitment.recruitment_order(muscle, db.fiber_db, order_mode)
         thresholds = [float(u.threshold) for u in order]
         u = np.unique(
@@ -500,20 +504,29 @@ class PcsaEditor(QWidget):
         for info in order:
             ft = db.fiber_db.type_by_name(info.type_name)
             fmin, fmax = float(ft["fmin_f05"]), float(ft["fmax_f05"])
+            recruited += float(info.pcsa) * (u >= float(info.threshold))
+            if order_mode == "fes":
+                continue
             f_env = np.asarray(
                 recruitment.frequency_envelope(u, float(info.threshold), fmin, fmax), dtype=float
             )
-            curves.append((f"{info.type_name}{int(info.unit_index) + 1}", f_env))
+            label = str(info.type_name) if order_mode == "natural_continuous" else ""
+            curves.append((label or f"{info.type_name}{int(info.unit_index) + 1}", f_env))
             curve_types.append((str(info.type_name), all(t != info.type_name for t, _ in curve_types)))
             if fmax > 0:
                 total += float(info.pcsa) * f_env / fmax
-            recruited += float(info.pcsa) * (f_env > 0)
+        weights: list[tuple[str, np.ndarray]] = []
+        if order_mode == "natural_continuous" and order:
+            w = np.array([recruitment.continuous_weights(float(x), np.array(thresholds)) for x in u])
+            weights = [(f"w {info.type_name}", w[:, k]) for k, info in enumerate(order)]
         return {
+            "mode": order_mode,
             "u": u,
             "curves": curves,
             "curve_types": curve_types,
             "effective": total,
             "recruited": recruited,
+            "weights": weights,
             "thresholds": thresholds,
         }
 
@@ -522,7 +535,7 @@ class PcsaEditor(QWidget):
         self._plot_timer.start()
 
     def redraw_plots(self) -> None:
-        """Redraw the Fig. 2 and Fig. 6 plots now."""
+        """Redraw the Fig. 2 and Fig. 6 plots now (what they show follows the recruitment mode)."""
         self._plot_timer.stop()
         if self.model.muscle_row is None or self.model.db is None:
             return
@@ -533,6 +546,8 @@ class PcsaEditor(QWidget):
         except (ValueError, ZeroDivisionError, ArithmeticError, KeyError) as exc:
             self.status_message.emit(f"Cannot plot the recruitment of this muscle: {exc}")
             return
+        mode = data["mode"]
+        self._label_plots(mode)
         u = data["u"]
         # one colour per fibre type (units of a type share it); the legend names each type once
         type_names = list(dict.fromkeys(t for t, _ in data["curve_types"]))
@@ -542,17 +557,50 @@ class PcsaEditor(QWidget):
             legend = self.envelope_plot.legend
             if legend is None:
                 continue
-            if first:
+            if first and mode != "natural_continuous":
                 label = legend.getLabel(item)
                 if label is not None:
                     label.setText(
                         f"{type_name} ({counts[type_name]} unit{'s' if counts[type_name] != 1 else ''})"
                     )
-            else:
+            elif not first:
                 legend.removeItem(item)
-        self.activation_plot.add_curve(u, data["effective"], "Σ p·f_env/fmax", 0)
-        self.activation_plot.add_curve(u, data["recruited"], "recruited PCSA", 1, Qt.PenStyle.DashLine)
-        self.activation_plot.add_curve([0.0, 1.0], [0.0, 1.0], "identity", 7, Qt.PenStyle.DotLine)
+        if mode == "natural_continuous":
+            for k, (name, w) in enumerate(data["weights"]):
+                self.activation_plot.add_curve(u, w, name, k)
+        elif mode == "fes":
+            self.activation_plot.add_curve(u, data["recruited"], "recruited PCSA", 1)
+            self.activation_plot.add_curve([0.0, 1.0], [0.0, 1.0], "identity", 7, Qt.PenStyle.DotLine)
+        else:
+            self.activation_plot.add_curve(u, data["effective"], "Σ p·f_env/fmax", 0)
+            self.activation_plot.add_curve(u, data["recruited"], "recruited PCSA", 1, Qt.PenStyle.DashLine)
+            self.activation_plot.add_curve([0.0, 1.0], [0.0, 1.0], "identity", 7, Qt.PenStyle.DotLine)
+
+    def _label_plots(self, mode: str) -> None:
+        """Titles and axis labels that say what the plots show in ``mode``."""
+        envelope, activation = self.envelope_plot, self.activation_plot
+        if mode == "fes":
+            envelope.set_title(
+                "Firing frequency (Fig. 2): does not apply to FES",
+                "Every recruited unit fires at the stimulus frequency, whatever the activation",
+            )
+            envelope.show_note(
+                "Does not apply to FES: every recruited unit fires at the stimulus frequency "
+                "(second input, pps), independent of the activation."
+            )
+            activation.set_title("Recruited PCSA, FES order (Fig. 6)")
+            activation.plot_item.setLabel("bottom", "recruitment level (stimulus amplitude)")
+            activation.plot_item.setLabel("left", "recruited PCSA")
+        elif mode == "natural_continuous":
+            envelope.set_title("Firing frequency per type, natural continuous (Fig. 2)")
+            activation.set_title("Type weights w_t, natural continuous (U_eff = U held)")
+            activation.plot_item.setLabel("bottom", "activation U")
+            activation.plot_item.setLabel("left", "weight w_t")
+        else:
+            envelope.set_title(envelope.title)
+            activation.set_title(activation.title)
+            activation.plot_item.setLabel("bottom", "activation U")
+            activation.plot_item.setLabel("left", "Σ p·f_env / fmax")
 
 
 __all__ = ["COMPOSITION_PREFIX", "PcsaEditor", "PcsaTableModel", "ask_geometric_g", "unit_thresholds"]

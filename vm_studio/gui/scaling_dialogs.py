@@ -3,8 +3,8 @@
 Virtual Muscle never rescales silently: editing the optimal sarcomere length, V0.5 or f0.5 of a column
 whose old value was not 0 asks what else to scale. Each dialog here lists the choices Virtual Muscle
 offers, and for the selected choice every value that would change (type, parameter with unit, before,
-after, at full precision). The numbers come from :mod:`vm_studio.model.scaling`; this module only
-shows them.
+after: shown with 6 significant digits, the full value in the tooltip and in a copy). The numbers
+come from :mod:`vm_studio.model.scaling`; this module only shows them.
 
 The dialog is opened non-modally (``open()``), so it never blocks a test; callers connect
 ``finished`` and read :meth:`ScalingDialog.selected_changes`.
@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from PySide6.QtCore import Qt, Signal
+from PySide6.QtGui import QGuiApplication, QKeySequence
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QButtonGroup,
@@ -38,7 +39,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from vm_studio.gui.fiber_table_models import format_full, param_label
+from vm_studio.gui.fiber_table_models import format_full, format_short, param_label
 from vm_studio.model import scaling
 
 
@@ -80,6 +81,8 @@ class ScalingRequest:
     question: str
     options: list[ScalingOption]
     default: int = 0
+    #: Section of the scaling help page that explains this question (a heading slug or its prefix).
+    help_anchor: str = ""
 
     def __post_init__(self) -> None:
         if self.options and self.options[self.default].problem is not None:
@@ -139,7 +142,7 @@ def sarcomere_length_request(db: Any, new_um: float) -> ScalingRequest | None:
     only = _single_change(db, None, "sarcomere_length_um", new_um)
     return ScalingRequest(
         "Optimal sarcomere length changed",
-        f"The optimal sarcomere length changes from {format_full(old)} to {format_full(new_um)} µm.\n"
+        f"The optimal sarcomere length changes from {format_short(old)} to {format_short(new_um)} µm.\n"
         "Scale FL and PE2 for all fibres in proportion to the optimal sarcomere length?",
         [
             _option(
@@ -149,7 +152,7 @@ def sarcomere_length_request(db: Any, new_um: float) -> ScalingRequest | None:
                 db=db,
             ),
             _option(
-                "Scale FL and PE2 with the corrected ω derivative (not Virtual Muscle, spec 7.4)",
+                "Scale FL and PE2 with the corrected ω derivative (not what Virtual Muscle does)",
                 lambda: scaling.scale_sarcomere_length(db, new_um, corrected_derivative=True),
                 rows,
                 db=db,
@@ -158,6 +161,7 @@ def sarcomere_length_request(db: Any, new_um: float) -> ScalingRequest | None:
                 "Don't scale: change the sarcomere length only", only, change_rows(db, only), False
             ),
         ],
+        help_anchor="optimal-sarcomere-length",
     )
 
 
@@ -174,7 +178,7 @@ def v_half_request(db: Any, index: int, new_v: float) -> ScalingRequest | None:
 
     return ScalingRequest(
         "V0.5 changed",
-        f"V0.5 of {name} changes from {format_full(old)} to {format_full(new_v)} L0/s.\n"
+        f"V0.5 of {name} changes from {format_short(old)} to {format_short(new_v)} L0/s.\n"
         "Scale the force-velocity coefficients and energy rates in proportion?",
         [
             _option(
@@ -188,6 +192,7 @@ def v_half_request(db: Any, index: int, new_v: float) -> ScalingRequest | None:
             ),
             ScalingOption("Don't scale: change V0.5 only", only, change_rows(db, only), False),
         ],
+        help_anchor="v05-one-fibre-type",
     )
 
 
@@ -204,7 +209,7 @@ def f_half_request(db: Any, index: int, new_f: float) -> ScalingRequest | None:
 
     return ScalingRequest(
         "f0.5 changed",
-        f"f0.5 of {name} changes from {format_full(old)} to {format_full(new_f)} pps.\n"
+        f"f0.5 of {name} changes from {format_short(old)} to {format_short(new_f)} pps.\n"
         "Scale other terms in proportion?",
         [
             _option(
@@ -221,6 +226,7 @@ def f_half_request(db: Any, index: int, new_f: float) -> ScalingRequest | None:
             ),
             ScalingOption("Don't scale any other terms", only, change_rows(db, only), False),
         ],
+        help_anchor="f05-one-fibre-type",
     )
 
 
@@ -241,8 +247,8 @@ def import_rescale_request(types: Sequence[Any], old_um: float, new_um: float) -
 
     return ScalingRequest(
         "Import: sarcomere lengths differ",
-        f"The source database has an optimal sarcomere length of {format_full(old_um)} µm, this one "
-        f"{format_full(new_um)} µm.\nScale FL of the imported fibre types in proportion (spec 2.1)?",
+        f"The source database has an optimal sarcomere length of {format_short(old_um)} µm, this one "
+        f"{format_short(new_um)} µm.\nScale FL of the imported fibre types in proportion?",
         [
             _option(
                 "Scale FL of the imported fibre types",
@@ -251,6 +257,7 @@ def import_rescale_request(types: Sequence[Any], old_um: float, new_um: float) -
             ),
             ScalingOption("Import unchanged", [[] for _ in types], [], False),
         ],
+        help_anchor="optimal-sarcomere-length",
     )
 
 
@@ -308,6 +315,24 @@ class ScalingDialog(QDialog):
         self.option_group.idToggled.connect(lambda _id, on: on and self._show_option(_id))
         self.select(request.default)
 
+    def copy_selection(self) -> str:
+        """Copy the selected cells of the changes table at full precision (tab-separated rows)."""
+        cells = sorted((i.row(), i.column()) for i in self.table.selectedIndexes())
+        lines: dict[int, list[str]] = {}
+        for r, c in cells:
+            item = self.table.item(r, c)
+            full = item.data(Qt.ItemDataRole.UserRole) if item is not None else ""
+            lines.setdefault(r, []).append(str(full if full is not None else item.text()))
+        text = "\n".join("\t".join(values) for values in lines.values())
+        QGuiApplication.clipboard().setText(text)
+        return text
+
+    def keyPressEvent(self, event) -> None:
+        if event.matches(QKeySequence.StandardKey.Copy) and self.table.hasFocus():
+            self.copy_selection()
+            return
+        super().keyPressEvent(event)
+
     def select(self, index: int) -> None:
         """Select choice ``index`` (and show its changes)."""
         self.option_buttons[index].setChecked(True)
@@ -334,11 +359,18 @@ class ScalingDialog(QDialog):
         rows = self.request.options[index].rows
         self.table.setRowCount(len(rows))
         for r, row in enumerate(rows):
-            cells = [row.where, param_label(row.key), format_full(row.old), format_full(row.new)]
-            for c, text in enumerate(cells):
+            cells = [
+                (row.where, row.where),
+                (param_label(row.key), param_label(row.key)),
+                (format_short(row.old), format_full(row.old)),
+                (format_short(row.new), format_full(row.new)),
+            ]
+            for c, (text, full) in enumerate(cells):
                 item = QTableWidgetItem(text)
+                item.setData(Qt.ItemDataRole.UserRole, full)
                 if c >= 2:
                     item.setTextAlignment(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
+                    item.setToolTip(full)
                 self.table.setItem(r, c, item)
         if not rows:
             self.table.setRowCount(0)

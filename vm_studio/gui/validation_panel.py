@@ -23,6 +23,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from vm_studio.gui.user_text import for_users
+
 SEVERITY_COLOURS = {"error": "#b00020", "warning": "#9a6700"}
 
 
@@ -85,11 +87,16 @@ class ValidationPanel(QWidget):
         self.tree.clear()
         for n, issue in enumerate(self.issues):
             item = QTreeWidgetItem(
-                [issue.severity, location_text(getattr(issue, "location", {}) or {}), issue.message, ""]
+                [
+                    issue.severity,
+                    location_text(getattr(issue, "location", {}) or {}),
+                    for_users(issue.message),
+                    "",
+                ]
             )
             item.setData(0, Qt.ItemDataRole.UserRole, n)
             item.setForeground(0, QBrush(QColor(SEVERITY_COLOURS.get(issue.severity, "#000000"))))
-            item.setToolTip(2, issue.message)
+            item.setToolTip(2, for_users(issue.message))
             self.tree.addTopLevelItem(item)
             self.tree.setItemWidget(item, 3, self._fix_buttons(issue))
         errors = sum(1 for i in self.issues if i.severity == "error")
