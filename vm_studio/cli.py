@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vm_studio.core.ranges import FIBER_TEST_FREQUENCY_F05, FIBER_TEST_LENGTH_L0, FIBER_TEST_LMAX_L0
 from vm_studio.export.block_cli import (
     MAX_OUTPUT_ROWS,
     _positive_float,
@@ -40,14 +41,6 @@ PROG = "vm-studio"
 
 class CliError(Exception):
     """An expected, user-facing failure: printed as one line, exit code 2."""
-
-
-#: Defined input ranges of ``fiber-test``: fascicle length (L0), frequency (f0.5) and the Lmax (L0)
-#: that normalises FPE1. Outside them the fascicle equations are not meant to be used (FL and FPE2
-#: below 0.3 L0, FPE1 above 2.5 L0 reach tens of F0) and a typing error is the likely cause.
-FIBER_TEST_LENGTH_L0 = (0.3, 2.5)
-FIBER_TEST_FREQUENCY_F05 = (0.0, 100.0)
-FIBER_TEST_LMAX_L0 = (0.5, 5.0)
 
 
 def printable(value) -> str:

@@ -1,4 +1,4 @@
-"""Fixed-step integrator against a tight-tolerance Radau reference (issue item 4; decisions item 8).
+"""Fixed-step integrator against a tight-tolerance Radau reference (decisions item 8).
 
 Mixed 60/40 human muscle (spec 8.1 row 1, S 5 units + F 2 units, Ur 0.8) under a sinusoidal
 activation (0.1..0.9, 1 Hz: recruitment, de-recruitment, rise/fall switches, sag) and a sinusoidal

@@ -282,7 +282,7 @@ def test_fmu_contents_are_self_contained(fmus):
         slave = [n for n in names if n.startswith("resources/") and n.endswith("_slave.py")]
         assert len(slave) == 1
         assert zf.read("resources/slavemodule.txt").decode().strip() == Path(slave[0]).stem
-        assert any(n.endswith("/_vm_core/kernel.py") for n in names)
+        assert any(n.endswith("/_vm_core/kernel/ros2.py") for n in names)
         assert any(n.startswith("binaries/linux64/") for n in names)
         for name in names:
             if name.endswith(".py") and "/pythonfmu/" not in name:

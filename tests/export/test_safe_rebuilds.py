@@ -161,7 +161,7 @@ def test_verify_tells_which_files_match_the_manifest(arm_db, tmp_path):
     assert "ok       anconeus.py" in result.stdout and "ok       _vm_core/" in result.stdout
     (out / "anconeus.py").write_text("# replaced\n")
     (out / "brachialis.py").unlink()
-    (out / "_vm_core" / "kernel.py").write_text("# broken\n")
+    (out / "_vm_core" / "kernel" / "ros2.py").write_text("# broken\n")
     result = _verify(out)
     assert result.returncode == 1
     lines = result.stdout.splitlines()

@@ -1,4 +1,4 @@
-"""Many musculotendon blocks stepped together in one kernel call (issue item 5; spec 5).
+"""Many musculotendon blocks stepped together in one kernel call (spec 5).
 
 A batch can mix muscles of any size, unit count and recruitment mode; results are bit-for-bit those
 of the same muscles run one at a time (each muscle's arithmetic is independent and identical).
@@ -520,7 +520,6 @@ class MuscleBatch:
                 f"times_s: the interval {intervals[k]!r} s from t = {times[k]:.9g} s is shorter than the "
                 f"shortest step, MIN_STEP_S = {MIN_STEP_S:g} s"
             )
-        n_t = times.shape[0]
         act = self._input_matrix("activation", activation, times)
         path = self._input_matrix("path_length_m", path_length_m, times)
         stim = self._input_matrix("stimulus_pps", 0.0 if stimulus_pps is None else stimulus_pps, times)
@@ -541,40 +540,9 @@ class MuscleBatch:
                     f"simulate(resume=True): times_s[0] = {float(times[0])!r} s must be the current time "
                     f"{self.time_s!r} s"
                 )
-        # refine the grid so that no step exceeds dt
-        # (a relative slack of 1e-9 keeps grids like round(arange(0, T, dt), 12) at one step per interval)
-        n_sub = np.maximum(1, np.ceil(np.diff(times) / self.dt * (1.0 - 1e-9)).astype(np.int64))
-        if np.all(n_sub == 1):
-            fine_t, fine_act, fine_path, fine_stim, pick = times, act, path, stim, None
-            if hold:  # the step to row n holds sample n - 1, jumped to at t_n-1
-                fine_act, fine_path, fine_stim = (np.concatenate((x[:1], x[:-1])) for x in (act, path, stim))
-            jumps = np.full(n_t, hold, dtype=np.bool_)
-        elif hold:
-            interval = np.repeat(np.arange(n_t - 1), n_sub)
-            first = np.repeat(np.cumsum(n_sub) - n_sub, n_sub)
-            frac = (np.arange(interval.shape[0]) - first + 1) / n_sub[interval]
-            fine_t = np.concatenate(
-                (times[:1], times[interval] + frac * (times[interval + 1] - times[interval]))
-            )
-            pick = np.concatenate(([0], np.cumsum(n_sub)))
-            fine_t[pick] = times  # output times exactly
-            row = np.concatenate(([0], interval))  # the sample each fine step holds
-            fine_act, fine_path, fine_stim = act[row], path[row], stim[row]
-            jumps = np.zeros(fine_t.shape[0], dtype=np.bool_)
-            jumps[pick[:-1] + 1] = True  # the first sub-step of each interval
-        else:
-            interval = np.repeat(np.arange(n_t - 1), n_sub)
-            first = np.repeat(np.cumsum(n_sub) - n_sub, n_sub)
-            frac = (np.arange(interval.shape[0]) - first + 1) / n_sub[interval]
-            fine_t = np.concatenate(
-                (times[:1], times[interval] + frac * (times[interval + 1] - times[interval]))
-            )
-            fine_t[np.concatenate(([0], np.cumsum(n_sub)))] = times  # output times exactly
-            fine_act = np.column_stack([np.interp(fine_t, times, act[:, m]) for m in range(self.n_muscles)])
-            fine_path = np.column_stack([np.interp(fine_t, times, path[:, m]) for m in range(self.n_muscles)])
-            fine_stim = np.column_stack([np.interp(fine_t, times, stim[:, m]) for m in range(self.n_muscles)])
-            pick = np.concatenate(([0], np.cumsum(n_sub)))
-            jumps = np.zeros(fine_t.shape[0], dtype=np.bool_)
+        fine_t, (fine_act, fine_path, fine_stim), pick, jumps = _step_grid(
+            times, (act, path, stim), self.dt, hold
+        )
         if not resume:
             self.reset(path[0], act[0], stim[0], time_s=times[0])  # zeroes the counts
         self._activation_clipped += n_act
@@ -637,3 +605,33 @@ class MuscleBatch:
             fascicle_velocity_l0_per_s=out_v,
             units=units,
         )
+
+
+def _step_grid(times: np.ndarray, inputs: tuple, dt: float, hold: bool):
+    """The kernel's step grid of a simulate call: (fine times, the [time, muscle] inputs at them, the rows
+    of the sample times in it or None when it is the sample grid, the per-row jump flags).
+
+    An interval longer than ``dt`` is split into ceil(interval / dt) equal sub-steps (a relative slack of
+    1e-9 keeps grids like round(arange(0, T, dt), 12) at one step per interval), the sample times kept
+    exactly. Linear inputs are interpolated at the sub-step ends. Held inputs: every step of interval k
+    takes sample k, and its first step jumps to it (``kernel.jump_inputs``)."""
+    n_t = times.shape[0]
+    n_sub = np.maximum(1, np.ceil(np.diff(times) / dt * (1.0 - 1e-9)).astype(np.int64))
+    if np.all(n_sub == 1):
+        if hold:  # the step to row n holds sample n - 1, jumped to at t_n-1
+            inputs = tuple(np.concatenate((x[:1], x[:-1])) for x in inputs)
+        return times, inputs, None, np.full(n_t, hold, dtype=np.bool_)
+    interval = np.repeat(np.arange(n_t - 1), n_sub)
+    first = np.repeat(np.cumsum(n_sub) - n_sub, n_sub)
+    frac = (np.arange(interval.shape[0]) - first + 1) / n_sub[interval]
+    fine_t = np.concatenate((times[:1], times[interval] + frac * (times[interval + 1] - times[interval])))
+    pick = np.concatenate(([0], np.cumsum(n_sub)))
+    fine_t[pick] = times  # output times exactly
+    jumps = np.zeros(fine_t.shape[0], dtype=np.bool_)
+    if hold:
+        row = np.concatenate(([0], interval))  # the sample each fine step holds
+        jumps[pick[:-1] + 1] = True  # the first sub-step of each interval
+        return fine_t, tuple(x[row] for x in inputs), pick, jumps
+    n_m = inputs[0].shape[1]
+    fine = tuple(np.column_stack([np.interp(fine_t, times, x[:, m]) for m in range(n_m)]) for x in inputs)
+    return fine_t, fine, pick, jumps

@@ -1,4 +1,4 @@
-"""Isolated-fibre protocol (issue item 6): one motor unit of one fibre type, fascicle length prescribed.
+"""Isolated-fibre protocol: one motor unit of one fibre type, fascicle length prescribed.
 
 This is the experiment the fibre-type editor plots: isometric tetanus, twitch, isovelocity ramps,
 sag, yield. Force (F0) = Af (FL FV + FPE2) + FPE1 (spec 1.1-1.2 with p = 1).

@@ -1,4 +1,4 @@
-"""Flatten BlockParameters into the kernel's arrays (see kernel.py for the column layout)."""
+"""Flatten BlockParameters into the kernel's arrays (column layout: kernel/layout.py)."""
 
 from __future__ import annotations
 
@@ -7,15 +7,11 @@ import numpy as np
 from . import kernel as kern
 from .parameters import BlockParameters
 
-_TYPE_COLUMNS = {
-    "omega": kern.T_OMEGA, "beta": kern.T_BETA, "rho": kern.T_RHO,
-    "vmax_l0_per_s": kern.T_VMAX, "cv0": kern.T_CV0, "cv1": kern.T_CV1, "av0": kern.T_AV0, "av1": kern.T_AV1,
-    "av2": kern.T_AV2, "bv_l0_per_s": kern.T_BV, "af": kern.T_AF, "nf0": kern.T_NF0, "nf1": kern.T_NF1,
-    "tl_s": kern.T_TL, "as1": kern.T_AS1, "as2": kern.T_AS2, "ts_s": kern.T_TS, "cy": kern.T_CY,
-    "vy_l0_per_s": kern.T_VY, "ty_s": kern.T_TY,
-    "tf1_s": kern.T_TF1, "tf2_s": kern.T_TF2, "tf3_s": kern.T_TF3, "tf4_s": kern.T_TF4,
-    "fmin_f05": kern.T_FMIN, "fmax_f05": kern.T_FMAX, "f_half_pps": kern.T_FHALF,
-}  # fmt: skip
+_COLUMN = kern.layout.columns()
+#: tpar column -> BlockParameters type key, and mpar column -> BlockParameters field or global key: the
+#: copied columns of the layout table (kernel.layout.TABLE; "=" columns are computed below).
+_TYPE_COLUMNS = {key: _COLUMN[col] for col, key in kern.layout.sources("tpar").items() if key != "="}
+_MUSCLE_COLUMNS = {key: _COLUMN[col] for col, key in kern.layout.sources("mpar").items() if key != "="}
 
 
 def type_rows(get, n: int) -> np.ndarray:
@@ -33,24 +29,8 @@ def muscle_row(p: BlockParameters) -> np.ndarray:
     """mpar row of one muscle."""
     g = p.globals
     row = np.zeros(kern.N_MPAR)
-    row[kern.M_F0] = p.f0_n
-    row[kern.M_L0] = p.l0_m
-    row[kern.M_L0T] = p.l0t_m
-    row[kern.M_MASS] = p.moving_mass_kg
-    row[kern.M_LMAX] = p.fascicle_lmax_l0
-    row[kern.M_ETA] = g["viscosity_f0_s_per_l0"]
-    for key, col in (
-        ("c1", kern.M_C1),
-        ("k1", kern.M_K1),
-        ("lr1", kern.M_LR1),
-        ("c2", kern.M_C2),
-        ("k2", kern.M_K2),
-        ("lr2", kern.M_LR2),
-        ("ct", kern.M_CT),
-        ("kt", kern.M_KT),
-        ("lrt", kern.M_LRT),
-    ):
-        row[col] = g[key]
+    for key, col in _MUSCLE_COLUMNS.items():
+        row[col] = g[key] if key in g else getattr(p, key)
     row[kern.M_MODE] = kern.MODE_CODES[p.recruitment_mode]
     # dV/dt [L0/s^2] = K * (FSE - FCE) [F0] with K = F0 / (m_eff L0) (spec 5.3)
     row[kern.M_K] = p.f0_n / (p.moving_mass_kg * p.l0_m)

@@ -282,7 +282,7 @@ class BlockParameters:
 
 @dataclass
 class FiberParameters:
-    """One fibre type for the isolated-fibre protocol (issue item 6; spec 1.1).
+    """One fibre type for the isolated-fibre protocol (spec 1.1).
 
     ``coefficients``: the keys of :data:`TYPE_ARRAY_KEYS` except ``fraction`` and ``rank`` as floats
     (time constants in s); ``globals``: :data:`GLOBAL_KEYS`; ``lmax_l0``: the fascicle Lmax used by

@@ -33,6 +33,9 @@ import math
 __all__ = [
     "DT_RANGE_S",
     "FASCICLE_LENGTH_MIN_L0",
+    "FIBER_TEST_FREQUENCY_F05",
+    "FIBER_TEST_LENGTH_L0",
+    "FIBER_TEST_LMAX_L0",
     "MIN_STEP_S",
     "PATH_MAX_PASSIVE_FORCE_F0",
     "PATH_MIN_FRACTION_OF_LPATH",
@@ -43,6 +46,14 @@ __all__ = [
     "path_length_range_m",
     "path_lmax_m",
 ]
+
+#: Defined input ranges of the isolated-fibre protocol (kernel.run_fiber, ``vm-studio fiber-test``, the
+#: editors' protocol plots): fascicle length (L0), frequency (f0.5) and the Lmax (L0) that normalises
+#: FPE1. Outside them the fascicle equations are not meant to be used (FL and FPE2 below 0.3 L0, FPE1
+#: above 2.5 L0 reach tens of F0) and a typing error is the likely cause.
+FIBER_TEST_LENGTH_L0 = (0.3, 2.5)
+FIBER_TEST_FREQUENCY_F05 = (0.0, 100.0)
+FIBER_TEST_LMAX_L0 = (0.5, 5.0)
 
 #: Shortest fascicle length (L0): the hard stop of the fascicle (module docstring). A step that would
 #: end below it ends at it with the velocity max(V, 0) (an inelastic stop), and the passive initial

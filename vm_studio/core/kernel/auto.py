@@ -1,0 +1,210 @@
+"""Scheme "auto": error control on the Rosenbrock family (save/restore, error indicator, refinement in equal
+sub-steps).
+"""
+
+from __future__ import annotations
+
+from .._jit import (
+    jit,
+    jit_inline,
+)
+from ..elements import (
+    fse_slope,
+)
+from .constants import (
+    AUTO_MAX_SUBSTEPS,
+    AUTO_TOL_F0,
+    AUTO_TOL_L0,
+    AUTO_TOL_V,
+    AUTO_TRIGGER,
+    IMPLAUSIBLE_FACTOR,
+    IMPLAUSIBLE_G_F0,
+)
+from .layout import (
+    M_CT,
+    M_K,
+    M_KT,
+    M_L0,
+    M_L0T,
+    M_LRT,
+    N_MSTATE_SAVED,
+    N_TSTATE_SAVED,
+    N_USTATE,
+    S_ERR_L,
+    S_ERR_V,
+    S_FORCE_F0,
+    S_G,
+    S_L,
+    S_NSUB,
+    S_PPREV,
+    S_SAVE,
+    S_STIMPREV,
+    S_UPREV,
+    S_V,
+    SCHEME_AUTO_ROS2,
+    SCHEME_ROS2,
+    X_AF,
+    X_AFPREV,
+    X_SAVE,
+    Y_SAVE,
+)
+from .ros2 import (
+    _ros2_step,
+)
+
+
+@jit_inline
+def _is_auto(code):
+    return code >= SCHEME_AUTO_ROS2  # SCHEME_AUTO_ROS2 or SCHEME_AUTO_RESOLVED
+
+
+@jit
+def _save_muscle(m, tstart, ustart, mstate, ustate, tstate):
+    """Copy muscle m's state (and caches) into its save columns."""
+    for j in range(N_MSTATE_SAVED):
+        mstate[m, S_SAVE + j] = mstate[m, j]
+    for j in range(N_USTATE):
+        for ku in range(ustart[m], ustart[m + 1]):
+            ustate[ku, X_SAVE + j] = ustate[ku, j]
+    for ti in range(tstart[m], tstart[m + 1]):
+        for j in range(N_TSTATE_SAVED):
+            tstate[ti, Y_SAVE + j] = tstate[ti, j]
+
+
+@jit
+def _restore_muscle(m, tstart, ustart, mstate, ustate, tstate):
+    """Muscle m's state (and caches) back from its save columns (:func:`_save_muscle`)."""
+    for j in range(N_MSTATE_SAVED):
+        mstate[m, j] = mstate[m, S_SAVE + j]
+    for j in range(N_USTATE):
+        for ku in range(ustart[m], ustart[m + 1]):
+            ustate[ku, j] = ustate[ku, X_SAVE + j]
+    for ti in range(tstart[m], tstart[m + 1]):
+        for j in range(N_TSTATE_SAVED):
+            tstate[ti, j] = tstate[ti, Y_SAVE + j]
+
+
+@jit_inline
+def _step_error(m, dt, mpar, mstate):
+    """Error indicator of the step just taken by muscle m, in units of the local tolerances (above
+    AUTO_TRIGGER, or NaN, the step is redone by :func:`_refine_muscle`). From the ROS2 embedded
+    estimates S_ERR_L (L0) and S_ERR_V (L0/s), the force error that the length error makes through
+    the tendon (its stiffness at the new state) and, for the motor units (advanced with L extrapolated
+    by the start velocity), the length that extrapolation missed, |L_new - L_n - V_n dt|, taken
+    through the tendon too."""
+    l0 = mpar[m, M_L0]
+    l0t = mpar[m, M_L0T]
+    lt = (mstate[m, S_PPREV] - mstate[m, S_L] * l0) / l0t
+    k_t = fse_slope(lt, mpar[m, M_CT], mpar[m, M_KT], mpar[m, M_LRT]) * l0 / l0t  # F0 per L0
+    miss = abs(mstate[m, S_L] - mstate[m, S_SAVE + S_L] - mstate[m, S_SAVE + S_V] * dt)
+    e_l = mstate[m, S_ERR_L]
+    e = (e_l + miss) * k_t / AUTO_TOL_F0
+    e_len = (e_l + miss) / AUTO_TOL_L0
+    e_vel = mstate[m, S_ERR_V] / AUTO_TOL_V
+    if e_len > e:
+        e = e_len
+    if e_vel > e:
+        e = e_vel
+    return e
+
+
+@jit_inline
+def _implausible(m, dt, mpar, mstate):
+    """True if the step muscle m just took (from its saved start state) cannot be a solution: a
+    non-finite force, length or velocity, or a velocity change that the forces at the two ends of the
+    step cannot have made, |V_new - V_n| > IMPLAUSIBLE_FACTOR K dt (|G_n| + |G_new| + IMPLAUSIBLE_G_F0)
+    (spec 5.3: dV/dt = K G). A Rosenbrock step whose path moves the tendon from taut to far past slack
+    inside the step (a path jump of a large fraction of L0T) linearises FSE across its knee and can end
+    there, thousands of L0/s off; such a step is redone in sub-steps (:func:`_refine_muscle`) whatever
+    the scheme. Never the case in a step of the normal regime (the stored hard cases, every scheme)."""
+    f = mstate[m, S_FORCE_F0]
+    length = mstate[m, S_L]
+    v = mstate[m, S_V]
+    if not (f - f == 0.0 and length - length == 0.0 and v - v == 0.0):  # NaN or infinite
+        return True
+    g_span = abs(mstate[m, S_SAVE + S_G]) + abs(mstate[m, S_G]) + IMPLAUSIBLE_G_F0
+    return abs(v - mstate[m, S_SAVE + S_V]) > IMPLAUSIBLE_FACTOR * mpar[m, M_K] * dt * g_span
+
+
+@jit
+def _refine_muscle(
+    m, dt, u1, p1_m, s1_pps, schemes, sub_in, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
+):
+    """Redo muscle m's step dt (its state at the step start in the save columns) in 2, 4, 8, ...
+    equal sub-steps of the same scheme, inputs linear over the step, until two successive results
+    differ by at most the local tolerances in force (AUTO_TOL_F0), length (AUTO_TOL_L0) and velocity
+    (AUTO_TOL_V), or AUTO_MAX_SUBSTEPS is reached; the last result stands. The single step's result is
+    in mstate on entry. X_AFPREV (Af one step back, for the mid-step extrapolation) is set to Af a
+    sub-step back at the start, and to Af at the step start after the last sub-step."""
+    f_prev = mstate[m, S_FORCE_F0]
+    l_prev = mstate[m, S_L]
+    v_prev = mstate[m, S_V]
+    u0 = mstate[m, S_SAVE + S_UPREV]
+    p0 = mstate[m, S_SAVE + S_PPREV]
+    s0 = mstate[m, S_SAVE + S_STIMPREV]
+    n_sub = 2
+    while True:
+        _restore_muscle(m, tstart, ustart, mstate, ustate, tstate)
+        inv_n = 1.0 / n_sub
+        for ku in range(ustart[m], ustart[m + 1]):
+            af_n = ustate[ku, X_AF]
+            ustate[ku, X_AFPREV] = af_n - (af_n - ustate[ku, X_AFPREV]) * inv_n
+        h = dt * inv_n
+        for j in range(n_sub):
+            if j == n_sub - 1:
+                sub_in[0, m] = u1
+                sub_in[1, m] = p1_m
+                sub_in[2, m] = s1_pps
+            else:
+                frac = (j + 1.0) * inv_n
+                sub_in[0, m] = u0 + frac * (u1 - u0)
+                sub_in[1, m] = p0 + frac * (p1_m - p0)
+                sub_in[2, m] = s0 + frac * (s1_pps - s0)
+            _ros2_step(
+                0, h, sub_in[0:1], sub_in[1:2], sub_in[2:3], False, schemes, m, m + 1,
+                mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
+            )  # fmt: skip
+        d_f = abs(mstate[m, S_FORCE_F0] - f_prev) / AUTO_TOL_F0
+        d_l = abs(mstate[m, S_L] - l_prev) / AUTO_TOL_L0
+        d_v = abs(mstate[m, S_V] - v_prev) / AUTO_TOL_V
+        if (d_f <= 1.0 and d_l <= 1.0 and d_v <= 1.0) or n_sub >= AUTO_MAX_SUBSTEPS:
+            break
+        f_prev = mstate[m, S_FORCE_F0]
+        l_prev = mstate[m, S_L]
+        v_prev = mstate[m, S_V]
+        n_sub *= 2
+    for ku in range(ustart[m], ustart[m + 1]):
+        ustate[ku, X_AFPREV] = ustate[ku, X_SAVE + X_AF]
+    mstate[m, S_NSUB] = n_sub
+
+
+@jit
+def _advance_ros2_family(
+    n, dt, act, path, stim, schemes, sub_in, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
+):
+    """One step dt of every muscle of the Rosenbrock family, inputs in row n: one vectorised
+    :func:`_ros2_step` for all of them; then each "auto" muscle whose error indicator
+    (:func:`_step_error`) exceeds AUTO_TRIGGER, and each muscle of any of these schemes whose step is
+    :func:`_implausible`, is redone by :func:`_refine_muscle`. Each muscle's result depends on its own
+    inputs and state only (batch = single, bit for bit)."""
+    n_m = mpar.shape[0]
+    for m in range(n_m):
+        if schemes[m] >= SCHEME_ROS2:
+            _save_muscle(m, tstart, ustart, mstate, ustate, tstate)
+    _ros2_step(
+        n, dt, act, path, stim, False, schemes, 0, n_m,
+        mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
+    )  # fmt: skip
+    for m in range(n_m):
+        if schemes[m] < SCHEME_ROS2:
+            continue
+        if _is_auto(schemes[m]):
+            mstate[m, S_NSUB] = 1.0
+            redo = not _step_error(m, dt, mpar, mstate) <= AUTO_TRIGGER  # NaN too
+        else:
+            redo = False
+        if redo or _implausible(m, dt, mpar, mstate):
+            _refine_muscle(
+                m, dt, act[n, m], path[n, m], stim[n, m], schemes, sub_in,
+                mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
+            )  # fmt: skip

@@ -1,0 +1,47 @@
+"""Tuning constants of the schemes (sub-step criteria, error-control tolerances); their measured effect is in
+docs/numerics.md.
+"""
+
+from __future__ import annotations
+
+import math
+
+#: Scheme "auto" (the default of MuscleBatch/MuscleBlock): "ros2" for every muscle whose tendon, at high
+#: force, is at most this stiff in F0 per L0 of fascicle length (c_T L0 / L0T; 28 to 100 for every shipped
+#: muscle but one), "ros2_resolved" for stiffer ones. With a very stiff tendon (pectoralis_major_clavicular,
+#: L0T 0.3 cm for L0 14.4 cm: 1336 F0/L0) the force follows the fascicle at ~1000x its own scale and
+#: ROS2's large error constant (gamma = 1 + 1/sqrt 2) on the tendon-mass mode costs 2.9 % F0 at 1 ms
+#: (test_accuracy_all_muscles); "ros2_resolved" 0.028 %, "sdirk2" 0.082 % at 3x the cost.
+AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0 = 300.0
+#: Scheme "ros2_resolved": ROS2 with gamma = 1 - 1/sqrt 2 (L-stable too, a much smaller error constant) and
+#: the mechanics ALWAYS resolved, rho(J) h <= ROS2_RESOLVED_OMEGA_H whatever the damping (the small
+#: gamma tolerates only a ~17 % underestimate of the stiffness by the lagged Jacobian, so it is never
+#: used on unresolved steps: with the "ros2" sub-step rule it diverged on feline muscles).
+GAMMA_ROS2_RESOLVED = 1.0 - math.sqrt(0.5)
+ROS2_RESOLVED_OMEGA_H = 0.1
+GAMMA = 1.0 - math.sqrt(0.5)
+#: ROS2 (Verwer et al. 1999) parameter, L-stable choice.
+GAMMA_ROS2 = 1.0 + math.sqrt(0.5)
+#: Natural-continuous U_eff filter time constants in s (spec 6): rising, falling.
+TAU_UEFF_RISE_S, TAU_UEFF_FALL_S = 0.03, 0.15
+_MAX_SUBSTEPS = 4096
+#: SDIRK2 mechanics sub-stepping (see :func:`_mech_substeps`): target omega h, damping-ratio limit, cap.
+#: 0.2 brings pectoralis_major_clavicular within 0.1 % F0 at 1 ms (0.082 %; 0.172 % with 0.5).
+MECH_OMEGA_H = 0.2
+#: The same criterion for the "ros2" mechanics sub-steps: omega h <= 0.25 (ROS2 has the larger error
+#: constant on the lightly damped oscillation; 0.5 left deltoid_posterior at 0.10 % F0, 0.25 gives 0.06 %).
+ROS2_OMEGA_H = 0.25
+MECH_ZETA_MAX = 1.0
+MECH_MAX_SUBSTEPS = 64
+#: Scheme "auto": local tolerances of one step (force in F0, fascicle length in L0, velocity in L0/s)
+#: and the most sub-steps a step is split into (:func:`_refine_muscle`).
+AUTO_TOL_F0 = 5e-5
+AUTO_TOL_L0 = 2e-5
+AUTO_TOL_V = 5e-4
+AUTO_MAX_SUBSTEPS = 64
+AUTO_TRIGGER = 6.0
+#: Rosenbrock schemes: a step is redone in sub-steps when its velocity change exceeds IMPLAUSIBLE_FACTOR
+#: times what the net forces at its two ends allow, plus IMPLAUSIBLE_G_F0 (F0) for the CE force inside
+#: the step (:func:`_implausible`).
+IMPLAUSIBLE_FACTOR = 10.0
+IMPLAUSIBLE_G_F0 = 2.0

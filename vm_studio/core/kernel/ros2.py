@@ -1,0 +1,473 @@
+"""Scheme "ros2" / "ros2_resolved": one step of every Rosenbrock-family muscle of a batch; mechanics caches
+(prime) and input jumps.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._jit import (
+    jit,
+)
+from ..elements import (
+    fse_slope,
+    yield_target,
+)
+from ..ranges import (
+    FASCICLE_LENGTH_MIN_L0,
+)
+from .common import (
+    _continuous_activations,
+    _f_env,
+    _softplus,
+    _softplus_logistic,
+    _stop_fascicle,
+    _stopped,
+    _ueff_rk4,
+)
+from .constants import (
+    GAMMA_ROS2,
+    GAMMA_ROS2_RESOLVED,
+    MECH_ZETA_MAX,
+    ROS2_OMEGA_H,
+    ROS2_RESOLVED_OMEGA_H,
+)
+from .layout import (
+    M_C1,
+    M_C2,
+    M_CT,
+    M_ETA,
+    M_K,
+    M_K1,
+    M_K2,
+    M_KT,
+    M_L0,
+    M_L0T,
+    M_LMAX,
+    M_LR1,
+    M_LR2,
+    M_LRT,
+    M_MODE,
+    MODE_CONTINUOUS,
+    MODE_FES,
+    MODE_NATURAL,
+    S_ERR_L,
+    S_ERR_V,
+    S_FCE_F0,
+    S_FORCE_F0,
+    S_G,
+    S_GL,
+    S_GP,
+    S_GV,
+    S_L,
+    S_P1,
+    S_P1L,
+    S_P1LL,
+    S_PPREV,
+    S_STIMPREV,
+    S_UEFF,
+    S_UPREV,
+    S_V,
+    SCHEME_AUTO_RESOLVED,
+    SCHEME_ROS2,
+    SCHEME_ROS2_RESOLVED,
+    T_AS1,
+    T_AS2,
+    T_AV0,
+    T_AV1,
+    T_AV2,
+    T_BETA,
+    T_BV,
+    T_CV0,
+    T_CV1,
+    T_CY,
+    T_FMIN,
+    T_OMEGA,
+    T_RHO,
+    T_SAG_ON,
+    T_TF1,
+    T_TF2,
+    T_TF3,
+    T_TF4,
+    T_TL,
+    T_TS,
+    T_TY,
+    T_VMAX,
+    T_VY,
+    T_YIELD_ON,
+    U_FSLOPE,
+    U_INV_FHALF,
+    U_PCSA,
+    U_THRESHOLD,
+    X_AF,
+    X_AFPREV,
+    X_FEFF,
+    X_FENV,
+    X_FINT,
+    X_IN_ESAG,
+    X_IN_L,
+    X_IN_MODE,
+    X_IN_S0,
+    X_IN_S1,
+    X_IN_STEP,
+    X_IN_U0,
+    X_IN_U1,
+    X_IN_V,
+    X_IN_YEND,
+    X_LEFF,
+    X_SAG,
+    X_SLOW,
+    X_YIELD,
+    Y_A,
+    Y_ANEW,
+    Y_ASUB,
+    Y_DT,
+    Y_EHALF,
+    Y_ESAG,
+    Y_FL,
+    Y_FLL,
+    Y_GA,
+    Y_TARGET,
+    Y_YIELD,
+)
+from .mechanics import (
+    _fl_pair,
+    _fpe2_pair,
+    _fv_branch,
+    _fv_slopes,
+    _mech_substeps,
+    _mech_substeps_resolved,
+)
+from .units_exp import (
+    _advance_unit_exp,
+    _advance_units_vectorised,
+    _af_vectorised,
+)
+
+# Speed layout: helpers called inside the unit and mechanics loops take and return scalars only; the
+# two unit phases take the arrays once per step (docs/numerics.md, "Speed layout of the ros2 step").
+
+
+@jit
+def _ros2_step(
+    n, dt, act, path, stim, prime, schemes, m_lo, m_hi,
+    mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
+):  # fmt: skip
+    """Schemes "ros2" and "ros2_resolved" (see the module docstring): advance every muscle m in
+    m_lo..m_hi-1 whose scheme schemes[m] is of the Rosenbrock family (>= SCHEME_ROS2; the "auto" codes
+    step on their base) by dt to the end-of-step inputs in row n of the [time, muscle] arrays act,
+    path (m) and stim (pulses/s). Units of other muscles are not touched (their X_IN_STEP is 0), so a
+    range of one muscle advances that muscle alone, with the arithmetic of a whole-batch call.
+
+    With ``prime`` set, nothing is advanced: the mechanics caches (G and its partials, the Taylor data of
+    FPE1 and FL) are filled for the current state, path S_PPREV and A_t = Y_A (after a reset), for EVERY
+    muscle whatever its scheme ("sdirk2" muscles use S_GL / S_GV for their first sub-step count).
+
+    One compiled function per batch step on purpose (measured): the unit phases run over all units of
+    the batch in vectorisable loops, and every helper inside the loops takes and returns scalars only;
+    array-taking helpers cost reference-count atomics per call, 42 % of the step time when they were
+    used (docs/numerics.md, speed layout of the "ros2" step)."""
+    inv_dt = 1.0 / dt
+    if not prime:
+        # Motor units in phases over ALL units of the batch, so that the loops vectorise: (1) per muscle,
+        # the per-type factors and the muscle's inputs broadcast to its units' X_IN_* columns; (2) the
+        # common case of every unit (_advance_units_vectorised); (3) the few units flagged X_SLOW (a
+        # recruitment, rise/fall or sag switch inside the step) again from their unchanged state with the
+        # full _advance_unit_exp; (4) Af of every unit. Each unit's result is that of _advance_unit_exp.
+        for m in range(m_lo, m_hi):
+            if schemes[m] < SCHEME_ROS2:
+                for ku in range(ustart[m], ustart[m + 1]):
+                    ustate[ku, X_IN_STEP] = 0.0
+                continue
+            u0 = mstate[m, S_UPREV]
+            u1 = act[n, m]
+            s0 = mstate[m, S_STIMPREV]
+            s1_pps = stim[n, m]
+            v_n = mstate[m, S_V]
+            mode = int(mpar[m, M_MODE])
+            for ti in range(tstart[m], tstart[m + 1]):
+                # per-type decay factors, recomputed when dt changes by more than the rounding jitter of
+                # a time grid (a 1e-9 relative dt error is 1e-11 in Y and S)
+                if abs(tstate[ti, Y_DT] - dt) > 1e-9 * dt:
+                    tstate[ti, Y_DT] = dt
+                    on_y = tpar[ti, T_YIELD_ON] != 0.0
+                    tstate[ti, Y_EHALF] = math.exp(-0.5 * dt / tpar[ti, T_TY]) if on_y else 1.0
+                    on_s = tpar[ti, T_SAG_ON] != 0.0
+                    tstate[ti, Y_ESAG] = math.exp(-dt / tpar[ti, T_TS]) if on_s else 1.0
+                if tpar[ti, T_YIELD_ON] != 0.0:
+                    tstate[ti, Y_TARGET] = yield_target(v_n, tpar[ti, T_CY], tpar[ti, T_VY])
+                else:
+                    tstate[ti, Y_TARGET] = 1.0
+                tstate[ti, Y_ANEW] = 0.0
+            if mode == MODE_CONTINUOUS:
+                mstate[m, S_UEFF] = _ueff_rk4(mstate[m, S_UEFF], u0, u1, dt)
+            l_n = mstate[m, S_L]
+            for ku in range(ustart[m], ustart[m + 1]):
+                ti = utype[ku]
+                ustate[ku, X_IN_U0] = u0
+                ustate[ku, X_IN_U1] = u1
+                ustate[ku, X_IN_S0] = s0
+                ustate[ku, X_IN_S1] = s1_pps
+                ustate[ku, X_IN_L] = l_n
+                ustate[ku, X_IN_V] = v_n
+                ustate[ku, X_IN_MODE] = mode
+                ustate[ku, X_IN_STEP] = 1.0
+                ustate[ku, X_IN_ESAG] = tstate[ti, Y_ESAG]
+                eh = tstate[ti, Y_EHALF]
+                y_t = tstate[ti, Y_TARGET]
+                ustate[ku, X_IN_YEND] = y_t + (tstate[ti, Y_YIELD] - y_t) * (eh * eh)
+        ku_lo = ustart[m_lo]
+        ku_hi = ustart[m_hi]
+        _advance_units_vectorised(dt, inv_dt, upar, ustate, ku_lo, ku_hi)
+        for ku in range(ku_lo, ku_hi):
+            if ustate[ku, X_SLOW] == 0.0:
+                continue
+            ti = utype[ku]
+            mode = int(ustate[ku, X_IN_MODE])
+            use_leff = mode in (MODE_NATURAL, MODE_FES)
+            l_n = ustate[ku, X_IN_L]
+            v_n = ustate[ku, X_IN_V]
+            af_n = ustate[ku, X_AF]
+            fint, feff, leff, sag, f_end = _advance_unit_exp(
+                dt, inv_dt, mode, ustate[ku, X_IN_U0], ustate[ku, X_IN_U1], ustate[ku, X_IN_S0],
+                ustate[ku, X_IN_S1], upar[ku, U_THRESHOLD], upar[ku, U_FSLOPE], l_n, v_n, use_leff,
+                ustate[ku, X_FINT], ustate[ku, X_FEFF], ustate[ku, X_LEFF], ustate[ku, X_SAG],
+                af_n, ustate[ku, X_AFPREV], ustate[ku, X_IN_ESAG],
+                tpar[ti, T_TF1], tpar[ti, T_TF2], tpar[ti, T_TF3], tpar[ti, T_TF4], tpar[ti, T_FMIN],
+                upar[ku, U_INV_FHALF], tpar[ti, T_TL], tpar[ti, T_AS1], tpar[ti, T_AS2], tpar[ti, T_TS],
+                tpar[ti, T_SAG_ON],
+            )  # fmt: skip
+            if not use_leff:
+                leff = _stopped(l_n + v_n * dt)  # VM 4.0 modes: nf uses the predicted end-of-step length
+            ustate[ku, X_FINT] = fint
+            ustate[ku, X_FEFF] = feff
+            ustate[ku, X_LEFF] = leff
+            ustate[ku, X_SAG] = sag
+            ustate[ku, X_AFPREV] = af_n
+            ustate[ku, X_FENV] = f_end
+            ustate[ku, X_YIELD] = ustate[ku, X_IN_YEND]
+        _af_vectorised(upar, ustate, ku_lo, ku_hi)
+    for m in range(m_lo, m_hi):
+        resolved = schemes[m] == SCHEME_ROS2_RESOLVED or schemes[m] == SCHEME_AUTO_RESOLVED
+        if not prime and schemes[m] < SCHEME_ROS2:
+            continue
+        l_n = mstate[m, S_L]
+        v_n = mstate[m, S_V]
+        u0 = mstate[m, S_UPREV]
+        p0 = mstate[m, S_PPREV]
+        s0 = mstate[m, S_STIMPREV]
+        t_lo = tstart[m]
+        t_hi = tstart[m + 1]
+        k = mpar[m, M_K]
+        l0 = mpar[m, M_L0]
+        l0t = mpar[m, M_L0T]
+        ct = mpar[m, M_CT]
+        kt = mpar[m, M_KT]
+        lrt = mpar[m, M_LRT]
+        if prime:
+            u1 = u0
+            p1_m = p0
+            s1_pps = s0
+            for ti in range(t_lo, t_hi):
+                tstate[ti, Y_ANEW] = tstate[ti, Y_A]
+            n_mech = 0
+        else:
+            u1 = act[n, m]
+            p1_m = path[n, m]
+            s1_pps = stim[n, m]
+            mode = int(mpar[m, M_MODE])
+            if mode == MODE_CONTINUOUS:
+                _continuous_activations(m, mstate[m, S_UEFF], upar, utype, ustart, ustate, tstate)
+            else:
+                for ku in range(ustart[m], ustart[m + 1]):
+                    tstate[utype[ku], Y_ANEW] += upar[ku, U_PCSA] * ustate[ku, X_AF]
+            l_end = l_n + v_n * dt
+            # Sub-steps: an underdamped, unresolved tendon-mass mode (the sub-stepping criterion of
+            # "sdirk2" with omega h <= ROS2_OMEGA_H, and the tendon stiffness at the predicted step end if
+            # stiffer) gets n_mech ROS2 sub-steps instead of one step (whose error constant is large there).
+            jl_pred = -k * fse_slope((p1_m - l_end * l0) / l0t, ct, kt, lrt) * l0
+            jl_pred /= l0t
+            jl_prev = k * mstate[m, S_GL]
+            jl_min = jl_prev if jl_prev < jl_pred else jl_pred
+            if resolved:
+                n_mech = _mech_substeps_resolved(dt, jl_min, k * mstate[m, S_GV], ROS2_RESOLVED_OMEGA_H)
+            else:
+                n_mech = _mech_substeps(dt, jl_min, k * mstate[m, S_GV], ROS2_OMEGA_H, MECH_ZETA_MAX)
+        # mechanics: ROS2 on y = (L, V), y' = (V, K G(L, V, P(t), A(t))) in n_sub equal sub-steps (1 unless
+        # the tendon-mass mode is underdamped and unresolved, see above), path and A_t linear over the step;
+        # the exact Jacobian and G at a sub-step start are those of the last full evaluation (cached), the
+        # second stage is at the END of the sub-step
+        if not prime:
+            for ti in range(t_lo, t_hi):
+                eh = tstate[ti, Y_EHALF]
+                y_t = tstate[ti, Y_TARGET]
+                tstate[ti, Y_YIELD] = y_t + (tstate[ti, Y_YIELD] - y_t) * (eh * eh)
+        eta = mpar[m, M_ETA]
+        lmax = mpar[m, M_LMAX]
+        c1 = mpar[m, M_C1]
+        k1 = mpar[m, M_K1]
+        lr1 = mpar[m, M_LR1]
+        c2 = mpar[m, M_C2]
+        k2 = mpar[m, M_K2]
+        lr2 = mpar[m, M_LR2]
+        n_sub = n_mech if n_mech > 1 else 1
+        h = dt / n_sub
+        gh = (GAMMA_ROS2_RESOLVED if resolved else GAMMA_ROS2) * h
+        l_new = l_n
+        v_new = v_n
+        f_se = 0.0
+        raw = 0.0
+        err_l = 0.0
+        err_v = 0.0
+        for j in range(n_sub):
+            last = j == n_sub - 1
+            frac = (j + 1.0) / n_sub
+            p_end = p1_m if last else p0 + frac * (p1_m - p0)
+            ga_dot = 0.0
+            for ti in range(t_lo, t_hi):
+                a_0 = tstate[ti, Y_A]
+                a_1 = tstate[ti, Y_ANEW]
+                tstate[ti, Y_ASUB] = a_1 if last else a_0 + frac * (a_1 - a_0)
+                ga_dot += tstate[ti, Y_GA] * (a_1 - a_0)
+            ft = k * (mstate[m, S_GP] * (p1_m - p0) - ga_dot) * inv_dt  # d(K G)/dt at fixed (L, V)
+            k_g_n = k * mstate[m, S_G]
+            jl = k * mstate[m, S_GL]
+            jv = k * mstate[m, S_GV]
+            l_s = l_new
+            v_s = v_new
+            lengthening = v_s > 0.0
+            d_l = 0.0
+            d_v = 0.0
+            for attempt in range(2):
+                if not prime:
+                    # the two ROS2 stages, W = I - gamma h J, J = [[0, 1], [jl, jv]]
+                    inv_det = 1.0 / (1.0 - gh * jv - gh * gh * jl)
+                    k1v = (k_g_n + gh * ft + gh * jl * v_s) * inv_det
+                    k1l = v_s + gh * k1v
+                    l2 = l_s + h * k1l
+                    v2 = v_s + h * k1v
+                    # G at the second stage (END of the sub-step: path p_end, A_t = Y_ASUB) with FV on the
+                    # branch ``lengthening``; FSE, FPE2, FV exact, FL (linear) and FPE1 (quadratic)
+                    # Taylor-expanded about the cached length S_L (|dL| ~ |V| h; error below O(h^3))
+                    f_se2 = ct * kt * _softplus(((p_end - l2 * l0) / l0t - lrt) / kt)
+                    dl = l2 - mstate[m, S_L]
+                    raw2 = mstate[m, S_P1] + dl * (mstate[m, S_P1L] + 0.5 * dl * mstate[m, S_P1LL]) + eta * v2
+                    p2s, _p2s_l = _fpe2_pair(_stopped(l2), c2, k2, lr2)  # stage value: may pass the stop
+                    for ti in range(t_lo, t_hi):
+                        a = tstate[ti, Y_ASUB]
+                        if a == 0.0:
+                            continue
+                        f_v = _fv_branch(
+                            lengthening, v2, l2, tpar[ti, T_VMAX], tpar[ti, T_CV0], tpar[ti, T_CV1],
+                            tpar[ti, T_AV0], tpar[ti, T_AV1], tpar[ti, T_AV2], tpar[ti, T_BV],
+                        )  # fmt: skip
+                        raw2 += a * ((tstate[ti, Y_FL] + tstate[ti, Y_FLL] * dl) * f_v + p2s)
+                    if raw2 < 0.0:
+                        raw2 = 0.0
+                    r_l = v2 - 2.0 * k1l
+                    k2v = (k * (f_se2 - raw2) - 2.0 * k1v - gh * ft + gh * jl * r_l) * inv_det
+                    k2l = r_l + gh * k2v
+                    l_new = l_s + h * (1.5 * k1l + 0.5 * k2l)
+                    v_new = v_s + h * (1.5 * k1v + 0.5 * k2v)
+                    d_l = 0.5 * h * (k1l + k2l)  # ROS2 minus the embedded y_s + h k1
+                    d_v = 0.5 * h * (k1v + k2v)
+                    if l_new < FASCICLE_LENGTH_MIN_L0:  # the fascicle's hard stop (_stop_fascicle)
+                        l_new, v_new = _stop_fascicle(l_new, v_new)
+                # G = FSE - FCE and its partials at the new state (path p_end, A_t = Y_ASUB); caches the
+                # Taylor data of FPE1 (elastic part) and FL, and dFCE/dA_t = FL FV + FPE2 (0 if FCE clipped)
+                sp, lg = _softplus_logistic(((p_end - l_new * l0) / l0t - lrt) / kt)
+                f_se = ct * kt * sp
+                f_se_lt = ct * lg
+                sp1, lg1 = _softplus_logistic((l_new / lmax - lr1) / k1)
+                raw = c1 * k1 * sp1
+                raw_l = c1 * lg1 / lmax
+                mstate[m, S_P1] = raw
+                mstate[m, S_P1L] = raw_l
+                mstate[m, S_P1LL] = raw_l * (1.0 - lg1) / (k1 * lmax)
+                mstate[m, S_L] = l_new  # the Taylor data refer to this length
+                raw += eta * v_new
+                raw_v = eta
+                p2, p2_l = _fpe2_pair(l_new, c2, k2, lr2)
+                log_l = math.log(l_new)
+                for ti in range(t_lo, t_hi):
+                    f_l, f_l_l = _fl_pair(l_new, log_l, tpar[ti, T_OMEGA], tpar[ti, T_BETA], tpar[ti, T_RHO])
+                    f_v, f_v_v, f_v_l = _fv_slopes(
+                        v_new, l_new, tpar[ti, T_VMAX], tpar[ti, T_CV0], tpar[ti, T_CV1], tpar[ti, T_AV0],
+                        tpar[ti, T_AV1], tpar[ti, T_AV2], tpar[ti, T_BV],
+                    )  # fmt: skip
+                    ga = f_l * f_v + p2
+                    tstate[ti, Y_GA] = ga
+                    tstate[ti, Y_FL] = f_l
+                    tstate[ti, Y_FLL] = f_l_l
+                    a = tstate[ti, Y_ASUB]
+                    raw += a * ga
+                    raw_l += a * (f_l_l * f_v + f_l * f_v_l + p2_l)
+                    raw_v += a * f_l * f_v_v
+                if raw < 0.0:  # F_CE = max(0, ...) (spec 1.2)
+                    raw = 0.0
+                    raw_l = 0.0
+                    raw_v = 0.0
+                    for ti in range(t_lo, t_hi):
+                        tstate[ti, Y_GA] = 0.0
+                mstate[m, S_G] = f_se - raw
+                mstate[m, S_GL] = -f_se_lt * l0 / l0t - raw_l
+                mstate[m, S_GV] = -raw_v
+                mstate[m, S_GP] = f_se_lt / l0t
+                if not prime and attempt == 0 and (v_new > 0.0) != lengthening:
+                    # The FV branch switched inside the sub-step (the FV slope jumps up to ~2x at V = 0): it
+                    # is redone on the end point's branch with the Jacobian of the tentative end point (the
+                    # start J of the other branch can underestimate the stiffness beyond what ROS2
+                    # tolerates). Rare: a few steps per path reversal; local error O(h^2) there.
+                    jl = k * mstate[m, S_GL]
+                    jv = k * mstate[m, S_GV]
+                    lengthening = not lengthening
+                    continue
+                if not prime:
+                    err_l += abs(d_l)
+                    err_v += abs(d_v)
+                break
+        for ti in range(t_lo, t_hi):
+            tstate[ti, Y_A] = tstate[ti, Y_ANEW]
+        if prime:
+            continue
+        mstate[m, S_L] = l_new
+        mstate[m, S_V] = v_new
+        mstate[m, S_UPREV] = u1
+        mstate[m, S_PPREV] = p1_m
+        mstate[m, S_STIMPREV] = s1_pps
+        mstate[m, S_FORCE_F0] = f_se
+        mstate[m, S_FCE_F0] = raw
+        mstate[m, S_ERR_L] = err_l
+        mstate[m, S_ERR_V] = err_v
+
+
+@jit
+def prime_batch(mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate):
+    """Fill the mechanics caches (G and partials, Taylor data) for the current state after a reset."""
+    dummy = np.zeros((1, mpar.shape[0]))
+    schemes = np.full(mpar.shape[0], SCHEME_ROS2, dtype=np.int64)
+    _ros2_step(
+        0, 1.0, dummy, dummy, dummy, True, schemes, 0, mpar.shape[0],
+        mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
+    )  # fmt: skip
+
+
+@jit
+def jump_inputs(u, p_m, s_pps, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate):
+    """The inputs of every muscle jump, at the current time, to the per-muscle values u (activation,
+    saturated), p_m (path, m) and s_pps (stimulus, pulses/s, saturated): the next step starts from them
+    instead of from the last step's end-of-step inputs, so a step to the same values holds them over the
+    step (zero-order hold, the FMI 2.0 co-simulation convention). The mechanics caches are refilled for
+    the new path (:func:`prime_batch`) and each unit's f_env is the new inputs' envelope; the states (L,
+    V, the motor units, the last step's outputs) do not change. Jumping to the last step's inputs changes
+    nothing a following Rosenbrock-family step reads."""
+    for m in range(mpar.shape[0]):
+        mstate[m, S_UPREV] = u[m]
+        mstate[m, S_PPREV] = p_m[m]
+        mstate[m, S_STIMPREV] = s_pps[m]
+        mode = int(mpar[m, M_MODE])
+        for ku in range(ustart[m], ustart[m + 1]):
+            ustate[ku, X_FENV] = _f_env(mode, u[m], s_pps[m], upar[ku, U_THRESHOLD], tpar, utype[ku])
+    prime_batch(mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate)

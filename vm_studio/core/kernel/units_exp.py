@@ -1,0 +1,357 @@
+"""Motor-unit states advanced exactly piecewise (scheme "ros2" family): rise/fall cascade, sag, yield, L_eff,
+Af; scalar and vectorised forms.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .._jit import (
+    jit,
+    jit_inline,
+)
+from ..elements import (
+    NF_FLOOR,
+)
+from ..vmath import (
+    vexp,
+    vlog,
+)
+from .common import (
+    _exp_neg,
+    _exp_neg_taylor,
+    _stopped,
+)
+from .layout import (
+    MODE_DIRECT,
+    MODE_FES,
+    MODE_NATURAL,
+    U_AF,
+    U_AS1,
+    U_AS2,
+    U_FMIN,
+    U_FSLOPE,
+    U_INV_FHALF,
+    U_NF0,
+    U_NF1,
+    U_SAG_ON,
+    U_TF1,
+    U_TF2,
+    U_TF3,
+    U_TF4,
+    U_THRESHOLD,
+    U_TL,
+    U_TS,
+    X_AF,
+    X_AFPREV,
+    X_FEFF,
+    X_FENV,
+    X_FINT,
+    X_IN_ESAG,
+    X_IN_L,
+    X_IN_MODE,
+    X_IN_S0,
+    X_IN_S1,
+    X_IN_STEP,
+    X_IN_U0,
+    X_IN_U1,
+    X_IN_V,
+    X_IN_YEND,
+    X_LEFF,
+    X_SAG,
+    X_SLOW,
+    X_YIELD,
+)
+
+
+@jit_inline
+def _cascade_e(x1, x2, fa, fb, inv_h, tf, r, e):
+    """:func:`_cascade` given r = h/Tf and e = exp(-r)."""
+    a = tf * (fb - fa) * inv_h  # Tf f'
+    d1 = x1 - fa + a  # deviations from the particular solution x1p = f - Tf f', x2p = f - 2 Tf f'
+    d2 = x2 - fa + 2.0 * a
+    return fb - a + d1 * e, fb - 2.0 * a + (d2 + d1 * r) * e
+
+
+@jit_inline
+def _cascade(x1, x2, fa, fb, h, inv_h, tf):
+    """Exact solution over h of x1' = (f - x1)/Tf, x2' = (x1 - x2)/Tf for f linear from fa to fb and Tf
+    constant (spec 1.1 item 10 with Tf frozen over the piece); inv_h = 1/h."""
+    r = h / tf
+    return _cascade_e(x1, x2, fa, fb, inv_h, tf, r, _exp_neg(r))
+
+
+@jit_inline
+def _tf_branch(rising, l_l0, f_env, af_value, tf1, tf2, tf3, tf4):
+    """Rise/fall time constant Tf (s) of the chosen branch (spec 1.1 item 10); the falling branch divides
+    by L taken at least FASCICLE_LENGTH_MIN_L0 (an extrapolated length can pass the fascicle's stop)."""
+    if rising:
+        return tf1 * l_l0 * l_l0 + tf2 * f_env
+    return (tf3 + tf4 * af_value) / _stopped(l_l0)
+
+
+@jit_inline
+def _cascade_piece(ta, tb, inv_hp, fa, fb, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4):
+    """Advance (f_int, f_eff) over [ta, tb] (inv_hp = 1/(tb - ta)) with f_env linear from fa to fb. The
+    branch is selected at the start; if f_int - f_eff changes sign over the piece, the crossing time is
+    located by linear interpolation and the rest of the piece is integrated with the other branch."""
+    hp = tb - ta
+    if hp <= 0.0:
+        return fint, feff
+    if fint == 0.0 and feff == 0.0 and fa == 0.0 and fb == 0.0:
+        return fint, feff  # unit at rest
+    rising = fint >= feff
+    lm = l0 + lslope * (0.5 * (ta + tb))
+    tf = _tf_branch(rising, lm, 0.5 * (fa + fb), af_mid, tf1, tf2, tf3, tf4)
+    x1, x2 = _cascade(fint, feff, fa, fb, hp, inv_hp, tf)
+    if (x1 >= x2) == rising:
+        return x1, x2
+    d0 = fint - feff
+    d1 = x1 - x2
+    frac = d0 / (d0 - d1)
+    if frac < 0.0:
+        frac = 0.0
+    elif frac > 1.0:
+        frac = 1.0
+    tc = ta + frac * hp
+    fc = fa + frac * (fb - fa)
+    if tc > ta:
+        lm = l0 + lslope * (0.5 * (ta + tc))
+        tf = _tf_branch(rising, lm, 0.5 * (fa + fc), af_mid, tf1, tf2, tf3, tf4)
+        fint, feff = _cascade(fint, feff, fa, fc, tc - ta, 1.0 / (tc - ta), tf)
+    if tb > tc:
+        lm = l0 + lslope * (0.5 * (tc + tb))
+        tf = _tf_branch(not rising, lm, 0.5 * (fc + fb), af_mid, tf1, tf2, tf3, tf4)
+        fint, feff = _cascade(fint, feff, fc, fb, tb - tc, 1.0 / (tb - tc), tf)
+    return fint, feff
+
+
+@jit_inline
+def _f_on(mode, u, stim_pps, threshold, fslope, fmin, inv_fhalf):
+    """f_env of a recruited unit (no threshold test): natural envelope, FES stimulus (times 1/f0.5:
+    a division per unit and step less), or direct."""
+    if mode == MODE_DIRECT:
+        return u
+    if mode == MODE_FES:
+        return stim_pps * inv_fhalf
+    return fmin + fslope * (u - threshold)
+
+
+@jit_inline
+def _advance_leff(h, l0, lslope, leff, inv_tau):
+    """L_eff over h for dL_eff/dt = (L - L_eff)^3 / tau with tau frozen and L = l0 + lslope t (spec 1.1
+    item 7): Strang splitting of g = L - L_eff into the drift g' = lslope (exact) and the decay
+    g' = -g^3/tau (exact: g / sqrt(1 + 2 g^2 t / tau)). Second order, unconditionally stable."""
+    g = l0 - leff + 0.5 * h * lslope
+    x = 2.0 * g * g * h * inv_tau
+    # 1/sqrt(1 + x) by its series for small x (error < 3e-13 relative)
+    g = g * (1.0 - x * (0.5 - 0.375 * x)) if x < 1e-4 else g / math.sqrt(1.0 + x)
+    g = g + 0.5 * h * lslope
+    return l0 + lslope * h - g
+
+
+@jit_inline
+def _af_value(f_eff_f05, l_eff_l0, yield_, sag, af, nf0, nf1):
+    """Af = 1 - exp(-z), z = (Y S f_eff/(af nf))^nf, nf = nf0 + nf1 (1/L_eff - 1) floored at NF_FLOOR
+    (spec 1.1 item 6): as :func:`elements.af_power`, with a single division; z capped at 700. Branch-free
+    and libm-free (vmath), so the loop over the units vectorises."""
+    y = yield_ * sag * f_eff_f05
+    active = y > 0.0
+    num = (nf0 - nf1) * l_eff_l0 + nf1  # nf = num / L_eff
+    den = l_eff_l0 * num * af
+    inv = 1.0 / (den if active else 1.0)  # a resting unit never divides (plain Python would raise at 0)
+    nf = num * num * inv * af
+    floored = nf < NF_FLOOR
+    base = y / (af * NF_FLOOR) if floored else y * l_eff_l0 * l_eff_l0 * inv  # y / (af nf)
+    nf = NF_FLOOR if floored else nf
+    # selects, not an early return: a data-dependent exit in the unit loop cost ~13 ns per unit
+    z = vexp(nf * vlog(base if active else 1.0))
+    z = 700.0 if z > 700.0 else z
+    af_value = 1.0 - vexp(-z)
+    return af_value if active else 0.0
+
+
+@jit_inline
+def _af_mid(af_n, af_prev):
+    """Af at mid-step, extrapolated from the last two steps and clamped to [0, af_n + (1 - af_n)/2]; it
+    freezes Tf (fall) and tau of L_eff over the step."""
+    af_mid = af_n + 0.5 * (af_n - af_prev)
+    if af_mid < 0.0:
+        af_mid = 0.0
+    elif af_mid > af_n + 0.5 * (1.0 - af_n):
+        af_mid = af_n + 0.5 * (1.0 - af_n)
+    return af_mid
+
+
+@jit_inline
+def _leff_inv_tau(af_mid, tl):
+    """1/tau of the L_eff decay, tau = TL (1 - Af) with 1 - Af floored at 1e-300."""
+    om = 1.0 - af_mid
+    if om < 1e-300:
+        om = 1e-300
+    return 1.0 / (tl * om)
+
+
+@jit_inline
+def _envelope_ends(mode, u0, u1, s0, s1, threshold, fslope, fmin, inv_fhalf):
+    """f_env of a unit at the start and end of a step (activation u0 -> u1, stimulus s0 -> s1): returns
+    (on, on_a, on_b, fa, fb), the recruitment threshold in use (natural modes: at least 0.001), whether
+    the unit is recruited at either end, and f_env there (0 when not recruited)."""
+    on = threshold
+    if mode != MODE_FES and on < 0.001:
+        on = 0.001
+    on_a = u0 >= on
+    on_b = u1 >= on
+    fa = _f_on(mode, u0, s0, threshold, fslope, fmin, inv_fhalf) if on_a else 0.0
+    fb = _f_on(mode, u1, s1, threshold, fslope, fmin, inv_fhalf) if on_b else 0.0
+    return on, on_a, on_b, fa, fb
+
+
+@jit_inline
+def _advance_unit_fast(
+    h, inv_h, mode, u0, u1, s0, s1, threshold, fslope, l0, lslope, use_leff,
+    fint, feff, leff, sag, af_n, af_prev, esag,
+    tf1, tf2, tf3, tf4, fmin, inv_fhalf, tl, as1, as2, ts, sag_on,
+):  # fmt: skip
+    """The common case of :func:`_advance_unit_exp` with selects only (no data-dependent exit), so that
+    the loop over all units vectorises: no recruitment switch, no rise/fall flip and no sag switch
+    inside the step, Tf >= 16 h, and not MODE_DIRECT. Returns (f_int, f_eff, L_eff, S, f_env at the end,
+    ok); when ok the first five are bit for bit those of _advance_unit_exp (same operations), otherwise
+    the unit must take _advance_unit_exp."""
+    af_mid = _af_mid(af_n, af_prev)
+    # the loop evaluates this for every unit, so no division may trap or warn where the result is not
+    # used: TL may be 0 in the no-L_eff modes, Tf 0 for a resting unit with TF1 = 0
+    leff_new = _advance_leff(h, l0, lslope, leff, _leff_inv_tau(af_mid, tl if use_leff else 1.0))
+    leff = leff_new if use_leff else leff
+    _on, on_a, on_b, fa, fb = _envelope_ends(mode, u0, u1, s0, s1, threshold, fslope, fmin, inv_fhalf)
+    # _cascade_piece(0, h, ...) without the flip: branch at the start, Tf at mid-step
+    rest = fint == 0.0 and feff == 0.0 and fa == 0.0 and fb == 0.0
+    rising = fint >= feff
+    lm = l0 + lslope * (0.5 * (0.0 + h))
+    tf = _tf_branch(rising, lm, 0.5 * (fa + fb), af_mid, tf1, tf2, tf3, tf4)
+    tf_ok = tf > 0.0
+    tf = tf if tf_ok else 1.0
+    r = h / tf
+    # _cascade without _exp_neg's libm-like branch (r > 1/16: Tf < 16 dt) that the loop would evaluate
+    # for every unit; such a unit takes the scalar path
+    x1, x2 = _cascade_e(fint, feff, fa, fb, inv_h, tf, r, _exp_neg_taylor(r))
+    flip = (x1 >= x2) != rising
+    fint_new = fint if rest else x1
+    feff_new = feff if rest else x2
+    low0 = feff < 0.1
+    low1 = feff_new < 0.1
+    tgt0 = as1 if low0 else as2
+    sag_new = tgt0 + (sag - tgt0) * esag
+    sag = sag_new if sag_on != 0.0 else sag
+    ok = (mode != MODE_DIRECT) & (on_a == on_b) & (rest | ((not flip) & (r <= 0.0625) & tf_ok))
+    ok = ok & ((sag_on == 0.0) | (low0 == low1))
+    return fint_new, feff_new, leff, sag, fb, ok
+
+
+@jit
+def _advance_units_vectorised(h, inv_h, upar, ustate, ku_lo, ku_hi):
+    """Every unit ku_lo..ku_hi-1 with X_IN_STEP set (inputs broadcast to the X_IN_* columns): the common
+    case (:func:`_advance_unit_fast`) for all of them in one loop over contiguous columns, stored where it
+    applies; X_SLOW is set (and the state left as it was) where the unit must take _advance_unit_exp."""
+    for ku in range(ku_lo, ku_hi):
+        step = ustate[ku, X_IN_STEP] != 0.0
+        mode = ustate[ku, X_IN_MODE]
+        use_leff = (mode == MODE_NATURAL) | (mode == MODE_FES)
+        fint0 = ustate[ku, X_FINT]
+        feff0 = ustate[ku, X_FEFF]
+        leff0 = ustate[ku, X_LEFF]
+        sag0 = ustate[ku, X_SAG]
+        af_n = ustate[ku, X_AF]
+        # a unit of a muscle not stepped here has stale inputs (0 after a reset): L = 1 keeps Tf finite
+        l_n = ustate[ku, X_IN_L] if step else 1.0
+        v_n = ustate[ku, X_IN_V]
+        fint, feff, leff, sag, f_end, ok = _advance_unit_fast(
+            h, inv_h, mode, ustate[ku, X_IN_U0], ustate[ku, X_IN_U1], ustate[ku, X_IN_S0],
+            ustate[ku, X_IN_S1], upar[ku, U_THRESHOLD], upar[ku, U_FSLOPE], l_n, v_n, use_leff,
+            fint0, feff0, leff0, sag0, af_n, ustate[ku, X_AFPREV], ustate[ku, X_IN_ESAG],
+            upar[ku, U_TF1], upar[ku, U_TF2], upar[ku, U_TF3], upar[ku, U_TF4], upar[ku, U_FMIN],
+            upar[ku, U_INV_FHALF], upar[ku, U_TL], upar[ku, U_AS1], upar[ku, U_AS2], upar[ku, U_TS],
+            upar[ku, U_SAG_ON],
+        )  # fmt: skip
+        # VM 4.0 modes: nf uses the predicted end-of-step fascicle length (spec 6), at least the stop
+        leff = leff if use_leff else _stopped(l_n + v_n * h)
+        put = step & ok
+        # every operand loaded unconditionally: a load inside one arm of a select stops the vectoriser
+        af_prev0 = ustate[ku, X_AFPREV]
+        fenv0 = ustate[ku, X_FENV]
+        y0 = ustate[ku, X_YIELD]
+        y_end = ustate[ku, X_IN_YEND]
+        ustate[ku, X_FINT] = fint if put else fint0
+        ustate[ku, X_FEFF] = feff if put else feff0
+        ustate[ku, X_LEFF] = leff if put else leff0
+        ustate[ku, X_SAG] = sag if put else sag0
+        ustate[ku, X_AFPREV] = af_n if put else af_prev0
+        ustate[ku, X_FENV] = f_end if put else fenv0
+        ustate[ku, X_YIELD] = y_end if put else y0
+        ustate[ku, X_SLOW] = 1.0 if step & (not ok) else 0.0
+
+
+@jit
+def _af_vectorised(upar, ustate, ku_lo, ku_hi):
+    """Af (:func:`_af_value`) of every unit ku_lo..ku_hi-1 with X_IN_STEP set, in one vectorisable loop."""
+    for ku in range(ku_lo, ku_hi):
+        af_value = _af_value(
+            ustate[ku, X_FEFF], ustate[ku, X_LEFF], ustate[ku, X_YIELD], ustate[ku, X_SAG],
+            upar[ku, U_AF], upar[ku, U_NF0], upar[ku, U_NF1],
+        )  # fmt: skip
+        af_old = ustate[ku, X_AF]  # loaded unconditionally (see _advance_units_vectorised)
+        ustate[ku, X_AF] = af_value if ustate[ku, X_IN_STEP] != 0.0 else af_old
+
+
+@jit_inline
+def _advance_unit_exp(
+    h, inv_h, mode, u0, u1, s0, s1, threshold, fslope, l0, lslope, use_leff,
+    fint, feff, leff, sag, af_n, af_prev, esag,
+    tf1, tf2, tf3, tf4, fmin, inv_fhalf, tl, as1, as2, ts, sag_on,
+):  # fmt: skip
+    """One step of a unit's (f_int, f_eff, L_eff, S), see the module docstring; scalars only (the unit's
+    threshold and envelope slope, its type's coefficients). Returns the new (f_int, f_eff, L_eff, S,
+    f_env at the step end)."""
+    af_mid = _af_mid(af_n, af_prev)
+    if use_leff:
+        leff = _advance_leff(h, l0, lslope, leff, _leff_inv_tau(af_mid, tl))
+    # f_env over the step: linear while recruited, 0 otherwise; one switch at most (u, stim linear)
+    feff0 = feff
+    if mode == MODE_DIRECT:
+        fb = u0
+        fint, feff = _cascade_piece(0.0, h, inv_h, u0, u0, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4)
+    else:
+        on, on_a, on_b, fa, fb = _envelope_ends(mode, u0, u1, s0, s1, threshold, fslope, fmin, inv_fhalf)
+        if on_a == on_b:
+            fint, feff = _cascade_piece(
+                0.0, h, inv_h, fa, fb, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4
+            )
+        else:
+            ts_on = h * (on - u0) / (u1 - u0)
+            if ts_on < 0.0:
+                ts_on = 0.0
+            elif ts_on > h:
+                ts_on = h
+            fs = _f_on(mode, on, s0 + (s1 - s0) * (ts_on * inv_h), threshold, fslope, fmin, inv_fhalf)
+            inv_a = 1.0 / ts_on if ts_on > 0.0 else 0.0
+            inv_b = 1.0 / (h - ts_on) if ts_on < h else 0.0
+            f1a, f1b, f2a, f2b = (fa, fs, 0.0, 0.0) if on_a else (0.0, 0.0, fs, fb)
+            fint, feff = _cascade_piece(
+                0.0, ts_on, inv_a, f1a, f1b, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4
+            )
+            fint, feff = _cascade_piece(
+                ts_on, h, inv_b, f2a, f2b, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4
+            )
+    # sag (spec 1.1 item 8): exact exponential; a switch of a_S inside the step is located linearly
+    if sag_on != 0.0:
+        low0 = feff0 < 0.1
+        low1 = feff < 0.1
+        tgt0 = as1 if low0 else as2
+        if low0 == low1:
+            sag = tgt0 + (sag - tgt0) * esag
+        else:
+            tc = h * (0.1 - feff0) / (feff - feff0)
+            tgt1 = as1 if low1 else as2
+            sag = tgt0 + (sag - tgt0) * math.exp(-tc / ts)
+            sag = tgt1 + (sag - tgt1) * math.exp(-(h - tc) / ts)
+    return fint, feff, leff, sag, fb
