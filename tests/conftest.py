@@ -33,3 +33,35 @@ def _clear_clipboard_after_gui_tests(request):
         app = QApplication.instance()
         if app is not None:
             app.clipboard().clear()
+
+
+# Markers by place (registered in pyproject.toml): ``gui`` = Qt widget tests, ``xvfb`` = tests that start
+# a real X server, ``numba`` = tests that compile the kernel in a fresh interpreter (cold numba cache),
+# ``slow`` = modules that take more than ~15 s on the development machine (``pytest -m "not slow"`` is
+# the quick loop; CI runs everything).
+_XVFB_MODULES = {"test_screenshots.py", "test_muscle_screenshots.py", "test_help_window.py"}
+_NUMBA_MODULES = {
+    "test_fmu.py", "test_unit_fast_path.py", "test_auto_error_control.py", "test_input_ranges.py",
+    "test_phases_reference.py", "test_input_hold.py", "test_vmath.py", "test_isolation.py",
+    "test_fidelity.py",
+}  # fmt: skip
+_SLOW_MODULES = {
+    "test_campaign_regressions.py", "test_accuracy_all_muscles.py", "test_accuracy.py",
+    "test_stiff_tendon_impacts.py", "test_auto_error_control.py", "test_fuzz_loaders.py",
+    "test_hostile_inputs.py", "test_packaging.py", "test_fmu.py", "test_fidelity.py",
+    "test_hostile_exports.py", "test_safe_rebuilds.py", "test_unit_fast_path.py", "test_phases_reference.py",
+    "test_input_hold.py", "test_lint.py",
+}  # fmt: skip
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        path = item.path
+        if "gui" in path.parts:
+            item.add_marker(pytest.mark.gui)
+        if path.name in _XVFB_MODULES:
+            item.add_marker(pytest.mark.xvfb)
+        if path.name in _NUMBA_MODULES:
+            item.add_marker(pytest.mark.numba)
+        if path.name in _SLOW_MODULES or "osim" in path.parts:
+            item.add_marker(pytest.mark.slow)

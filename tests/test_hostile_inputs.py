@@ -21,7 +21,7 @@ Areas:
 
 Other hostile areas are covered elsewhere and not repeated here: hostile export names and manifests in
 ``tests/export/test_hostile_exports.py``; hostile loader text (deep nesting, 400-digit numbers, unit
-budgets) in ``tests/model/test_review_hostile.py``; the loader/``check`` fuzz test in
+budgets) in ``tests/model/test_extreme_values.py``; the loader/``check`` fuzz test in
 ``tests/model/test_fuzz_loaders.py``.
 """
 

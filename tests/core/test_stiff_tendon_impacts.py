@@ -4,9 +4,9 @@ Activation 0, path = 0.98 L0T + L0 + 0.2 L0 sin(4 pi t) sampled at 1 ms, 0.52 s.
 bounces on the tendon in the first ~20 ms, is released when the path shortens, flies freely (tendon
 slack, F_CE clipped to 0) for ~0.37 s and hits the tendon again at ~0.51 s. The force at that impact is
 ill-conditioned: a velocity error of 1e-4 L0/s at the release shifts the impact by ~10 us, and the force
-there rises by ~1.4 F0 per ms. With only the tendon-mass oscillation resolved, the slack-tendon steps
-(damping rate K eta = 289/s, 0.29 per 1 ms step) left such an error and the impact was 2.9 % F0 off
-under every scheme; "ros2_resolved" (the default for this muscle) resolves the spectral radius of the
+there rises by ~1.4 F0 per ms. A scheme that resolves only the tendon-mass oscillation leaves such an
+error on the slack-tendon steps (damping rate K eta = 289/s, 0.29 per 1 ms step): 2.9 % F0 at the impact;
+"ros2_resolved" (the default for this muscle) resolves the spectral radius of the
 mechanics Jacobian, both modes (kernel._mech_substeps_resolved): 0.28 % F0 max over the trace, at the
 first bounce (the F_CE clip is a kink that fixed steps cross at first order; 1 ms sdirk2 2.8 %).
 """
@@ -43,4 +43,4 @@ def test_passive_stretch_with_free_flight_and_tendon_impact_within_0_5_percent_f
     got = block.simulate(t, 0.0 * t, samples)
     err = np.abs(got.force_f0 - ref.force_f0)
     assert err.max() <= 5e-3, (err.max(), t[np.argmax(err)])
-    assert err[impact] <= 3e-3  # the impact after the free flight (was 2.9 % F0)
+    assert err[impact] <= 3e-3  # the impact after the free flight

@@ -1,5 +1,5 @@
-"""Hostile / extreme input found in review: every case must be refused with one clear error,
-never an unhandled RecursionError, OverflowError or MemoryError."""
+"""Extreme values (deep nesting, huge numbers, huge unit counts): every case is refused with one clear
+error, never an unhandled RecursionError, OverflowError or MemoryError."""
 
 import pytest
 
