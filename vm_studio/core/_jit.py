@@ -8,8 +8,12 @@ Python. The arithmetic is written so that both paths follow the same operations 
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
 
 __all__ = ["HAVE_NUMBA", "jit", "jit_inline"]
+
+_F = TypeVar("_F", bound=Callable[..., Any])
 
 HAVE_NUMBA = False
 # numba's own switch NUMBA_DISABLE_JIT=1 counts as "no numba" too: the intrinsics of vmath only run
@@ -38,17 +42,17 @@ if HAVE_NUMBA:  # pragma: no cover - depends on the environment
         pass
 
 
-def jit(func):
+def jit(func: _F) -> _F:
     """Compile ``func`` with numba (nopython, cached, no fastmath) or return it unchanged."""
     if HAVE_NUMBA:
-        return _numba.njit(cache=True, fastmath=False, error_model="numpy")(func)
+        return cast(_F, _numba.njit(cache=True, fastmath=False, error_model="numpy")(func))
     return func
 
 
-def jit_inline(func):
+def jit_inline(func: _F) -> _F:
     """As :func:`jit`, but inlined into its numba callers at the numba-IR level (``inline="always"``):
     used for the small helpers of the time-stepping hot path, where a real call would cost more than
     the work (array arguments are reference-counted with atomic operations on every call)."""
     if HAVE_NUMBA:
-        return _numba.njit(cache=True, fastmath=False, error_model="numpy", inline="always")(func)
+        return cast(_F, _numba.njit(cache=True, fastmath=False, error_model="numpy", inline="always")(func))
     return func

@@ -8,9 +8,12 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import NoReturn, SupportsFloat
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import kernel as kern
 from .elements import frequency_envelope, fse
@@ -47,7 +50,7 @@ UNIT_FIELDS = ("f_int", "f_eff", "l_eff", "sag", "af", "f_env", "yield_")
 _UNIT_COLUMNS = (kern.X_FINT, kern.X_FEFF, kern.X_LEFF, kern.X_SAG, kern.X_AF, kern.X_FENV, kern.X_YIELD)
 
 
-def _as_float(name: str, value) -> float:
+def _as_float(name: str, value: SupportsFloat | str) -> float:
     try:
         out = float(value)
     except (TypeError, ValueError):
@@ -57,7 +60,7 @@ def _as_float(name: str, value) -> float:
     return out
 
 
-def _block_dt(value) -> float:
+def _block_dt(value: float) -> float:
     """The block's step ``dt`` in s, checked against :data:`~vm_studio.core.ranges.DT_RANGE_S`."""
     dt = _as_float("dt", value)
     low, high = DT_RANGE_S
@@ -66,7 +69,7 @@ def _block_dt(value) -> float:
     return dt
 
 
-def _step_dt(value) -> float:
+def _step_dt(value: float) -> float:
     """One step's length in s: :data:`~vm_studio.core.ranges.MIN_STEP_S` to the top of DT_RANGE_S."""
     dt = _as_float("dt", value)
     if not MIN_STEP_S <= dt <= DT_RANGE_S[1]:
@@ -82,15 +85,15 @@ class BatchResult:
     """Traces of a batch run: 2-D arrays [time, muscle] (``time_s`` is 1-D); with internals,
     ``units[field]`` is [time, unit over all muscles] for each of UNIT_FIELDS."""
 
-    time_s: np.ndarray
-    activation: np.ndarray
-    path_length_m: np.ndarray
-    stimulus_pps: np.ndarray
-    force_n: np.ndarray
-    force_f0: np.ndarray
-    fascicle_length_l0: np.ndarray
-    fascicle_velocity_l0_per_s: np.ndarray
-    units: dict | None = None
+    time_s: NDArray[np.float64]
+    activation: NDArray[np.float64]
+    path_length_m: NDArray[np.float64]
+    stimulus_pps: NDArray[np.float64]
+    force_n: NDArray[np.float64]
+    force_f0: NDArray[np.float64]
+    fascicle_length_l0: NDArray[np.float64]
+    fascicle_velocity_l0_per_s: NDArray[np.float64]
+    units: dict[str, NDArray[np.float64]] | None = None
 
 
 class MuscleBatch:
@@ -131,7 +134,9 @@ class MuscleBatch:
     - path lengths outside each muscle's :attr:`path_length_range_m` and non-finite inputs are refused.
     """
 
-    def __init__(self, params_list, dt: float = DEFAULT_DT_S, scheme: str = "auto"):
+    def __init__(
+        self, params_list: Iterable[BlockParameters], dt: float = DEFAULT_DT_S, scheme: str = "auto"
+    ) -> None:
         self.packed = Packed(list(params_list))
         self.dt = _block_dt(dt)
         if scheme not in _SCHEMES:
@@ -174,24 +179,26 @@ class MuscleBatch:
         return self.packed.n_muscles
 
     @property
-    def path_length_range_m(self) -> np.ndarray:
+    def path_length_range_m(self) -> NDArray[np.float64]:
         """[muscle, (lowest, highest)] path lengths in m each muscle accepts
         (:attr:`BlockParameters.path_length_range_m`)."""
         return np.column_stack((self._path_low, self._path_high))
 
     @property
-    def activation_clipped_count(self) -> np.ndarray:
+    def activation_clipped_count(self) -> NDArray[np.int64]:
         """Per muscle: activation samples outside [0, 1] saturated since the last reset (reset,
         :meth:`step` and :meth:`simulate` inputs; a simulate counts its samples, not its sub-steps)."""
         return self._activation_clipped.copy()
 
     @property
-    def stimulus_clipped_count(self) -> np.ndarray:
+    def stimulus_clipped_count(self) -> NDArray[np.int64]:
         """Per muscle: FES stimulus samples outside 0..STIMULUS_MAX_PPS pulses/s saturated since the last
         reset."""
         return self._stimulus_clipped.copy()
 
-    def _per_muscle(self, name: str, value, out: np.ndarray | None = None, time_s: float = 0.0) -> np.ndarray:
+    def _per_muscle(
+        self, name: str, value: ArrayLike, out: NDArray[np.float64] | None = None, time_s: float = 0.0
+    ) -> NDArray[np.float64]:
         """``value`` (a number or one value per muscle) as a float64 array per muscle, checked finite; written
         into ``out`` if given (the preallocated input buffers of :meth:`step`). ``time_s`` is the time the
         value belongs to (for the error message)."""
@@ -223,7 +230,9 @@ class MuscleBatch:
         return np.array(arr, dtype=np.float64)  # a copy: saturation works in place
 
     # ------------------------------------------------------------------ input ranges
-    def _admit(self, act: np.ndarray, path: np.ndarray, stim: np.ndarray, t: float) -> None:
+    def _admit(
+        self, act: NDArray[np.float64], path: NDArray[np.float64], stim: NDArray[np.float64], t: float
+    ) -> None:
         """Saturate and count the activations outside [0, 1] and stimuli outside 0..STIMULUS_MAX_PPS in
         place, and refuse path lengths outside the muscles' ranges (per-muscle inputs at ``t`` s)."""
         if self.n_muscles == 1:  # plain-number compares: the per-tick path of MuscleBlock.step
@@ -241,7 +250,13 @@ class MuscleBatch:
         if np.any(stim < 0.0) or np.any(stim > STIMULUS_MAX_PPS):
             self._stimulus_clipped += self._saturate(stim[None, :], "stimulus_pps", STIMULUS_MAX_PPS, [t])
 
-    def _saturate(self, values: np.ndarray, name: str, high: float, times) -> np.ndarray:
+    def _saturate(
+        self,
+        values: NDArray[np.float64],
+        name: str,
+        high: float,
+        times: Sequence[float] | NDArray[np.float64],
+    ) -> NDArray[np.int64]:
         """Clip ``values`` [time, muscle] to [0, high] in place and warn the first time a block clips
         (InputClippedWarning); returns the number of clipped samples per muscle."""
         outside = (values < 0.0) | (values > high)
@@ -259,9 +274,9 @@ class MuscleBatch:
                 stacklevel=5,
             )
         np.clip(values, 0.0, high, out=values)
-        return np.count_nonzero(outside, axis=0)
+        return np.count_nonzero(outside, axis=0)  # type: ignore[no-any-return]  # typed Any with an axis
 
-    def _path_error(self, path: np.ndarray, times: np.ndarray) -> None:
+    def _path_error(self, path: NDArray[np.float64], times: Sequence[float] | NDArray[np.float64]) -> None:
         """Raise SimulationError for the first path sample [time, muscle] outside its muscle's range."""
         bad = ~((path >= self._path_low) & (path <= self._path_high))  # NaN too
         row, m = np.argwhere(bad)[0]
@@ -281,7 +296,14 @@ class MuscleBatch:
             f"{PATH_MAX_PASSIVE_FORCE_F0:g} F0)"
         )
 
-    def _non_finite(self, time_s: float, act: np.ndarray, path: np.ndarray, stim: np.ndarray, m: int):
+    def _non_finite(
+        self,
+        time_s: float,
+        act: NDArray[np.float64],
+        path: NDArray[np.float64],
+        stim: NDArray[np.float64],
+        m: int,
+    ) -> NoReturn:
         """Raise SimulationError for a non-finite state of muscle m reached at ``time_s`` (a step to the
         inputs act, path, stim); the batch must be reset before it steps again."""
         self._ready = False
@@ -293,7 +315,13 @@ class MuscleBatch:
         )
 
     # ------------------------------------------------------------------ state
-    def reset(self, path_length_m, activation=0.0, stimulus_pps=0.0, time_s: float = 0.0) -> None:
+    def reset(
+        self,
+        path_length_m: ArrayLike,
+        activation: ArrayLike = 0.0,
+        stimulus_pps: ArrayLike = 0.0,
+        time_s: float = 0.0,
+    ) -> None:
         """Initial state (decisions item 9, spec 5.2, 5.6): CE length from the passive equilibrium (or
         the closed form) at the initial path, v = 0, f_int = f_eff = 0, L_eff = 1, S = aS1, Y = 1,
         U_eff = 0; ``activation``/``stimulus_pps`` are the t = 0 inputs the first step starts from."""
@@ -343,7 +371,14 @@ class MuscleBatch:
             return stim / p.tpar[ti, kern.T_FHALF] if u >= threshold else 0.0
         return frequency_envelope(u, threshold, p.tpar[ti, kern.T_FMIN], p.tpar[ti, kern.T_FMAX])
 
-    def step(self, dt, activation, path_length_m, stimulus_pps=0.0, hold: bool = False) -> np.ndarray:
+    def step(
+        self,
+        dt: float | None,
+        activation: ArrayLike,
+        path_length_m: ArrayLike,
+        stimulus_pps: ArrayLike = 0.0,
+        hold: bool = False,
+    ) -> NDArray[np.float64]:
         """Advance all muscles by ``dt`` s to the given end-of-step inputs; returns the tendon forces in N.
 
         ``activation`` (0..1), ``path_length_m`` (m) and ``stimulus_pps`` (FES only) are numbers or one
@@ -356,7 +391,14 @@ class MuscleBatch:
         self._advance(dt, activation, path_length_m, stimulus_pps, hold)
         return self.force_n
 
-    def _advance(self, dt, activation, path_length_m, stimulus_pps, hold: bool = False) -> float:
+    def _advance(
+        self,
+        dt: float | None,
+        activation: ArrayLike,
+        path_length_m: ArrayLike,
+        stimulus_pps: ArrayLike,
+        hold: bool = False,
+    ) -> float:
         """:meth:`step` without building the returned array; returns the tendon force (F0) of muscle 0."""
         if not self._ready:
             raise RuntimeError(
@@ -422,36 +464,36 @@ class MuscleBatch:
 
     # ------------------------------------------------------------------ outputs
     @property
-    def force_f0(self) -> np.ndarray:
+    def force_f0(self) -> NDArray[np.float64]:
         """Tendon force in F0 per muscle."""
         return self.mstate[:, kern.S_FORCE_F0].copy()
 
     @property
-    def force_n(self) -> np.ndarray:
+    def force_n(self) -> NDArray[np.float64]:
         """Tendon force in N per muscle (block output 1, spec 5.1)."""
         return self.mstate[:, kern.S_FORCE_F0] * self.f0_n
 
     @property
-    def fascicle_length_l0(self) -> np.ndarray:
+    def fascicle_length_l0(self) -> NDArray[np.float64]:
         return self.mstate[:, kern.S_L].copy()
 
     @property
-    def fascicle_velocity_l0_per_s(self) -> np.ndarray:
+    def fascicle_velocity_l0_per_s(self) -> NDArray[np.float64]:
         return self.mstate[:, kern.S_V].copy()
 
     @property
-    def activation(self) -> np.ndarray:
+    def activation(self) -> NDArray[np.float64]:
         """The last activation input, saturated to [0, 1] (pass-through output, spec 5.1)."""
         return self.mstate[:, kern.S_UPREV].copy()
 
-    def unit_internals(self) -> dict:
+    def unit_internals(self) -> dict[str, NDArray[np.float64]]:
         """Current per-unit internals {field: array over all units} for UNIT_FIELDS."""
         return {
             name: self.ustate[:, col].copy() for name, col in zip(UNIT_FIELDS, _UNIT_COLUMNS, strict=True)
         }
 
     # ------------------------------------------------------------------ whole traces
-    def _input_matrix(self, name: str, value, times: np.ndarray) -> np.ndarray:
+    def _input_matrix(self, name: str, value: ArrayLike, times: NDArray[np.float64]) -> NDArray[np.float64]:
         n_t = times.shape[0]
         arr = np.asarray(value, dtype=np.float64)
         if arr.ndim == 0:
@@ -472,10 +514,10 @@ class MuscleBatch:
 
     def simulate(
         self,
-        times_s,
-        activation,
-        path_length_m,
-        stimulus_pps=None,
+        times_s: ArrayLike,
+        activation: ArrayLike,
+        path_length_m: ArrayLike,
+        stimulus_pps: ArrayLike | None = None,
         internals: bool = False,
         resume: bool = False,
         interpolation: str = "linear",
@@ -525,6 +567,8 @@ class MuscleBatch:
         stim = self._input_matrix("stimulus_pps", 0.0 if stimulus_pps is None else stimulus_pps, times)
         if not (np.all(path >= self._path_low) and np.all(path <= self._path_high)):
             self._path_error(path, times)
+        n_act: int | NDArray[np.int64]
+        n_stim: int | NDArray[np.int64]
         n_act = n_stim = 0
         if np.any(act < 0.0) or np.any(act > 1.0):
             first = (act[0] < 0.0) | (act[0] > 1.0)
@@ -588,7 +632,7 @@ class MuscleBatch:
             out_force, out_l, out_v = out_force[pick], out_l[pick], out_v[pick]
             if internals:
                 out_units = out_units[pick]
-        units = None
+        units: dict[str, NDArray[np.float64]] | None = None
         if internals:
             units = {
                 name: out_units[:, :, col].copy()
@@ -607,7 +651,9 @@ class MuscleBatch:
         )
 
 
-def _step_grid(times: np.ndarray, inputs: tuple, dt: float, hold: bool):
+def _step_grid(
+    times: NDArray[np.float64], inputs: tuple[NDArray[np.float64], ...], dt: float, hold: bool
+) -> tuple[NDArray[np.float64], tuple[NDArray[np.float64], ...], NDArray[np.int64] | None, NDArray[np.bool_]]:
     """The kernel's step grid of a simulate call: (fine times, the [time, muscle] inputs at them, the rows
     of the sample times in it or None when it is the sample grid, the per-row jump flags).
 

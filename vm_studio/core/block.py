@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .batch import DEFAULT_DT_S, MuscleBatch
 from .parameters import BlockParameters
@@ -22,21 +23,21 @@ class SimulationResult:
     ``l_eff`` (L0).
     """
 
-    time_s: np.ndarray
-    activation: np.ndarray
-    path_length_m: np.ndarray
-    force_n: np.ndarray
-    force_f0: np.ndarray
-    fascicle_length_l0: np.ndarray
-    fascicle_velocity_l0_per_s: np.ndarray
-    stimulus_pps: np.ndarray | None = None
-    f_env: np.ndarray | None = None
-    f_int: np.ndarray | None = None
-    f_eff: np.ndarray | None = None
-    af: np.ndarray | None = None
-    sag: np.ndarray | None = None
-    yield_: np.ndarray | None = None
-    l_eff: np.ndarray | None = None
+    time_s: NDArray[np.float64]
+    activation: NDArray[np.float64]
+    path_length_m: NDArray[np.float64]
+    force_n: NDArray[np.float64]
+    force_f0: NDArray[np.float64]
+    fascicle_length_l0: NDArray[np.float64]
+    fascicle_velocity_l0_per_s: NDArray[np.float64]
+    stimulus_pps: NDArray[np.float64] | None = None
+    f_env: NDArray[np.float64] | None = None
+    f_int: NDArray[np.float64] | None = None
+    f_eff: NDArray[np.float64] | None = None
+    af: NDArray[np.float64] | None = None
+    sag: NDArray[np.float64] | None = None
+    yield_: NDArray[np.float64] | None = None
+    l_eff: NDArray[np.float64] | None = None
 
     #: Names and order of the CSV columns of ``vm-studio simulate``.
     CSV_COLUMNS = (
@@ -49,7 +50,7 @@ class SimulationResult:
         "fascicle_velocity_L0_per_s",
     )
 
-    def table(self) -> np.ndarray:
+    def table(self) -> NDArray[np.float64]:
         """The CSV_COLUMNS as a 2-D array [time, column]."""
         return np.column_stack(
             [
@@ -98,7 +99,7 @@ class MuscleBlock:
     >>> force_n = block.step(1e-3, 0.5, 0.30)            # one 1-kHz coupling tick
     """
 
-    def __init__(self, params: BlockParameters, dt: float = DEFAULT_DT_S, scheme: str = "auto"):
+    def __init__(self, params: BlockParameters, dt: float = DEFAULT_DT_S, scheme: str = "auto") -> None:
         if not isinstance(params, BlockParameters):
             raise TypeError(f"MuscleBlock needs BlockParameters, got {type(params).__name__}")
         self.params = params
@@ -139,7 +140,12 @@ class MuscleBlock:
         self._batch.reset(path_length_m, activation, stimulus_pps, time_s)
 
     def step(
-        self, dt, activation: float, path_length_m: float, stimulus_pps: float = 0.0, hold: bool = False
+        self,
+        dt: float | None,
+        activation: float,
+        path_length_m: float,
+        stimulus_pps: float = 0.0,
+        hold: bool = False,
     ) -> float:
         """Advance by ``dt`` s (None = the block's dt; MIN_STEP_S to 1e-2 s) to the end-of-step inputs,
         linear from the last step's inputs; with ``hold`` the inputs are the values from the current
@@ -173,16 +179,16 @@ class MuscleBlock:
         """The last activation input, saturated to [0, 1] (pass-through output, spec 5.1)."""
         return float(self._batch.activation[0])
 
-    def unit_internals(self) -> dict:
+    def unit_internals(self) -> dict[str, NDArray[np.float64]]:
         """Current per-unit internals (f_int, f_eff, l_eff, sag, af, f_env, yield_), recruitment order."""
         return self._batch.unit_internals()
 
     def simulate(
         self,
-        times_s,
-        activation,
-        path_length_m,
-        stimulus_pps=None,
+        times_s: ArrayLike,
+        activation: ArrayLike,
+        path_length_m: ArrayLike,
+        stimulus_pps: ArrayLike | None = None,
         internals: bool = False,
         resume: bool = False,
         interpolation: str = "linear",
@@ -194,9 +200,9 @@ class MuscleBlock:
         r = self._batch.simulate(
             times_s, activation, path_length_m, stimulus_pps, internals, resume, interpolation
         )
-        extra = {}
+        extra: dict[str, NDArray[np.float64]] = {}
         if internals:
-            extra = {name: values for name, values in r.units.items()}
+            extra = {name: values for name, values in r.units.items()}  # type: ignore[union-attr]  # set with internals
         return SimulationResult(
             time_s=r.time_s,
             activation=r.activation[:, 0],

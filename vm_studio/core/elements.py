@@ -20,7 +20,7 @@ NF_FLOOR = 0.05
 
 
 @jit
-def softplus(x):
+def softplus(x: float) -> float:
     """ln(1 + e^x), overflow-safe (spec 1.1)."""
     if x > 0.0:
         return x + math.log1p(math.exp(-x))
@@ -28,7 +28,7 @@ def softplus(x):
 
 
 @jit
-def logistic(x):
+def logistic(x: float) -> float:
     """The derivative of softplus, 1 / (1 + e^-x)."""
     if x >= 0.0:
         return 1.0 / (1.0 + math.exp(-x))
@@ -37,31 +37,33 @@ def logistic(x):
 
 
 @jit
-def fse(lt_l0t, ct, kt, lrt):
+def fse(lt_l0t: float, ct: float, kt: float, lrt: float) -> float:
     """Series elastic force FSE(LT) = cT kT softplus((LT - LrT)/kT) in F0 (spec 1.1 item 1)."""
     return ct * kt * softplus((lt_l0t - lrt) / kt)
 
 
 @jit
-def fse_slope(lt_l0t, ct, kt, lrt):
+def fse_slope(lt_l0t: float, ct: float, kt: float, lrt: float) -> float:
     """dFSE/dLT in F0 per L0T."""
     return ct * logistic((lt_l0t - lrt) / kt)
 
 
 @jit
-def fpe1(l_l0, v_l0_per_s, lmax_l0, c1, k1, lr1, eta):
+def fpe1(
+    l_l0: float, v_l0_per_s: float, lmax_l0: float, c1: float, k1: float, lr1: float, eta: float
+) -> float:
     """Passive parallel force FPE1(L, V) = c1 k1 softplus((L/Lmax - Lr1)/k1) + eta V, F0 (spec 1.1.2)."""
     return c1 * k1 * softplus((l_l0 / lmax_l0 - lr1) / k1) + eta * v_l0_per_s
 
 
 @jit
-def fpe1_slope(l_l0, lmax_l0, c1, k1, lr1):
+def fpe1_slope(l_l0: float, lmax_l0: float, c1: float, k1: float, lr1: float) -> float:
     """dFPE1/dL in F0 per L0 (the viscous part's dFPE1/dV is eta)."""
     return c1 * logistic((l_l0 / lmax_l0 - lr1) / k1) / lmax_l0
 
 
 @jit
-def fpe2(l_l0, c2, k2, lr2):
+def fpe2(l_l0: float, c2: float, k2: float, lr2: float) -> float:
     """Thick-filament compression FPE2(L) = min(0, c2 (exp(k2 (L - Lr2)) - 1)) in F0 (spec 1.1 item 3)."""
     value = c2 * (math.exp(k2 * (l_l0 - lr2)) - 1.0)
     if value < 0.0:
@@ -70,7 +72,7 @@ def fpe2(l_l0, c2, k2, lr2):
 
 
 @jit
-def fpe2_slope(l_l0, c2, k2, lr2):
+def fpe2_slope(l_l0: float, c2: float, k2: float, lr2: float) -> float:
     """dFPE2/dL in F0 per L0 (0 where FPE2 is clipped)."""
     value = c2 * (math.exp(k2 * (l_l0 - lr2)) - 1.0)
     if value < 0.0:
@@ -79,14 +81,14 @@ def fpe2_slope(l_l0, c2, k2, lr2):
 
 
 @jit
-def fl(l_l0, omega, beta, rho):
+def fl(l_l0: float, omega: float, beta: float, rho: float) -> float:
     """Force-length FL(L) = exp(-|(L^beta - 1)/omega|^rho) (spec 1.1 item 4)."""
     x = abs((l_l0**beta - 1.0) / omega)
     return math.exp(-(x**rho))
 
 
 @jit
-def fl_slope(l_l0, omega, beta, rho):
+def fl_slope(l_l0: float, omega: float, beta: float, rho: float) -> float:
     """dFL/dL per L0."""
     x = (l_l0**beta - 1.0) / omega
     ax = abs(x)
@@ -94,11 +96,21 @@ def fl_slope(l_l0, omega, beta, rho):
         return 0.0
     value = math.exp(-(ax**rho))
     sign = 1.0 if x > 0.0 else -1.0
-    return -value * rho * ax ** (rho - 1.0) * sign * beta * l_l0 ** (beta - 1.0) / omega
+    return -value * rho * ax ** (rho - 1.0) * sign * beta * l_l0 ** (beta - 1.0) / omega  # type: ignore[no-any-return]  # float ** float is typed Any
 
 
 @jit
-def fv(v_l0_per_s, l_l0, vmax, cv0, cv1, av0, av1, av2, bv):
+def fv(
+    v_l0_per_s: float,
+    l_l0: float,
+    vmax: float,
+    cv0: float,
+    cv1: float,
+    av0: float,
+    av1: float,
+    av2: float,
+    bv: float,
+) -> float:
     """Force-velocity FV(V, L), both branches (spec 1.1 item 5); V <= 0 is the shortening branch."""
     if v_l0_per_s <= 0.0:
         return (vmax - v_l0_per_s) / (vmax + (cv0 + cv1 * l_l0) * v_l0_per_s)
@@ -106,7 +118,17 @@ def fv(v_l0_per_s, l_l0, vmax, cv0, cv1, av0, av1, av2, bv):
 
 
 @jit
-def fv_slopes(v_l0_per_s, l_l0, vmax, cv0, cv1, av0, av1, av2, bv):
+def fv_slopes(
+    v_l0_per_s: float,
+    l_l0: float,
+    vmax: float,
+    cv0: float,
+    cv1: float,
+    av0: float,
+    av1: float,
+    av2: float,
+    bv: float,
+) -> tuple[float, float, float]:
     """(FV, dFV/dV, dFV/dL) of :func:`fv` for the implicit mechanics (spec 1.1 item 5)."""
     v = v_l0_per_s
     if v <= 0.0:
@@ -120,7 +142,7 @@ def fv_slopes(v_l0_per_s, l_l0, vmax, cv0, cv1, av0, av1, av2, bv):
 
 
 @jit
-def nf_exponent(l_eff_l0, nf0, nf1):
+def nf_exponent(l_eff_l0: float, nf0: float, nf1: float) -> float:
     """nf = nf0 + nf1 (1/L_eff - 1) (spec 1.1 item 6), floored at :data:`NF_FLOOR`."""
     value = nf0 + nf1 * (1.0 / l_eff_l0 - 1.0)
     if value < NF_FLOOR:
@@ -129,7 +151,9 @@ def nf_exponent(l_eff_l0, nf0, nf1):
 
 
 @jit
-def af_power(f_eff_f05, l_eff_l0, yield_, sag, af, nf0, nf1):
+def af_power(
+    f_eff_f05: float, l_eff_l0: float, yield_: float, sag: float, af: float, nf0: float, nf1: float
+) -> float:
     """The exponent z = (Y S f_eff/(af nf))^nf, so that Af = 1 - e^-z (spec 1.1 item 6)."""
     nf = nf_exponent(l_eff_l0, nf0, nf1)
     base = yield_ * sag * f_eff_f05 / (af * nf)
@@ -142,13 +166,15 @@ def af_power(f_eff_f05, l_eff_l0, yield_, sag, af, nf0, nf1):
 
 
 @jit
-def activation_frequency(f_eff_f05, l_eff_l0, yield_, sag, af, nf0, nf1):
+def activation_frequency(
+    f_eff_f05: float, l_eff_l0: float, yield_: float, sag: float, af: float, nf0: float, nf1: float
+) -> float:
     """Af = 1 - exp(-(Y S f_eff / (af nf))^nf), nf = nf0 + nf1 (1/L_eff - 1) (spec 1.1 item 6)."""
     return -math.expm1(-af_power(f_eff_f05, l_eff_l0, yield_, sag, af, nf0, nf1))
 
 
 @jit
-def yield_target(v_l0_per_s, cy, vy):
+def yield_target(v_l0_per_s: float, cy: float, vy: float) -> float:
     """Steady-state yield 1 - cY (1 - exp(-|V|/VY)) (spec 1.1 item 9)."""
     if cy == 0.0:
         return 1.0
@@ -156,7 +182,17 @@ def yield_target(v_l0_per_s, cy, vy):
 
 
 @jit
-def rise_fall_time_constant(f_int_f05, f_eff_f05, f_env_f05, l_l0, af_value, tf1, tf2, tf3, tf4):
+def rise_fall_time_constant(
+    f_int_f05: float,
+    f_eff_f05: float,
+    f_env_f05: float,
+    l_l0: float,
+    af_value: float,
+    tf1: float,
+    tf2: float,
+    tf3: float,
+    tf4: float,
+) -> float:
     """Tf of the rise/fall stages in s (spec 1.1 item 10): rising when f_int >= f_eff."""
     if f_int_f05 >= f_eff_f05:
         return tf1 * l_l0 * l_l0 + tf2 * f_env_f05
@@ -164,7 +200,7 @@ def rise_fall_time_constant(f_int_f05, f_eff_f05, f_env_f05, l_l0, af_value, tf1
 
 
 @jit
-def frequency_envelope(u, threshold, fmin, fmax):
+def frequency_envelope(u: float, threshold: float, fmin: float, fmax: float) -> float:
     """Natural firing-frequency envelope in f0.5 (spec 4.4).
 
     0 below max(threshold, 0.001), else fmin + (fmax - fmin)(U - threshold)/(1 - threshold): the jump

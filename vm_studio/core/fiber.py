@@ -7,6 +7,7 @@ sag, yield. Force (F0) = Af (FL FV + FPE2) + FPE1 (spec 1.1-1.2 with p = 1).
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import kernel as kern
 from .pack import type_rows
@@ -34,7 +35,7 @@ FIBER_COLUMNS = (
 )
 
 
-def _vector(name: str, value, n: int) -> np.ndarray:
+def _vector(name: str, value: ArrayLike, n: int) -> NDArray[np.float64]:
     arr = np.asarray(value, dtype=np.float64)
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
@@ -47,8 +48,12 @@ def _vector(name: str, value, n: int) -> np.ndarray:
 
 
 def simulate_fiber(
-    fiber_params: FiberParameters, times_s, f_env_f05, length_l0, velocity_l0_per_s=None
-) -> dict:
+    fiber_params: FiberParameters,
+    times_s: ArrayLike,
+    f_env_f05: ArrayLike,
+    length_l0: ArrayLike,
+    velocity_l0_per_s: ArrayLike | None = None,
+) -> dict[str, NDArray[np.float64]]:
     """Run the isolated-fibre protocol.
 
     Parameters

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 from .elements import fpe1, fse
 from .ranges import FASCICLE_LENGTH_MIN_L0
@@ -10,7 +11,9 @@ from .ranges import FASCICLE_LENGTH_MIN_L0
 __all__ = ["closed_form_length_l0", "equilibrium_length_l0", "initial_length_l0"]
 
 
-def equilibrium_length_l0(path_m: float, l0_m: float, l0t_m: float, lmax_l0: float, g: dict) -> float:
+def equilibrium_length_l0(
+    path_m: float, l0_m: float, l0t_m: float, lmax_l0: float, g: Mapping[str, float]
+) -> float:
     """Exact passive equilibrium FPE1(L, 0) = FSE((P - L L0)/L0T), L in L0 (spec 5.6, decisions item 9).
 
     FPE1 increases and FSE decreases with L, so the root is unique; it is bracketed in
@@ -47,7 +50,9 @@ def equilibrium_length_l0(path_m: float, l0_m: float, l0t_m: float, lmax_l0: flo
     return 0.5 * (lo + hi)
 
 
-def closed_form_length_l0(path_m: float, l0_m: float, l0t_m: float, lmax_l0: float, g: dict) -> float:
+def closed_form_length_l0(
+    path_m: float, l0_m: float, l0t_m: float, lmax_l0: float, g: Mapping[str, float]
+) -> float:
     """VM's closed-form estimate x = (P - N)/D of spec 5.6, returned in L0 (the "VM-compatible" option).
 
     N = -L0T (kT/k1 Lr1 - LrT - kT ln(c1 k1/(cT kT))), D = 1 + (kT/k1) L0T/(Lmax L0); lengths in any one
@@ -59,7 +64,7 @@ def closed_form_length_l0(path_m: float, l0_m: float, l0t_m: float, lmax_l0: flo
     return length_l0
 
 
-def _closed_form(path_m: float, l0_m: float, l0t_m: float, lmax_l0: float, g: dict) -> float:
+def _closed_form(path_m: float, l0_m: float, l0t_m: float, lmax_l0: float, g: Mapping[str, float]) -> float:
     kt, k1 = g["kt"], g["k1"]
     n = -l0t_m * (kt / k1 * g["lr1"] - g["lrt"] - kt * math.log(g["c1"] * k1 / (g["ct"] * kt)))
     d = 1.0 + (kt / k1) * l0t_m / (lmax_l0 * l0_m)
@@ -67,7 +72,7 @@ def _closed_form(path_m: float, l0_m: float, l0t_m: float, lmax_l0: float, g: di
 
 
 def initial_length_l0(
-    method: str, path_m: float, l0_m: float, l0t_m: float, lmax_l0: float, g: dict
+    method: str, path_m: float, l0_m: float, l0t_m: float, lmax_l0: float, g: Mapping[str, float]
 ) -> float:
     """The block's initial CE length in L0: ``method`` in {"equilibrium", "closed_form"}, floored at
     :data:`~vm_studio.core.ranges.FASCICLE_LENGTH_MIN_L0`.

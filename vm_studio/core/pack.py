@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
+from numpy.typing import NDArray
 
 from . import kernel as kern
 from .parameters import BlockParameters
@@ -14,7 +17,7 @@ _TYPE_COLUMNS = {key: _COLUMN[col] for col, key in kern.layout.sources("tpar").i
 _MUSCLE_COLUMNS = {key: _COLUMN[col] for col, key in kern.layout.sources("mpar").items() if key != "="}
 
 
-def type_rows(get, n: int) -> np.ndarray:
+def type_rows(get: Callable[[str], NDArray[np.float64]], n: int) -> NDArray[np.float64]:
     """tpar rows for n fibre types; ``get(key)`` returns an array of n values."""
     tpar = np.zeros((n, kern.N_TPAR))
     for key, col in _TYPE_COLUMNS.items():
@@ -25,7 +28,7 @@ def type_rows(get, n: int) -> np.ndarray:
     return tpar
 
 
-def muscle_row(p: BlockParameters) -> np.ndarray:
+def muscle_row(p: BlockParameters) -> NDArray[np.float64]:
     """mpar row of one muscle."""
     g = p.globals
     row = np.zeros(kern.N_MPAR)
@@ -40,7 +43,7 @@ def muscle_row(p: BlockParameters) -> np.ndarray:
 class Packed:
     """Kernel arrays for a list of muscles (parameters only; the state lives in the block/batch)."""
 
-    def __init__(self, params_list: list[BlockParameters]):
+    def __init__(self, params_list: list[BlockParameters]) -> None:
         if not params_list:
             raise ValueError("a batch needs at least one muscle")
         for p in params_list:
@@ -55,7 +58,7 @@ class Packed:
         for m, p in enumerate(self.params):
             self.tstart[m + 1] = self.tstart[m] + p.n_types
             self.ustart[m + 1] = self.ustart[m] + p.n_units
-            tpars.append(type_rows(lambda k, p=p: p.types[k], p.n_types))
+            tpars.append(type_rows(lambda k, p=p: p.types[k], p.n_types))  # type: ignore[misc]  # mypy infers no lambda with a default
             u = np.zeros((p.n_units, kern.N_UPAR))
             u[:, kern.U_PCSA] = p.units["unit_pcsa_fraction"]
             u[:, kern.U_THRESHOLD] = p.units["unit_threshold"]

@@ -11,9 +11,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from . import ranges
 
@@ -75,7 +78,7 @@ def _finite(name: str, value: float) -> float:
     return value
 
 
-def _check_globals(owner: str, values: dict) -> None:
+def _check_globals(owner: str, values: Mapping[str, float]) -> None:
     for key in GLOBAL_KEYS:
         _finite(f"{owner}: {key}", values[key])
     for key in ("k1", "kt", "ct"):
@@ -83,7 +86,7 @@ def _check_globals(owner: str, values: dict) -> None:
             raise ValueError(f"{owner}: {key} must be > 0, got {values[key]!r}")
 
 
-def _check_type_coefficients(owner: str, get) -> None:
+def _check_type_coefficients(owner: str, get: Callable[[str], NDArray[np.float64]]) -> None:
     """Bounds the dynamics need (spec 3.4 item 6, 7.11): a clear error instead of a NaN trace."""
     for key in ("omega", "beta", "af", "bv_l0_per_s", "tf1_s", "tf3_s", "tl_s"):
         if not np.all(np.asarray(get(key)) > 0.0):
@@ -127,10 +130,10 @@ class BlockParameters:
     pcsa_cm2: float
     ur: float
     recruitment_mode: str
-    globals: dict
-    type_names: tuple
-    types: dict
-    units: dict
+    globals: dict[str, float]
+    type_names: tuple[str, ...]
+    types: dict[str, NDArray[np.float64]]
+    units: dict[str, NDArray[Any]]
     initial_length_method: str = "equilibrium"
     comments: str = ""
     _packed: object = field(default=None, repr=False, compare=False)
@@ -165,7 +168,7 @@ class BlockParameters:
         n_types = len(self.type_names)
         if n_types == 0:
             raise ValueError(f"muscle {self.name!r} has no fibre types")
-        types = {}
+        types: dict[str, NDArray[np.float64]] = {}
         for key in TYPE_ARRAY_KEYS:
             if key not in self.types:
                 raise ValueError(f"muscle {self.name!r}: missing fibre-type array {key!r}")
@@ -181,7 +184,7 @@ class BlockParameters:
         _check_type_coefficients(f"muscle {self.name!r}", lambda k: self.types[k])
         if self.recruitment_mode == "fes" and not np.all(self.types["f_half_pps"] > 0.0):
             raise ValueError(f"muscle {self.name!r}: f_half_pps must be > 0 for FES recruitment")
-        units = {}
+        units: dict[str, NDArray[Any]] = {}
         for key in UNIT_ARRAY_KEYS:
             if key not in self.units:
                 raise ValueError(f"muscle {self.name!r}: missing unit array {key!r}")
@@ -235,7 +238,7 @@ class BlockParameters:
         return ranges.path_length_range_m(self.l0_m, self.l0t_m, self.fascicle_lmax_l0, self.globals)
 
     # ------------------------------------------------------------------ literal round trip
-    def to_literal(self) -> dict:
+    def to_literal(self) -> dict[str, Any]:
         """A dict of Python literals (str, float, int, lists) that :meth:`from_literal` restores exactly."""
         return {
             "name": self.name,
@@ -259,7 +262,7 @@ class BlockParameters:
         }
 
     @classmethod
-    def from_literal(cls, literal: dict) -> BlockParameters:
+    def from_literal(cls, literal: Mapping[str, Any]) -> BlockParameters:
         """Inverse of :meth:`to_literal`."""
         data = dict(literal)
         return cls(**data)
@@ -268,7 +271,7 @@ class BlockParameters:
         """An independent copy (arrays copied)."""
         return BlockParameters.from_literal(self.to_literal())
 
-    def replace(self, **changes) -> BlockParameters:
+    def replace(self, **changes: Any) -> BlockParameters:
         """A copy with some fields changed (``dataclasses.replace`` with validation)."""
         literal = self.to_literal()
         literal.update(changes)
@@ -290,8 +293,8 @@ class FiberParameters:
     """
 
     name: str
-    coefficients: dict
-    globals: dict
+    coefficients: dict[str, float]
+    globals: dict[str, float]
     lmax_l0: float = 1.3
 
     def __post_init__(self) -> None:
@@ -308,11 +311,11 @@ class FiberParameters:
         if self.lmax_l0 <= 0.0:
             raise ValueError(f"{owner}: lmax_l0 must be > 0, got {self.lmax_l0!r}")
 
-    def to_literal(self) -> dict:
+    def to_literal(self) -> dict[str, Any]:
         """A dict of Python literals; :meth:`from_literal` restores it exactly."""
         return dataclasses.asdict(self)
 
     @classmethod
-    def from_literal(cls, literal: dict) -> FiberParameters:
+    def from_literal(cls, literal: Mapping[str, Any]) -> FiberParameters:
         """Inverse of :meth:`to_literal`."""
         return cls(**literal)

@@ -29,6 +29,7 @@ of 1.6 um pressed against the Z discs at ~1.3 um of an optimal 2.4-2.7 um, spec 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 __all__ = [
     "DT_RANGE_S",
@@ -122,7 +123,9 @@ def _softplus_inverse(y: float) -> float:
     return math.log(math.expm1(y))
 
 
-def passive_path_m(force_f0: float, l0_m: float, l0t_m: float, lmax_l0: float, g: dict) -> float:
+def passive_path_m(
+    force_f0: float, l0_m: float, l0t_m: float, lmax_l0: float, g: Mapping[str, float]
+) -> float:
     """Path length (m) at which the passive musculotendon carries ``force_f0`` (> 0, F0): the fascicle on
     FPE1(L, V = 0) = force, L = Lmax (Lr1 + k1 softplus^-1(force/(c1 k1))), in series with the tendon on
     FSE(LT) = force, LT = LrT + kT softplus^-1(force/(cT kT)) (spec 1.1 items 1-2); P = L L0 + LT L0T."""
@@ -131,7 +134,7 @@ def passive_path_m(force_f0: float, l0_m: float, l0t_m: float, lmax_l0: float, g
     return length_l0 * l0_m + tendon_l0t * l0t_m
 
 
-def path_lmax_m(l0_m: float, l0t_m: float, lmax_l0: float, g: dict) -> float:
+def path_lmax_m(l0_m: float, l0t_m: float, lmax_l0: float, g: Mapping[str, float]) -> float:
     """The muscle's path Lmax (m), from the fascicle Lmax (spec 3.2): the path whose passive equilibrium
     puts the fascicle at Lmax, Lmax L0 + LT* L0T with FSE(LT*) = FPE1(Lmax, 0) = c1 k1 softplus((1 -
     Lr1)/k1)."""
@@ -140,7 +143,9 @@ def path_lmax_m(l0_m: float, l0t_m: float, lmax_l0: float, g: dict) -> float:
     return lmax_l0 * l0_m + tendon_l0t * l0t_m
 
 
-def path_length_range_m(l0_m: float, l0t_m: float, lmax_l0: float, g: dict) -> tuple[float, float]:
+def path_length_range_m(
+    l0_m: float, l0t_m: float, lmax_l0: float, g: Mapping[str, float]
+) -> tuple[float, float]:
     """(lowest, highest) path length in m the block accepts for a muscle (see the module docstring).
 
     lowest = max(FASCICLE_LENGTH_MIN_L0 L0, PATH_MIN_FRACTION_OF_LPATH x path Lmax): never shorter than

@@ -7,9 +7,11 @@ recruitment order and compute each unit's threshold. The firing-frequency envelo
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["RecruitedUnit", "frequency_envelope", "recruitment_plan"]
 
@@ -25,12 +27,18 @@ class RecruitedUnit:
     threshold: float
 
 
-def _type_order(ranks) -> list[int]:
+def _type_order(ranks: Sequence[float]) -> list[int]:
     # Ascending rank, ties keep database order (spec 4.2): sorted() is stable.
     return sorted(range(len(ranks)), key=lambda i: ranks[i])
 
 
-def recruitment_plan(mode: str, ur: float, ranks, fractions, unit_pcsa) -> list[RecruitedUnit]:
+def recruitment_plan(
+    mode: str,
+    ur: float,
+    ranks: Sequence[float],
+    fractions: Sequence[float],
+    unit_pcsa: Sequence[Sequence[float]],
+) -> list[RecruitedUnit]:
     """Units of one muscle in recruitment order with thresholds.
 
     Parameters
@@ -98,7 +106,12 @@ def recruitment_plan(mode: str, ur: float, ranks, fractions, unit_pcsa) -> list[
     raise ValueError(f"unknown recruitment mode {mode!r}")
 
 
-def frequency_envelope(u, threshold, fmin_f05, fmax_f05):
+def frequency_envelope(
+    u: ArrayLike,
+    threshold: ArrayLike,
+    fmin_f05: float | NDArray[np.float64],
+    fmax_f05: float | NDArray[np.float64],
+) -> NDArray[np.float64]:
     """Vectorised natural envelope (spec 4.4) in f0.5 units; see elements.frequency_envelope."""
     u = np.asarray(u, dtype=float)
     threshold = np.asarray(threshold, dtype=float)

@@ -20,6 +20,8 @@ sqrt 2), log(m) = 2 atanh(s), s = (m - 1)/(m + 1), by the atanh series (s^2 <= 0
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 from ._jit import HAVE_NUMBA, jit_inline
 
@@ -53,36 +55,36 @@ if HAVE_NUMBA:  # pragma: no cover - depends on the environment
     from numba.extending import intrinsic
 
     @intrinsic
-    def _bits(typingctx, x):
+    def _bits(typingctx: Any, x: Any) -> tuple[Any, Callable[..., Any]]:
         """The IEEE-754 representation of a float64 as an int64 (a register move, vectorisable)."""
         sig = types.int64(types.float64)
 
-        def codegen(context, builder, signature, args):
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
             return builder.bitcast(args[0], ir.IntType(64))
 
         return sig, codegen
 
     @intrinsic
-    def _from_bits(typingctx, n):
+    def _from_bits(typingctx: Any, n: Any) -> tuple[Any, Callable[..., Any]]:
         """The float64 whose IEEE-754 representation is the int64 n."""
         sig = types.float64(types.int64)
 
-        def codegen(context, builder, signature, args):
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
             return builder.bitcast(args[0], ir.DoubleType())
 
         return sig, codegen
 
     @jit_inline
-    def _pow2_of_rounded(kb):
+    def _pow2_of_rounded(kb: float) -> float:
         """2^k for kb = k + _MAGIC (k an integer, -1022 <= k <= 1023): exact."""
-        return _from_bits((_bits(kb) - 0x4338000000000000 + 1023) << 52)
+        return _from_bits((_bits(kb) - 0x4338000000000000 + 1023) << 52)  # type: ignore[call-arg]  # numba supplies the intrinsic's typing context
 
     @jit_inline
-    def _split(x):
+    def _split(x: float) -> tuple[float, float]:
         """(m, e) with x = m 2^e exactly, m in [1, 2), for a finite x > 0 (subnormals included)."""
         small = x < _MIN_NORMAL
         xs = x * _TWO54 if small else x
-        b = _bits(xs)
+        b: int = _bits(xs)  # type: ignore[call-arg]  # numba supplies the intrinsic's typing context
         # the biased exponent as a float without an int -> float conversion (none in AVX2): the bits
         # of 2^52 + eb, minus 2^52
         eb = _from_bits((b >> 52) | 0x4330000000000000) - 4503599627370496.0
@@ -92,18 +94,18 @@ if HAVE_NUMBA:  # pragma: no cover - depends on the environment
 
 else:
 
-    def _pow2_of_rounded(kb):
+    def _pow2_of_rounded(kb: float) -> float:
         """2^k for kb = k + _MAGIC (k an integer, -1022 <= k <= 1023): exact."""
         return math.ldexp(1.0, int(kb - _MAGIC))
 
-    def _split(x):
+    def _split(x: float) -> tuple[float, float]:
         """(m, e) with x = m 2^e exactly, m in [1, 2), for a finite x > 0 (subnormals included)."""
         m, e = math.frexp(x)
         return m * 2.0, float(e - 1)
 
 
 @jit_inline
-def vexp(x):
+def vexp(x: float) -> float:
     """e^x (<= 1 ulp) for -708 <= x <= 709; 0 below, inf above (see _EXP_HI); NaN gives NaN."""
     if x != x:
         return x
@@ -125,7 +127,7 @@ def vexp(x):
 
 
 @jit_inline
-def _log_positive(x):
+def _log_positive(x: float) -> float:
     """ln x for a finite x > 0."""
     m, e = _split(x)
     big = m > _SQRT2
@@ -145,7 +147,7 @@ def _log_positive(x):
 
 
 @jit_inline
-def vlog(x):
+def vlog(x: float) -> float:
     """ln x (<= 2 ulp); -inf at 0, NaN below 0 or for NaN, inf at inf (never raises, unlike math.log)."""
     ok = x > 0.0 and x < math.inf
     y = _log_positive(x if ok else 1.0)

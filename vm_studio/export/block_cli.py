@@ -26,9 +26,16 @@ import csv
 import math
 import os
 import sys
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+if TYPE_CHECKING:
+    #: A SPEC read by :func:`read_spec`: a number, or (times_s, values).
+    _Spec = float | tuple[NDArray[np.float64], NDArray[np.float64]]
 
 __all__ = [
     "CSV_COLUMNS",
@@ -85,7 +92,30 @@ MAX_STIMULUS_PPS = 1000.0
 """Highest FES stimulus frequency accepted, pulses/s (a motor axon cannot follow faster trains)."""
 
 
-def read_spec(spec, what):
+class _BlockParams(Protocol):
+    @property
+    def recruitment_mode(self) -> str: ...
+
+
+class _Block(Protocol):
+    """What the command line needs of a block (the core's MuscleBlock)."""
+
+    @property
+    def params(self) -> _BlockParams: ...
+
+    def simulate(
+        self,
+        times_s: NDArray[np.float64],
+        activation: NDArray[np.float64],
+        path_length_m: NDArray[np.float64],
+        stimulus_pps: NDArray[np.float64] | None = ...,
+        *,
+        resume: bool = ...,
+        interpolation: str = ...,
+    ) -> object: ...
+
+
+def read_spec(spec: str, what: str) -> _Spec:
     """A SPEC argument: a number, or a CSV file with the header ``time_s,value``.
 
     Returns a float, or a pair (times_s, values) of float arrays with strictly increasing times.
@@ -141,19 +171,19 @@ def read_spec(spec, what):
     return times_arr, np.array(values)
 
 
-def linear(spec, t):
+def linear(spec: _Spec, t: NDArray[np.float64]) -> NDArray[np.float64]:
     """A SPEC evaluated at times ``t`` (s): piecewise linear, constant beyond the ends."""
     if isinstance(spec, float):
         return np.full_like(t, spec)
     return np.interp(t, spec[0], spec[1])
 
 
-def _excerpt(value, limit=60):
+def _excerpt(value: object, limit: int = 60) -> str:
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
-def output_rows(duration_s, dt_s, max_rows=MAX_OUTPUT_ROWS):
+def output_rows(duration_s: float, dt_s: float, max_rows: int = MAX_OUTPUT_ROWS) -> int:
     """Rows of the output of ``duration_s`` at ``dt_s`` (row 0 included), checked before anything is
     allocated: raises :class:`SpecError` with the figure when they exceed ``max_rows``."""
     steps = duration_s / dt_s
@@ -166,7 +196,7 @@ def output_rows(duration_s, dt_s, max_rows=MAX_OUTPUT_ROWS):
     return math.floor(steps + 1e-9) + 2
 
 
-def time_grid(duration_s, dt_s, max_rows=MAX_OUTPUT_ROWS):
+def time_grid(duration_s: float, dt_s: float, max_rows: int = MAX_OUTPUT_ROWS) -> NDArray[np.float64]:
     """Output times in s: ``k * dt`` rounded to 1e-12 s up to ``duration`` (plus ``duration`` if off grid).
 
     Raises :class:`SpecError` when the grid would have more than ``max_rows`` rows (see
@@ -179,13 +209,13 @@ def time_grid(duration_s, dt_s, max_rows=MAX_OUTPUT_ROWS):
     return t
 
 
-def _header_and_columns(result):
+def _header_and_columns(result: object) -> tuple[tuple[str, ...], list[NDArray[np.float64]]]:
     header = tuple(getattr(type(result), "CSV_COLUMNS", CSV_HEADER))
     columns = [np.asarray(getattr(result, c), dtype=np.float64) for c in CSV_COLUMNS]
     return header, columns
 
 
-def _csv_chunks(result):
+def _csv_chunks(result: object) -> Iterator[str]:
     """The CSV text in pieces of at most :data:`CSV_CHUNK_ROWS` rows (header first)."""
     header, columns = _header_and_columns(result)
     yield ",".join(header) + "\n"
@@ -195,12 +225,12 @@ def _csv_chunks(result):
         yield "".join(",".join(repr(x) for x in row) + "\n" for row in block)
 
 
-def csv_text(result):
+def csv_text(result: object) -> str:
     """The CSV text of a core ``SimulationResult`` (format in the module docstring)."""
     return "".join(_csv_chunks(result))
 
 
-def write_chunks(chunks, output):
+def write_chunks(chunks: Iterable[str], output: str | os.PathLike[str] | None) -> None:
     """Write the text pieces ``chunks`` to the file ``output`` (None or ``"-"``: standard output) as they
     come. A file is written under a temporary name beside it and renamed when complete, so an
     interrupted run never leaves a truncated CSV under the requested name."""
@@ -222,20 +252,24 @@ def write_chunks(chunks, output):
         raise
 
 
-def write_csv_output(result, output):
+def write_csv_output(result: object, output: str | os.PathLike[str] | None) -> None:
     """Write ``result`` as CSV to the file ``output`` (None or ``"-"``: standard output), a chunk of rows
     at a time (see :func:`write_chunks`)."""
     write_chunks(_csv_chunks(result), output)
 
 
-def _chunk_times(duration_s, dt_s, k0, k1, last):
+def _chunk_times(duration_s: float, dt_s: float, k0: int, k1: int, last: bool) -> NDArray[np.float64]:
     t = np.round(np.arange(k0, k1 + 1) * dt_s, 12)
     if last and duration_s - t[-1] > 1e-9 * dt_s:
         t = np.append(t, duration_s)
     return t
 
 
-def _pieces(duration_s, dt_s, activation, path, stimulus):
+def _pieces(
+    duration_s: float, dt_s: float, activation: _Spec, path: _Spec, stimulus: _Spec | None
+) -> Iterator[
+    tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None]
+]:
     """(t, activation, path, stimulus) of each piece of the grid, inputs checked (SpecError)."""
     n = math.floor(duration_s / dt_s + 1e-9)
     k0 = 0
@@ -249,8 +283,15 @@ def _pieces(duration_s, dt_s, activation, path, stimulus):
 
 
 def simulation_csv_chunks(
-    block, duration_s, dt_s, activation, path, stimulus=None, max_rows=MAX_OUTPUT_ROWS, interpolation="linear"
-):
+    block: _Block,
+    duration_s: float,
+    dt_s: float,
+    activation: _Spec,
+    path: _Spec,
+    stimulus: _Spec | None = None,
+    max_rows: int = MAX_OUTPUT_ROWS,
+    interpolation: str = "linear",
+) -> Iterator[str]:
     """The CSV text of a run (header first), simulated and formatted :data:`CSV_CHUNK_ROWS` rows at a
     time, so memory does not grow with the duration.
 
@@ -267,7 +308,15 @@ def simulation_csv_chunks(
     return _simulated_chunks(block, duration_s, dt_s, activation, path, stimulus, interpolation)
 
 
-def _simulated_chunks(block, duration_s, dt_s, activation, path, stimulus, interpolation):
+def _simulated_chunks(
+    block: _Block,
+    duration_s: float,
+    dt_s: float,
+    activation: _Spec,
+    path: _Spec,
+    stimulus: _Spec | None,
+    interpolation: str,
+) -> Iterator[str]:
     first = True
     for t, act, path_m, stim in _pieces(duration_s, dt_s, activation, path, stimulus):
         result = block.simulate(t, act, path_m, stim, resume=not first, interpolation=interpolation)
@@ -278,7 +327,9 @@ def _simulated_chunks(block, duration_s, dt_s, activation, path, stimulus, inter
         first = False
 
 
-def signals_on_grid(t, activation, path, stimulus=None):
+def signals_on_grid(
+    t: NDArray[np.float64], activation: _Spec, path: _Spec, stimulus: _Spec | None = None
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None]:
     """(activation, path_length_m, stimulus or None) of the SPECs at times ``t``, checked against the
     command line's ranges (:class:`SpecError`)."""
     path_m = linear(path, t)
@@ -290,7 +341,7 @@ def signals_on_grid(t, activation, path, stimulus=None):
     return act, path_m, stim
 
 
-def check_signal_ranges(activation, stimulus=None):
+def check_signal_ranges(activation: ArrayLike, stimulus: ArrayLike | None = None) -> None:
     """The defined input ranges of the command line: activation in [0, 1] (a percentage typed for a
     fraction is refused, not saturated), stimulus in [0, MAX_STIMULUS_PPS] pulses/s. Raises
     :class:`SpecError` naming the first offending value and its time index."""
@@ -309,7 +360,7 @@ def check_signal_ranges(activation, stimulus=None):
             )
 
 
-def _positive_float(text):
+def _positive_float(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
@@ -326,7 +377,7 @@ SCHEMES = ("auto", "ros2", "ros2_resolved", "sdirk2")
 INTERPOLATIONS = ("linear", "hold")
 
 
-def add_signal_arguments(parser):
+def add_signal_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The input options of ``vm-studio simulate`` (without ``MUSCLE_DB`` and ``--muscle``)."""
     parser.add_argument(
         "--duration", required=True, type=_positive_float, metavar="S", help="simulated time in s"
@@ -364,7 +415,7 @@ def add_signal_arguments(parser):
     return parser
 
 
-def _positive_int(text):
+def _positive_int(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
@@ -374,7 +425,9 @@ def _positive_int(text):
     return value
 
 
-def inputs_from_args(args, recruitment_mode="natural"):
+def inputs_from_args(
+    args: argparse.Namespace, recruitment_mode: str = "natural"
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None]:
     """(times_s, activation, path_length_m, stimulus_pps or None) from parsed arguments; SpecError."""
     activation = read_spec(args.activation, "--activation")
     path = read_spec(args.path_length, "--path-length")
@@ -391,7 +444,9 @@ def inputs_from_args(args, recruitment_mode="natural"):
     return t, act, path_m, stim
 
 
-def run_block_cli(block_class, argv=None, prog=None):
+def run_block_cli(
+    block_class: Callable[..., _Block], argv: Sequence[str] | None = None, prog: str | None = None
+) -> int:
     """Entry point of ``python -m DIR.<module>``: simulate the block and write the CSV.
 
     Returns 0, or 2 after printing one ``error:`` line (bad input, unwritable output), like ``vm-studio``.

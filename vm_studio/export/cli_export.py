@@ -24,7 +24,7 @@ Export muscles of a muscle database as a self-contained Python package of Virtua
 Each block: from DIR.<module> import <Class>; python -m DIR.<module> --help for its command line."""
 
 
-def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
     """Add the ``export`` subcommand to ``subparsers`` (from ``ArgumentParser.add_subparsers``)."""
     parser = subparsers.add_parser(
         "export",

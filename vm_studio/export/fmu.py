@@ -49,7 +49,7 @@ import tempfile
 import zipfile
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, Literal, cast
 from xml.dom import minidom
 from xml.etree import ElementTree as ET
 
@@ -58,6 +58,9 @@ from vm_studio.core.ranges import DT_RANGE_S, MIN_STEP_S, STIMULUS_MAX_PPS
 from vm_studio.export import naming
 from vm_studio.export.package import ExportError, export_blocks
 from vm_studio.export.templates import printable_text
+
+if TYPE_CHECKING:
+    from vm_studio.model.muscles import Muscle, MuscleDatabase
 
 __all__ = [
     "FMU_GENERATOR",
@@ -171,7 +174,7 @@ def _vm_studio_version() -> str:
         return "0"
 
 
-def _require_pythonfmu():
+def _require_pythonfmu() -> Any:
     try:
         from pythonfmu.builder import FmuBuilder
     except ImportError as exc:
@@ -182,7 +185,7 @@ def _require_pythonfmu():
     return FmuBuilder
 
 
-def is_vm_studio_fmu(path: str | os.PathLike) -> bool:
+def is_vm_studio_fmu(path: str | os.PathLike[str]) -> bool:
     """True if ``path`` is an FMU written by this exporter (its generationTool names VM Studio)."""
     try:
         with zipfile.ZipFile(path) as zf:
@@ -192,7 +195,7 @@ def is_vm_studio_fmu(path: str | os.PathLike) -> bool:
     return root.get("generationTool", "").startswith(FMU_GENERATOR)
 
 
-def _muscle_row(muscle_db: Any, name: str) -> Any:
+def _muscle_row(muscle_db: MuscleDatabase, name: str) -> Muscle:
     for m in muscle_db.muscles:
         if m.name == name:
             return m
@@ -207,7 +210,7 @@ def _load_parameters_literal(module_file: Path) -> dict[str, Any]:
     marker = "\nPARAMETERS = "
     start = text.index(marker) + len(marker)
     end = text.index("\n\n\ndef parameters", start)
-    return evaluate_literal(text[start:end])
+    return cast(dict[str, Any], evaluate_literal(text[start:end]))
 
 
 def _slave_source(config: dict[str, Any], class_name: str) -> str:
@@ -260,7 +263,7 @@ def _postprocess_model_description(
     round-trip every float64)."""
     root = ET.fromstring(xml_bytes)
     root.set("generationTool", tool)
-    cosim = root.find("CoSimulation")
+    cosim: ET.Element = root.find("CoSimulation")  # type: ignore[assignment]  # pythonfmu always writes it
     for flag, value in CAPABILITIES.items():
         cosim.set(flag, value)
     # UnitDefinitions go right after CoSimulation (FMI 2.0 element order)
@@ -277,24 +280,25 @@ def _postprocess_model_description(
     cosim_index = next(i for i, child in enumerate(children) if child.tag == "CoSimulation")
     root.insert(cosim_index + 1, units)
 
-    variables = root.find("ModelVariables")
+    variables: ET.Element = root.find("ModelVariables")  # type: ignore[assignment]  # as CoSimulation
     initial_unknowns = []
     for index, sv in enumerate(variables.findall("ScalarVariable"), start=1):
-        unit = VARIABLE_UNITS.get(sv.get("name"))
+        var_name = cast(str, sv.get("name"))  # FMI 2.0: every ScalarVariable has a name
+        unit_name = VARIABLE_UNITS.get(var_name)
         real = sv.find("Real")
-        if real is not None and sv.get("name") in QUANTITIES:
-            real.set("quantity", QUANTITIES[sv.get("name")])
-        if unit is not None and real is not None:
-            real.set("unit", unit)
-        if real is not None and sv.get("name") in limits:
-            low, high = limits[sv.get("name")]
+        if real is not None and var_name in QUANTITIES:
+            real.set("quantity", QUANTITIES[var_name])
+        if unit_name is not None and real is not None:
+            real.set("unit", unit_name)
+        if real is not None and var_name in limits:
+            low, high = limits[var_name]
             real.set("min", repr(low))
             real.set("max", repr(high))
-        if real is not None and sv.get("name") in starts and real.get("start") is not None:
-            real.set("start", repr(float(starts[sv.get("name")])))
+        if real is not None and var_name in starts and real.get("start") is not None:
+            real.set("start", repr(float(starts[var_name])))
         if sv.get("causality") == "output":
             initial_unknowns.append(index)
-    structure = root.find("ModelStructure")
+    structure: ET.Element = root.find("ModelStructure")  # type: ignore[assignment]  # as CoSimulation
     for child in list(structure):
         if child.tag == "InitialUnknowns":
             structure.remove(child)
@@ -326,12 +330,12 @@ def _rewrite_fmu(
 class _ImportSandbox:
     """Undo pythonfmu's build-time changes to ``sys.path`` and ``sys.modules``."""
 
-    def __enter__(self):
+    def __enter__(self) -> _ImportSandbox:
         self._path = list(sys.path)
         self._modules = set(sys.modules)
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> Literal[False]:
         sys.path[:] = self._path
         for name in set(sys.modules) - self._modules:
             if not name.startswith("pythonfmu"):
@@ -340,7 +344,9 @@ class _ImportSandbox:
 
 
 # ---------------------------------------------------------------------------------------------- build
-def _build_one(muscle_db: Any, muscle_name: str, work: Path, dest: Path, force: bool, dt_s: float) -> Path:
+def _build_one(
+    muscle_db: MuscleDatabase, muscle_name: str, work: Path, dest: Path, force: bool, dt_s: float
+) -> Path:
     """Build ``dest`` (an .fmu path) for one muscle, using ``work`` as scratch space."""
     FmuBuilder = _require_pythonfmu()
     module = naming.module_name(muscle_name)
@@ -362,7 +368,7 @@ def _build_one(muscle_db: Any, muscle_name: str, work: Path, dest: Path, force: 
     fes = literal.get("recruitment_mode") == "fes"
     version = _vm_studio_version()
     rest_path_m = float(literal["l0t_m"]) + float(literal["l0_m"])
-    config = {
+    config: dict[str, Any] = {
         "package": package,
         "module": module,
         "block_class": block_class,
@@ -413,9 +419,9 @@ def _build_one(muscle_db: Any, muscle_name: str, work: Path, dest: Path, force: 
 
 
 def build_fmu(
-    muscle_db: Any,
+    muscle_db: MuscleDatabase,
     muscle_name: str,
-    output_dir: str | os.PathLike,
+    output_dir: str | os.PathLike[str],
     force: bool = False,
     dt_s: float = DEFAULT_DT_S,
 ) -> Path:
@@ -424,8 +430,8 @@ def build_fmu(
 
 
 def export_fmus(
-    muscle_db: Any,
-    output_dir: str | os.PathLike,
+    muscle_db: MuscleDatabase,
+    output_dir: str | os.PathLike[str],
     muscle_names: Iterable[str] | None = None,
     force: bool = False,
     dt_s: float = DEFAULT_DT_S,

@@ -64,13 +64,21 @@ import json
 import math
 import os
 import sys
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
+if TYPE_CHECKING:
+    from collections.abc import Callable, Mapping
+    from types import ModuleType
+
+    from numpy.typing import NDArray
+
 # Replaced by vm_studio.export.fmu (one literal per FMU).
+CONFIG: dict[str, Any]
 CONFIG = {
     "package": "vm_blocks",
     "module": "muscle",
@@ -97,20 +105,20 @@ CONFIG = {
 }
 
 
-class VMMuscleSlave(Fmi2Slave):
+class VMMuscleSlave(Fmi2Slave):  # type: ignore[misc]  # pythonfmu is untyped
     """Co-simulation wrapper around the exported ``MuscleBlock`` subclass named in ``CONFIG``."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         config = CONFIG
         self.description = config["description"]
         self.author = config["author"]
         self.version = config["version"]
         self.default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=config["dt_s"])
-        self._block = None
+        self._block: Any = None  # the exported MuscleBlock, imported at run time
         self._start_time_s = 0.0
         # parameter name -> the message refusing its value (leaving initialisation mode then fails)
-        self._refused = {}
+        self._refused: dict[str, str] = {}
 
         # inputs
         self.activation = 0.0
@@ -208,11 +216,11 @@ class VMMuscleSlave(Fmi2Slave):
             )
 
     # ------------------------------------------------------------------ ranges
-    def _range_setter(self, name, low, high, unit):
+    def _range_setter(self, name: str, low: float, high: float, unit: str) -> Callable[[float], None]:
         """fmi2SetReal of a range-checked parameter: a value outside [low, high] (or not finite) is kept
         but logged with status error and remembered, so that leaving initialisation mode fails."""
 
-        def set_value(value):
+        def set_value(value: float) -> None:
             value = float(value)
             setattr(self, name, value)
             if math.isfinite(value) and low <= value <= high:
@@ -228,12 +236,12 @@ class VMMuscleSlave(Fmi2Slave):
         return set_value
 
     @staticmethod
-    def _refuse(message):
+    def _refuse(message: str) -> NoReturn:
         """Raise ``message`` (pythonfmu: status fatal, the message logged through the FMI logger)."""
         raise ValueError(message)
 
     # ------------------------------------------------------------------ block
-    def _block_class(self):
+    def _block_class(self) -> tuple[ModuleType, Any]:
         """The exported block module and class, imported from the package in this FMU's resources."""
         folder = self.resources or os.path.dirname(os.path.abspath(__file__))
         if folder not in sys.path:
@@ -241,7 +249,7 @@ class VMMuscleSlave(Fmi2Slave):
         module = importlib.import_module(f"{CONFIG['package']}.{CONFIG['module']}")
         return module, getattr(module, CONFIG["block_class"])
 
-    def _make_block(self):
+    def _make_block(self) -> Any:
         module, cls = self._block_class()
         changes = {
             name: float(getattr(self, name))
@@ -253,14 +261,14 @@ class VMMuscleSlave(Fmi2Slave):
         params = module.parameters().replace(**changes)
         return module._MuscleBlock(params, dt=self.dt_s)
 
-    def _read_outputs(self):
+    def _read_outputs(self) -> None:
         block = self._block
         self.force_n = float(block.force_n)
         self.force_f0 = float(block.force_f0)
         self.fascicle_length_l0 = float(block.fascicle_length_l0)
         self.fascicle_velocity_l0_per_s = float(block.fascicle_velocity_l0_per_s)
 
-    def _inputs(self, time_s):
+    def _inputs(self, time_s: float) -> tuple[float, float, float]:
         """(activation, path, stimulus) set by the host, activation saturated to [0, 1] and the stimulus to
         0..stimulus_max_pps (counted; the first saturation logged as a warning). Non-finite values pass: the
         core refuses them."""
@@ -277,7 +285,7 @@ class VMMuscleSlave(Fmi2Slave):
             stimulus = 0.0 if stimulus < 0.0 else high
         return activation, path, stimulus
 
-    def _warn_clipped(self, name, value, time_s, rule):
+    def _warn_clipped(self, name: str, value: float, time_s: float, rule: str) -> None:
         if self.activation_clipped_count + self.stimulus_clipped_count == 1:
             self.log(
                 f"{name} = {value!r} at t = {time_s!r} s is outside its range and was saturated to {rule}; "
@@ -286,7 +294,7 @@ class VMMuscleSlave(Fmi2Slave):
                 Fmi2Status.warning,
             )
 
-    def _run(self, what, call, *args):
+    def _run(self, what: str, call: Callable[..., object], *args: object) -> None:
         """``call(*args)`` on the block; a refused input (the core's ValueError, SimulationError among
         them) is raised again with ``what`` (the FMI call and its time) before the core's reason."""
         try:
@@ -298,7 +306,7 @@ class VMMuscleSlave(Fmi2Slave):
     # Names of the slave's own values in a state (every FMI variable is saved as well).
     _STATE_EXTRA = ("_start_time_s",)
 
-    def _block_arrays(self):
+    def _block_arrays(self) -> dict[str, NDArray[Any]]:
         batch = self._block._batch
         return {
             "mstate": batch.mstate,
@@ -308,13 +316,13 @@ class VMMuscleSlave(Fmi2Slave):
             "stimulus_clipped": batch._stimulus_clipped,
         }
 
-    def _capture(self):
+    def _capture(self) -> dict[str, Any]:
         """Everything the FMU's future depends on, copied: every variable, the refused parameters and,
         once initialised, the block's state arrays, clock and clipping counts."""
         values = {v.name: getattr(self, v.name) for v in self.vars.values()}
         for name in self._STATE_EXTRA:
             values[name] = getattr(self, name)
-        block = None
+        block: dict[str, Any] | None = None
         if self._block is not None:
             batch = self._block._batch
             block = {name: np.array(arr, copy=True) for name, arr in self._block_arrays().items()}
@@ -322,7 +330,7 @@ class VMMuscleSlave(Fmi2Slave):
             block["ready"] = bool(batch._ready)
         return {"values": values, "refused": dict(self._refused), "block": block}
 
-    def _restore(self, state):
+    def _restore(self, state: Mapping[str, Any]) -> None:
         """Put a :meth:`_capture` back (bit for bit); a state that does not fit this FMU is refused."""
         try:
             values = dict(state["values"])
@@ -357,17 +365,17 @@ class VMMuscleSlave(Fmi2Slave):
             setattr(self, name, values[name])
         self._refused = refused
 
-    def _get_fmu_state(self):
+    def _get_fmu_state(self) -> dict[str, Any]:
         return self._capture()
 
-    def _set_fmu_state(self, state):
+    def _set_fmu_state(self, state: Mapping[str, Any]) -> None:
         self._restore(state)
 
     @staticmethod
-    def _fmu_state_to_bytes(state):
+    def _fmu_state_to_bytes(state: Mapping[str, Any]) -> bytes:
         """JSON; arrays as dtype, shape and base64 of their bytes (exact); floats round-trip (repr)."""
 
-        def encode(obj):
+        def encode(obj: object) -> object:
             if isinstance(obj, np.ndarray):
                 data = base64.b64encode(np.ascontiguousarray(obj).tobytes()).decode("ascii")
                 return {"__ndarray__": data, "dtype": obj.dtype.str, "shape": list(obj.shape)}
@@ -378,8 +386,8 @@ class VMMuscleSlave(Fmi2Slave):
         return json.dumps({"vm_studio_fmu_state": 1, "state": state}, default=encode).encode("utf-8")
 
     @staticmethod
-    def _fmu_state_from_bytes(data):
-        def decode(obj):
+    def _fmu_state_from_bytes(data: bytes) -> Any:
+        def decode(obj: dict[str, Any]) -> object:
             if "__ndarray__" in obj:
                 raw = base64.b64decode(obj["__ndarray__"])
                 return np.frombuffer(raw, dtype=np.dtype(obj["dtype"])).reshape(obj["shape"]).copy()
@@ -394,10 +402,12 @@ class VMMuscleSlave(Fmi2Slave):
             raise ValueError(f"fmi2DeSerializeFMUstate: not a state of this FMU ({exc})") from None
 
     # ------------------------------------------------------------------ FMI
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+    def setup_experiment(
+        self, start_time: float, stop_time: float | None = None, tolerance: float | None = None
+    ) -> None:
         self._start_time_s = float(start_time)
 
-    def exit_initialization_mode(self):
+    def exit_initialization_mode(self) -> None:
         if self._refused:
             self._refuse("; ".join(self._refused.values()))
         try:
@@ -410,14 +420,14 @@ class VMMuscleSlave(Fmi2Slave):
         self._run("initial inputs", self._block.reset, path, activation, stimulus, self._start_time_s)
         self._read_outputs()
 
-    def _discard(self, message, saved):
+    def _discard(self, message: str, saved: Mapping[str, Any]) -> bool:
         """Refuse this communication step: log ``message`` (status error), put the state back to its
         start (``saved``) and return False (pythonfmu: fmi2Discard)."""
         self._restore(saved)
         self.log(message, Fmi2Status.error)
         return False
 
-    def do_step(self, current_time, step_size):
+    def do_step(self, current_time: float, step_size: float) -> bool:
         if self._block is None:  # a host that never entered initialisation mode
             self.exit_initialization_mode()
         h = float(step_size)

@@ -23,7 +23,7 @@ def plain(value: Any) -> Any:
     try:
         import numpy as np
     except ImportError:  # pragma: no cover - numpy is a dependency
-        np = None
+        np = None  # type: ignore[assignment]  # numpy is optional here
     if np is not None:
         if isinstance(value, np.ndarray):
             return [plain(v) for v in value.tolist()] if value.ndim else plain(value.item())

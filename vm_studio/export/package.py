@@ -36,10 +36,15 @@ import tempfile
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from vm_studio.export import naming, templates
 from vm_studio.export.literal import evaluate_literal, format_literal
+
+if TYPE_CHECKING:
+    from vm_studio.core.parameters import BlockParameters
+    from vm_studio.model.muscles import Muscle, MuscleDatabase
+    from vm_studio.model.validation import Issue
 
 __all__ = [
     "MANIFEST_FORMAT",
@@ -137,7 +142,7 @@ def _core_files(root: Path) -> list[str]:
     return sorted(files)
 
 
-def core_hash(root: str | os.PathLike | None = None) -> str:
+def core_hash(root: str | os.PathLike[str] | None = None) -> str:
     """Content hash of a core folder: ``"sha256:<hex>"``.
 
     sha256 over the files in sorted order of their relative POSIX paths (``__pycache__`` and ``*.pyc``
@@ -154,7 +159,7 @@ def core_hash(root: str | os.PathLike | None = None) -> str:
     return "sha256:" + digest.hexdigest()
 
 
-def _file_sha256(path: str | os.PathLike | None) -> str | None:
+def _file_sha256(path: str | os.PathLike[str] | None) -> str | None:
     if path is None:
         return None
     try:
@@ -253,7 +258,7 @@ def _manifest_problems(manifest: Any) -> list[str]:
     return problems
 
 
-def read_manifest(output_dir: str | os.PathLike) -> dict[str, Any]:
+def read_manifest(output_dir: str | os.PathLike[str]) -> dict[str, Any]:
     """The manifest of an export folder, checked against the schema of :func:`_manifest_problems`.
 
     Raises :class:`ExportError` if ``output_dir`` is not a VM Studio export, or its manifest is not a
@@ -290,7 +295,7 @@ def read_manifest(output_dir: str | os.PathLike) -> dict[str, Any]:
     return manifest
 
 
-def is_export(output_dir: str | os.PathLike) -> bool:
+def is_export(output_dir: str | os.PathLike[str]) -> bool:
     """True if ``output_dir`` holds a readable VM Studio export manifest."""
     try:
         read_manifest(output_dir)
@@ -326,24 +331,24 @@ def _vm_studio_version() -> str:
     return __version__
 
 
-def _issue_text(issue: Any) -> str:
-    location = getattr(issue, "location", None) or {}
+def _issue_text(issue: Issue) -> str:
+    location = issue.location or {}
     where = (
         ", ".join(f"{k} {v}" for k, v in location.items()) if isinstance(location, dict) else str(location)
     )
-    severity = getattr(issue, "severity", "error")
-    message = getattr(issue, "message", str(issue))
+    severity = issue.severity
+    message = issue.message
     return f"{severity}: {where + ': ' if where else ''}{message}"
 
 
-def _issue_muscle(issue: Any) -> str | None:
-    location = getattr(issue, "location", None)
+def _issue_muscle(issue: Issue) -> str | None:
+    location = issue.location
     if isinstance(location, dict):
         return location.get("muscle")
     return None
 
 
-def _select_muscles(muscle_db: Any, muscle_names: Iterable[str] | None) -> list[Any]:
+def _select_muscles(muscle_db: MuscleDatabase, muscle_names: Iterable[str] | None) -> list[Muscle]:
     muscles = list(muscle_db.muscles)
     if muscle_names is None:
         if not muscles:
@@ -363,7 +368,7 @@ def _select_muscles(muscle_db: Any, muscle_names: Iterable[str] | None) -> list[
 
 
 def _validate(
-    muscle_db: Any, selected_names: set[str], force: bool
+    muscle_db: MuscleDatabase, selected_names: set[str], force: bool
 ) -> tuple[list[str], list[str], dict[str, list[str]]]:
     """(warnings, forced errors, issues by muscle); raises ExportError on errors unless ``force``.
 
@@ -381,11 +386,11 @@ def _validate(
     ]
     # The linked fibre-type database: global issues and those of the fibre types these muscles use.
     for issue in validation.validate_fiber_db(muscle_db.fiber_db):
-        location = getattr(issue, "location", None) or {}
+        location = issue.location or {}
         if not isinstance(location, dict) or location.get("type") is None or location["type"] in used_types:
             issues.append(issue)
-    errors = [_issue_text(i) for i in issues if getattr(i, "severity", "error") == "error"]
-    warnings = [_issue_text(i) for i in issues if getattr(i, "severity", "error") != "error"]
+    errors = [_issue_text(i) for i in issues if i.severity == "error"]
+    warnings = [_issue_text(i) for i in issues if i.severity != "error"]
     if errors and not force:
         raise ExportError(
             f"The muscle database has {len(errors)} validation error(s); nothing was exported. "
@@ -400,9 +405,9 @@ def _validate(
     return warnings, errors, by_muscle
 
 
-def _sources(muscle_db: Any) -> list[dict[str, Any]]:
+def _sources(muscle_db: MuscleDatabase) -> list[dict[str, Any]]:
     sources = []
-    muscle_path = getattr(muscle_db, "path", None)
+    muscle_path = muscle_db.path
     sources.append(
         {
             "role": "muscle_database",
@@ -410,9 +415,9 @@ def _sources(muscle_db: Any) -> list[dict[str, Any]]:
             "sha256": _file_sha256(muscle_path),
         }
     )
-    fiber_db = getattr(muscle_db, "fiber_db", None)
-    fiber_path = getattr(fiber_db, "path", None) if fiber_db is not None else None
-    if fiber_path is None and muscle_path and getattr(muscle_db, "fiber_db_path", None):
+    fiber_db = muscle_db.fiber_db
+    fiber_path = fiber_db.path if fiber_db is not None else None
+    if fiber_path is None and muscle_path and muscle_db.fiber_db_path:
         fiber_path = Path(muscle_path).parent / muscle_db.fiber_db_path
     sources.append(
         {
@@ -424,7 +429,7 @@ def _sources(muscle_db: Any) -> list[dict[str, Any]]:
     return sources
 
 
-def _compile(muscle_db: Any, muscle: Any) -> tuple[Any, str]:
+def _compile(muscle_db: MuscleDatabase, muscle: Muscle) -> tuple[BlockParameters, str]:
     """Compiled parameters and their literal source text, checked to round-trip exactly."""
     from vm_studio.core.parameters import BlockParameters
     from vm_studio.model.compile import compile_muscle
@@ -442,7 +447,7 @@ def _compile(muscle_db: Any, muscle: Any) -> tuple[Any, str]:
 
 
 def _plan(
-    muscle_db: Any,
+    muscle_db: MuscleDatabase,
     muscle_names: Iterable[str] | None,
     force: bool,
     existing_blocks: dict[str, dict[str, Any]],
@@ -496,7 +501,7 @@ def _plan(
     version = _vm_studio_version()
     muscle_source = sources[0]["path"]
     source_label = Path(muscle_source).name if muscle_source else None
-    db_mode = str(getattr(muscle_db, "recruitment_mode", ""))
+    db_mode = str(muscle_db.recruitment_mode)
     from vm_studio.model.validation import InvalidModelError
 
     blocks = []
@@ -521,9 +526,9 @@ def _plan(
             f0_n=params.f0_n,
             pcsa_cm2=params.pcsa_cm2,
             fascicle_lmax_l0=params.fascicle_lmax_l0,
-            mass_g=getattr(m, "mass_g", None),
-            l0_cm=getattr(m, "l0_cm", None),
-            l0t_cm=getattr(m, "l0t_cm", None),
+            mass_g=m.mass_g,
+            l0_cm=m.l0_cm,
+            l0t_cm=m.l0t_cm,
             source=source_label,
         )
         text = templates.block_module(info, literal_text, version)
@@ -706,8 +711,8 @@ def _writable_parent(output_dir: Path) -> Path:
 
 
 def export_blocks(
-    muscle_db: Any,
-    output_dir: str | os.PathLike,
+    muscle_db: MuscleDatabase,
+    output_dir: str | os.PathLike[str],
     muscle_names: Iterable[str] | None = None,
     force: bool = False,
 ) -> ExportReport:
@@ -800,8 +805,8 @@ def export_blocks(
 
 
 def update_export(
-    muscle_db: Any,
-    output_dir: str | os.PathLike,
+    muscle_db: MuscleDatabase,
+    output_dir: str | os.PathLike[str],
     muscle_names: Iterable[str] | None = None,
     force: bool = False,
 ) -> ExportReport:

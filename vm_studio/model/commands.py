@@ -233,7 +233,7 @@ class SetGlobal(Command):
     def _apply(self) -> None:
         if self.key == schema.GLOBAL_COMMENTS_KEY:
             value: Any = _check_text("comments", self.value)
-        elif self.key not in schema.GLOBALS:
+        elif self.key not in schema.GLOBALS:  # type: ignore[comparison-overlap]  # ParamList.__contains__ takes keys
             raise KeyError(f"unknown global parameter {self.key!r}")
         else:
             value = _checked_value(self.key, self.value, self.db.globals[self.key], "global")
@@ -620,7 +620,7 @@ class SetDatabaseField(Command):
         if self._global is not None:
             self._global.revert()
         else:
-            self.db.set_field(self.field_name, self._old)
+            self.db.set_field(self.field_name, self._old)  # type: ignore[union-attr]  # _global is set for a FiberTypeDatabase
 
 
 class Macro(Command):

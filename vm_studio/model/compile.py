@@ -10,12 +10,20 @@ constants converted ms -> s (spec 0), and the units in recruitment order with th
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from typing import TYPE_CHECKING
+
+import numpy as np
 
 from vm_studio.core import BlockParameters, FiberParameters
 from vm_studio.core.parameters import GLOBAL_KEYS, TYPE_ARRAY_KEYS
 from vm_studio.model import derived, validation
 from vm_studio.model.recruitment import recruitment_order
 from vm_studio.model.schema import COEFFICIENTS, FIRST_LEVEL
+
+if TYPE_CHECKING:
+    from vm_studio.model.fibertypes import FiberType, FiberTypeDatabase, Value
+    from vm_studio.model.muscles import MuscleDatabase
 
 __all__ = [
     "CORE_TYPE_VALUES",
@@ -34,22 +42,24 @@ CORE_TYPE_VALUES: dict[str, tuple[str, float]] = {
 }
 
 
-def core_type_values(values) -> dict:
+def core_type_values(values: Mapping[str, Value]) -> dict[str, float]:
     """The core's coefficients (TYPE_ARRAY_KEYS without fraction/rank, times in s) of a mapping of
     fibre-type values in the model's keys and units (a FiberType's ``values``, a database row)."""
     return {core: float(values[key]) / divisor for key, (core, divisor) in CORE_TYPE_VALUES.items()}
 
 
-def fiber_type_coefficients(fiber_type) -> dict:
+def fiber_type_coefficients(fiber_type: FiberType) -> dict[str, float]:
     """Core coefficients (TYPE_ARRAY_KEYS without fraction/rank) of a model FiberType, times in s."""
     return core_type_values(fiber_type.values)
 
 
-def _globals(fiber_db) -> dict:
+def _globals(fiber_db: FiberTypeDatabase) -> dict[str, float]:
     return {key: float(fiber_db.globals[key]) for key in GLOBAL_KEYS}
 
 
-def compile_muscle(muscle_db, name_or_index, initial_length_method: str = "equilibrium") -> BlockParameters:
+def compile_muscle(
+    muscle_db: MuscleDatabase, name_or_index: str | int, initial_length_method: str = "equilibrium"
+) -> BlockParameters:
     """BlockParameters of one muscle (by name or row index) of ``muscle_db``.
 
     Parameters
@@ -119,18 +129,20 @@ def compile_muscle(muscle_db, name_or_index, initial_length_method: str = "equil
         recruitment_mode=mode,
         globals=_globals(fiber_db),
         type_names=tuple(names),
-        types=types,
+        types={key: np.asarray(values, dtype=np.float64) for key, values in types.items()},
         units={
-            "unit_type_index": [local[u.type_index] for u in plan],
-            "unit_pcsa_fraction": [float(u.pcsa) for u in plan],
-            "unit_threshold": [float(u.threshold) for u in plan],
+            "unit_type_index": np.asarray([local[u.type_index] for u in plan], dtype=np.int64),
+            "unit_pcsa_fraction": np.asarray([float(u.pcsa) for u in plan], dtype=np.float64),
+            "unit_threshold": np.asarray([float(u.threshold) for u in plan], dtype=np.float64),
         },
         initial_length_method=initial_length_method,
-        comments=str(getattr(muscle, "comments", "")),
+        comments=str(muscle.comments),
     )
 
 
-def compile_fiber(fiber_db, type_name_or_index, lmax_l0: float = 1.3) -> FiberParameters:
+def compile_fiber(
+    fiber_db: FiberTypeDatabase, type_name_or_index: str | int, lmax_l0: float = 1.3
+) -> FiberParameters:
     """FiberParameters of one fibre type of ``fiber_db`` for the isolated-fibre protocol.
 
     ``lmax_l0`` is the fascicle Lmax (L0) that normalises FPE1 (spec 1.1 item 2). Raises

@@ -192,7 +192,7 @@ class TypeRename:
     index: int
     old_name: str
     new_name: str
-    followed: list[tuple[weakref.ref, Any]] = field(default_factory=list)
+    followed: list[tuple[weakref.ref[RenameFollower], Any]] = field(default_factory=list)
 
 
 def default_globals() -> dict[str, Value]:
@@ -234,7 +234,7 @@ class FiberTypeDatabase:
         self.path: Path | None = None if path is None else Path(path)
         self.events = EventSource()
         self.load_notes: list[str] = []
-        self._rename_followers: list[weakref.ref] = []
+        self._rename_followers: list[weakref.ref[RenameFollower]] = []
 
     # -- rename followers (muscle databases linked to this one) --
     def add_rename_follower(self, follower: RenameFollower) -> None:
@@ -485,7 +485,7 @@ class FiberTypeDatabase:
 
         return fiber_db_from_mapping(d, path=None, require_header=False)
 
-    def __deepcopy__(self, memo: dict) -> FiberTypeDatabase:
+    def __deepcopy__(self, memo: dict[int, Any]) -> FiberTypeDatabase:
         return self.copy()
 
     def __repr__(self) -> str:
@@ -497,7 +497,7 @@ def _coerce_global(key: str, value: Any) -> Value:
         if not isinstance(value, str):
             raise ValueError(f"comments must be text, got {value!r}")
         return value
-    if key not in schema.GLOBALS:
+    if key not in schema.GLOBALS:  # type: ignore[comparison-overlap]  # ParamList.__contains__ takes keys
         raise KeyError(f"unknown global parameter {key!r}")
     return coerce(key, value, "global")
 

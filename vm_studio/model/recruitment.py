@@ -7,7 +7,7 @@ frequencies are in units of the fibre type's f0.5.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypedDict
 
 import numpy as np
 
@@ -106,14 +106,26 @@ def recruitment_order(muscle: Muscle, fiber_db: FiberTypeDatabase, mode: str = "
     raise ValueError(f"unknown recruitment mode {mode!r}")
 
 
+class _FesState(TypedDict):
+    """One fibre type's state in the FES recruitment loop of :func:`_fes_order`."""
+
+    pos: int
+    ti: int
+    name: str
+    x: float
+    r: float
+    left: list[int]
+    pcsa: list[float]
+
+
 def _fes_order(muscle: Muscle, fiber_db: FiberTypeDatabase, types: list[tuple[int, str]]) -> list[UnitInfo]:
     # `types` is already in (rank, database order), so the position in it breaks R_t ties (spec 4.5).
-    state = []
+    state: list[_FesState] = []
     for pos, (ti, name) in enumerate(types):
         comp = muscle.composition[name]
         if comp.fraction <= 0:
             continue  # R_t = p/x is undefined; a zero-fraction type contributes nothing
-        remaining = sorted(range(len(comp.unit_pcsa)), key=lambda u, c=comp: (c.unit_pcsa[u], u))
+        remaining = sorted(range(len(comp.unit_pcsa)), key=lambda u, c=comp: (c.unit_pcsa[u], u))  # type: ignore[misc]  # mypy infers no lambda with a default
         state.append(
             {
                 "pos": pos,

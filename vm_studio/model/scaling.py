@@ -55,7 +55,7 @@ class Change:
     new: float
 
 
-class RefusedChanges(list):
+class RefusedChanges(list[Change]):
     """An empty change list standing for a scaling option that cannot be applied.
 
     ``problem`` says why (the :class:`ScalingError` message); :func:`check_changes` and therefore
@@ -414,7 +414,7 @@ def check_changes(db: FiberTypeDatabase, changes: Iterable[Change]) -> list[Chan
         if not isinstance(c, Change):
             raise ScalingError(f"expected scaling Change objects, got {c!r}")
         if c.type_index is None:
-            if c.key not in schema.GLOBALS:
+            if c.key not in schema.GLOBALS:  # type: ignore[comparison-overlap]  # ParamList.__contains__ takes keys
                 raise ScalingError(f"{c.key!r} is not a numeric global parameter")
             where, current = "", db.globals[c.key]
             p = schema.param(c.key, "global")

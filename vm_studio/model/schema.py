@@ -912,7 +912,7 @@ _TABLE: list[Param] = [
 ]
 
 
-class ParamList(tuple):
+class ParamList(tuple[Param, ...]):
     """An ordered tuple of :class:`Param`; ``"key" in lst`` also works, ``lst.keys`` lists the keys."""
 
     def __contains__(self, item: object) -> bool:

@@ -29,6 +29,7 @@ import tempfile
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from types import EllipsisType
 from typing import Any
 
 import yaml
@@ -90,7 +91,7 @@ __all__ = [
 
 
 # =============================================================================== YAML reading
-class _LineDict(dict):
+class _LineDict(dict[Any, Any]):
     """A mapping that remembers its own line and the line of each key (1-based)."""
 
     line: int | None = None
@@ -100,7 +101,7 @@ class _LineDict(dict):
         self.lines: dict[Any, int] = {}
 
 
-class _LineList(list):
+class _LineList(list[Any]):
     line: int | None = None
 
     def __init__(self, *args: Any) -> None:
@@ -117,7 +118,7 @@ class _Loader(yaml.SafeLoader):
                 None,
                 None,
                 "found an alias (*name); VM Studio files do not use YAML anchors and aliases",
-                self.peek_event().start_mark,
+                self.peek_event().start_mark,  # type: ignore[no-untyped-call]  # untyped in types-PyYAML
             )
         return super().compose_node(parent, index)
 
@@ -417,7 +418,7 @@ class _Reader:
             return int(value)
         return float(value)
 
-    def text(self, d: Mapping[Any, Any], key: str, field: str, default: Any = ...) -> str:
+    def text(self, d: Mapping[Any, Any], key: str, field: str, default: str | EllipsisType = ...) -> str:
         if key not in d:
             if default is ...:
                 raise self.error(
@@ -919,11 +920,11 @@ def load_database(path: str | Path) -> FiberTypeDatabase | MuscleDatabase:
 
 
 # =============================================================================== YAML writing
-class _Flow(list):
+class _Flow(list[float]):
     """A list written in flow style: ``[0.072, 0.096]``."""
 
 
-class _FlowMap(dict):
+class _FlowMap(dict[str, Any]):
     """A mapping written in flow style: ``{fraction: 0.6, n_units: 5}``."""
 
 

@@ -83,7 +83,7 @@ def validate_fiber_db(db: FiberTypeDatabase) -> list[Issue]:
                         "error",
                         {**loc, "field": "name"},
                         f"column {i + 1} is empty; only trailing empty columns are allowed",
-                        [Fix("Delete the empty column", lambda i=i: commands.RemoveType(db, i))],
+                        [Fix("Delete the empty column", lambda i=i: commands.RemoveType(db, i))],  # type: ignore[misc]  # mypy infers no lambda with a default
                     )
                 )
             continue
@@ -150,7 +150,7 @@ def validate_fiber_db(db: FiberTypeDatabase) -> list[Issue]:
                     {**loc, "field": "v_half_l0_per_s"},
                     f"{what}: V0.5 is {ft['v_half_l0_per_s']:g} L0/s "
                     f"but Vmax/(cV0+cV1+2) = {recomputed:.6g} L0/s",
-                    [Fix("Recompute V0.5 from Vmax, cV0, cV1", lambda i=i: commands.RecomputeVHalf(db, i))],
+                    [Fix("Recompute V0.5 from Vmax, cV0, cV1", lambda i=i: commands.RecomputeVHalf(db, i))],  # type: ignore[misc]  # mypy infers no lambda with a default
                 )
             )
         if float(ft["rank"]) == 0:

@@ -4,6 +4,9 @@ sub-steps).
 
 from __future__ import annotations
 
+import numpy as np
+from numpy.typing import NDArray
+
 from .._jit import (
     jit,
     jit_inline,
@@ -54,12 +57,19 @@ from .ros2 import (
 
 
 @jit_inline
-def _is_auto(code):
+def _is_auto(code: int) -> bool:
     return code >= SCHEME_AUTO_ROS2  # SCHEME_AUTO_ROS2 or SCHEME_AUTO_RESOLVED
 
 
 @jit
-def _save_muscle(m, tstart, ustart, mstate, ustate, tstate):
+def _save_muscle(
+    m: int,
+    tstart: NDArray[np.int64],
+    ustart: NDArray[np.int64],
+    mstate: NDArray[np.float64],
+    ustate: NDArray[np.float64],
+    tstate: NDArray[np.float64],
+) -> None:
     """Copy muscle m's state (and caches) into its save columns."""
     for j in range(N_MSTATE_SAVED):
         mstate[m, S_SAVE + j] = mstate[m, j]
@@ -72,7 +82,14 @@ def _save_muscle(m, tstart, ustart, mstate, ustate, tstate):
 
 
 @jit
-def _restore_muscle(m, tstart, ustart, mstate, ustate, tstate):
+def _restore_muscle(
+    m: int,
+    tstart: NDArray[np.int64],
+    ustart: NDArray[np.int64],
+    mstate: NDArray[np.float64],
+    ustate: NDArray[np.float64],
+    tstate: NDArray[np.float64],
+) -> None:
     """Muscle m's state (and caches) back from its save columns (:func:`_save_muscle`)."""
     for j in range(N_MSTATE_SAVED):
         mstate[m, j] = mstate[m, S_SAVE + j]
@@ -85,7 +102,7 @@ def _restore_muscle(m, tstart, ustart, mstate, ustate, tstate):
 
 
 @jit_inline
-def _step_error(m, dt, mpar, mstate):
+def _step_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np.float64]) -> float:
     """Error indicator of the step just taken by muscle m, in units of the local tolerances (above
     AUTO_TRIGGER, or NaN, the step is redone by :func:`_refine_muscle`). From the ROS2 embedded
     estimates S_ERR_L (L0) and S_ERR_V (L0/s), the force error that the length error makes through
@@ -98,7 +115,7 @@ def _step_error(m, dt, mpar, mstate):
     k_t = fse_slope(lt, mpar[m, M_CT], mpar[m, M_KT], mpar[m, M_LRT]) * l0 / l0t  # F0 per L0
     miss = abs(mstate[m, S_L] - mstate[m, S_SAVE + S_L] - mstate[m, S_SAVE + S_V] * dt)
     e_l = mstate[m, S_ERR_L]
-    e = (e_l + miss) * k_t / AUTO_TOL_F0
+    e: float = (e_l + miss) * k_t / AUTO_TOL_F0
     e_len = (e_l + miss) / AUTO_TOL_L0
     e_vel = mstate[m, S_ERR_V] / AUTO_TOL_V
     if e_len > e:
@@ -109,7 +126,7 @@ def _step_error(m, dt, mpar, mstate):
 
 
 @jit_inline
-def _implausible(m, dt, mpar, mstate):
+def _implausible(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np.float64]) -> bool:
     """True if the step muscle m just took (from its saved start state) cannot be a solution: a
     non-finite force, length or velocity, or a velocity change that the forces at the two ends of the
     step cannot have made, |V_new - V_n| > IMPLAUSIBLE_FACTOR K dt (|G_n| + |G_new| + IMPLAUSIBLE_G_F0)
@@ -123,13 +140,28 @@ def _implausible(m, dt, mpar, mstate):
     if not (f - f == 0.0 and length - length == 0.0 and v - v == 0.0):  # NaN or infinite
         return True
     g_span = abs(mstate[m, S_SAVE + S_G]) + abs(mstate[m, S_G]) + IMPLAUSIBLE_G_F0
-    return abs(v - mstate[m, S_SAVE + S_V]) > IMPLAUSIBLE_FACTOR * mpar[m, M_K] * dt * g_span
+    return abs(v - mstate[m, S_SAVE + S_V]) > IMPLAUSIBLE_FACTOR * mpar[m, M_K] * dt * g_span  # type: ignore[no-any-return]  # an element of a float64 array is typed Any
 
 
 @jit
 def _refine_muscle(
-    m, dt, u1, p1_m, s1_pps, schemes, sub_in, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
-):
+    m: int,
+    dt: float,
+    u1: float,
+    p1_m: float,
+    s1_pps: float,
+    schemes: NDArray[np.int64],
+    sub_in: NDArray[np.float64],
+    mpar: NDArray[np.float64],
+    tpar: NDArray[np.float64],
+    upar: NDArray[np.float64],
+    utype: NDArray[np.int64],
+    tstart: NDArray[np.int64],
+    ustart: NDArray[np.int64],
+    mstate: NDArray[np.float64],
+    ustate: NDArray[np.float64],
+    tstate: NDArray[np.float64],
+) -> None:
     """Redo muscle m's step dt (its state at the step start in the save columns) in 2, 4, 8, ...
     equal sub-steps of the same scheme, inputs linear over the step, until two successive results
     differ by at most the local tolerances in force (AUTO_TOL_F0), length (AUTO_TOL_L0) and velocity
@@ -180,8 +212,23 @@ def _refine_muscle(
 
 @jit
 def _advance_ros2_family(
-    n, dt, act, path, stim, schemes, sub_in, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
-):
+    n: int,
+    dt: float,
+    act: NDArray[np.float64],
+    path: NDArray[np.float64],
+    stim: NDArray[np.float64],
+    schemes: NDArray[np.int64],
+    sub_in: NDArray[np.float64],
+    mpar: NDArray[np.float64],
+    tpar: NDArray[np.float64],
+    upar: NDArray[np.float64],
+    utype: NDArray[np.int64],
+    tstart: NDArray[np.int64],
+    ustart: NDArray[np.int64],
+    mstate: NDArray[np.float64],
+    ustate: NDArray[np.float64],
+    tstate: NDArray[np.float64],
+) -> None:
     """One step dt of every muscle of the Rosenbrock family, inputs in row n: one vectorised
     :func:`_ros2_step` for all of them; then each "auto" muscle whose error indicator
     (:func:`_step_error`) exceeds AUTO_TRIGGER, and each muscle of any of these schemes whose step is

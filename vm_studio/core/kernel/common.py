@@ -6,6 +6,9 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+from numpy.typing import NDArray
+
 from .._jit import (
     jit,
     jit_inline,
@@ -30,7 +33,7 @@ from .layout import (
 
 
 @jit_inline
-def _stopped(l_l0):
+def _stopped(l_l0: float) -> float:
     """max(L, FASCICLE_LENGTH_MIN_L0): a fascicle length no shorter than the fascicle's hard stop
     (ranges.FASCICLE_LENGTH_MIN_L0). The state never lies below it; extrapolated lengths inside a step and
     Newton iterates may, and the element functions that divide by L or raise it to a power (FL, FPE2,
@@ -40,23 +43,25 @@ def _stopped(l_l0):
 
 
 @jit
-def _f_env(mode, u, stim_pps, threshold, tpar, ti):
+def _f_env(
+    mode: int, u: float, stim_pps: float, threshold: float, tpar: NDArray[np.float64], ti: int
+) -> float:
     """Firing frequency of a unit in f0.5 (spec 4.4 natural, 4.5 FES, or given directly)."""
     if mode == MODE_DIRECT:
         return u
     if mode == MODE_FES:
         if u >= threshold:
-            return stim_pps / tpar[ti, T_FHALF]
+            return stim_pps / tpar[ti, T_FHALF]  # type: ignore[no-any-return]  # an element of a float64 array is typed Any
         return 0.0
     on = threshold if threshold > 0.001 else 0.001
     if u < on:
         return 0.0
     fmin = tpar[ti, T_FMIN]
-    return fmin + (tpar[ti, T_FMAX] - fmin) * (u - threshold) / (1.0 - threshold)
+    return fmin + (tpar[ti, T_FMAX] - fmin) * (u - threshold) / (1.0 - threshold)  # type: ignore[no-any-return]  # an element of a float64 array is typed Any
 
 
 @jit_inline
-def _stop_fascicle(l_l0, v):
+def _stop_fascicle(l_l0: float, v: float) -> tuple[float, float]:
     """The fascicle's hard stop (ranges.FASCICLE_LENGTH_MIN_L0) for a step that ends at L below it: the
     step ends at the stop, moving outward or at rest (V = max(V, 0)), an inelastic stop. Returns (L, V).
     Reached only with the CE force clipped at 0 (spec 1.2) and the tendon slack, where nothing else in the
@@ -66,7 +71,7 @@ def _stop_fascicle(l_l0, v):
 
 # ----------------------------------------------------------------------------------------------------
 @jit_inline
-def _softplus_logistic(x):
+def _softplus_logistic(x: float) -> tuple[float, float]:
     """(softplus(x), logistic(x)) with one exp and one log1p."""
     if x > 0.0:
         e = math.exp(-x)
@@ -76,7 +81,7 @@ def _softplus_logistic(x):
 
 
 @jit_inline
-def _softplus(x):
+def _softplus(x: float) -> float:
     """softplus(x) = ln(1 + e^x), as elements.softplus (same operations)."""
     if x > 0.0:
         return x + math.log1p(math.exp(-x))
@@ -84,14 +89,14 @@ def _softplus(x):
 
 
 @jit_inline
-def _exp_neg_taylor(r):
+def _exp_neg_taylor(r: float) -> float:
     """exp(-r) for 0 <= r <= 1/16: degree-7 Taylor polynomial (relative error < 6e-15)."""
     c = 1.0 / 120.0 - r * (1.0 / 720.0 - r * (1.0 / 5040.0))
     return 1.0 - r * (1.0 - r * (0.5 - r * (1.0 / 6.0 - r * (1.0 / 24.0 - r * c))))
 
 
 @jit_inline
-def _exp_neg(r):
+def _exp_neg(r: float) -> float:
     """exp(-r) for r >= 0: :func:`_exp_neg_taylor` for r <= 1/16, else math.exp (only the scalar unit
     path gets there). r = dt/Tf is in (0.005, 0.05) at dt = 1 ms."""
     if r <= 0.0625:
@@ -100,7 +105,7 @@ def _exp_neg(r):
 
 
 @jit_inline
-def _ueff_rk4(ueff, u0, u1, dt):
+def _ueff_rk4(ueff: float, u0: float, u1: float, dt: float) -> float:
     """Natural-continuous activation filter U_eff (spec 6) over one step, classical RK4 with the
     activation linear from u0 to u1; rising/falling time constants TAU_UEFF_RISE_S / _FALL_S."""
     half = 0.5 * dt
@@ -116,7 +121,15 @@ def _ueff_rk4(ueff, u0, u1, dt):
 
 
 @jit
-def _continuous_activations(m, ueff, upar, utype, ustart, ustate, tstate):
+def _continuous_activations(
+    m: int,
+    ueff: float,
+    upar: NDArray[np.float64],
+    utype: NDArray[np.int64],
+    ustart: NDArray[np.int64],
+    ustate: NDArray[np.float64],
+    tstate: NDArray[np.float64],
+) -> None:
     """Natural-continuous mode (spec 6): adds to Y_ANEW the per-type activations A_t = U_eff sum_u w_u Af_u,
     w_u = (U_eff - theta_u)+ / sum_s (U_eff - theta_s)+ over the muscle's units (both schemes; a call
     with arrays, made only in this mode)."""

@@ -5,6 +5,7 @@ allocation.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._jit import (
     jit,
@@ -40,7 +41,12 @@ from .sdirk2 import (
 
 
 @jit
-def _check_shapes(upar, ustate, mstate, tstate):
+def _check_shapes(
+    upar: NDArray[np.float64],
+    ustate: NDArray[np.float64],
+    mstate: NDArray[np.float64],
+    tstate: NDArray[np.float64],
+) -> None:
     """Refuse state arrays with too few columns (numba does not bounds-check: the scratch and save
     columns of a short array would overwrite the next row's state)."""
     if upar.shape[1] < N_UPAR or ustate.shape[1] < N_USTATE_ALL:
@@ -53,8 +59,21 @@ def _check_shapes(upar, ustate, mstate, tstate):
 
 @jit
 def step_batch(
-    dt, u1, p1_m, s1_pps, schemes, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
-):
+    dt: float,
+    u1: NDArray[np.float64],
+    p1_m: NDArray[np.float64],
+    s1_pps: NDArray[np.float64],
+    schemes: NDArray[np.int64],
+    mpar: NDArray[np.float64],
+    tpar: NDArray[np.float64],
+    upar: NDArray[np.float64],
+    utype: NDArray[np.int64],
+    tstart: NDArray[np.int64],
+    ustart: NDArray[np.int64],
+    mstate: NDArray[np.float64],
+    ustate: NDArray[np.float64],
+    tstate: NDArray[np.float64],
+) -> None:
     """Advance every muscle of the batch by dt (inputs are per-muscle arrays at the end of the step);
     muscle m with the scheme code schemes[m]."""
     _check_shapes(upar, ustate, mstate, tstate)
@@ -77,9 +96,27 @@ def step_batch(
 
 @jit
 def run_batch(
-    times_s, activation, path_m, stimulus_pps, schemes, mpar, tpar, upar, utype, tstart, ustart,
-    mstate, ustate, tstate, out_force_f0, out_length_l0, out_velocity, record_units, out_units, jumps,
-):  # fmt: skip
+    times_s: NDArray[np.float64],
+    activation: NDArray[np.float64],
+    path_m: NDArray[np.float64],
+    stimulus_pps: NDArray[np.float64],
+    schemes: NDArray[np.int64],
+    mpar: NDArray[np.float64],
+    tpar: NDArray[np.float64],
+    upar: NDArray[np.float64],
+    utype: NDArray[np.int64],
+    tstart: NDArray[np.int64],
+    ustart: NDArray[np.int64],
+    mstate: NDArray[np.float64],
+    ustate: NDArray[np.float64],
+    tstate: NDArray[np.float64],
+    out_force_f0: NDArray[np.float64],
+    out_length_l0: NDArray[np.float64],
+    out_velocity: NDArray[np.float64],
+    record_units: bool,
+    out_units: NDArray[np.float64],
+    jumps: NDArray[np.bool_],
+) -> None:
     """Step through whole input arrays (rows = sample times, columns = muscles), muscle m with the
     scheme code schemes[m]. Row 0 of the outputs must already hold the initial state; row n holds the
     state after the step to times_s[n]. Where jumps[n] is set, the inputs jump to row n's at
@@ -119,7 +156,7 @@ def run_batch(
                     out_units[n, ku, j] = ustate[ku, j]
 
 
-def auto_scheme_codes(mpar):
+def auto_scheme_codes(mpar: NDArray[np.float64]) -> NDArray[np.int64]:
     """Per-muscle scheme codes of scheme "auto" (see AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0)."""
     stiffness = mpar[:, M_CT] * mpar[:, M_L0] / mpar[:, M_L0T]
     return np.where(
@@ -127,7 +164,9 @@ def auto_scheme_codes(mpar):
     ).astype(np.int64)
 
 
-def empty_state(n_muscles: int, n_types: int, n_units: int):
+def empty_state(
+    n_muscles: int, n_types: int, n_units: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Zeroed state arrays (mstate, ustate, tstate) of the right shapes and orders (ustate: state
     columns 0..N_USTATE-1 then scratch, Fortran-ordered)."""
     return (

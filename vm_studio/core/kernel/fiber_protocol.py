@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+from numpy.typing import NDArray
+
 from .._jit import (
     jit,
 )
@@ -44,7 +47,16 @@ from .units_rk4 import (
 
 
 @jit
-def run_fiber(times_s, f_env, length_l0, velocity, tpar, gpar, lmax_l0, out):
+def run_fiber(
+    times_s: NDArray[np.float64],
+    f_env: NDArray[np.float64],
+    length_l0: NDArray[np.float64],
+    velocity: NDArray[np.float64],
+    tpar: NDArray[np.float64],
+    gpar: NDArray[np.float64],
+    lmax_l0: float,
+    out: NDArray[np.float64],
+) -> None:
     """Isolated-fibre protocol: one unit of type row 0 of tpar, prescribed L(t) (linear between samples),
     V and f_env right-continuous. gpar = (eta, c1, k1, lr1, c2, k2, lr2). Fills out[n, 15] = t, f_env,
     L, V, f_int, f_eff, L_eff, S, Y, Af, FL, FV, FPE1, FPE2, force (the columns of core.FIBER_COLUMNS)."""

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import cast
 
 #: A column: (NAME, source, description). ``source``: for mpar the BlockParameters field or global key
 #: (``"="`` where pack.py computes it), for tpar the BlockParameters type key (``"="`` computed), for
@@ -144,7 +145,7 @@ def sources(array: str) -> dict[str, str]:
     """Column name -> source of the parameter array ``array`` (see :data:`TABLE`)."""
     for name, prefix, _title, cols in TABLE:
         if name == array:
-            return {f"{prefix}_{c}": s for c, s, _t in cols if c not in ("SAVED", "SAVE")}
+            return {f"{prefix}_{c}": cast(str, s) for c, s, _t in cols if c not in ("SAVED", "SAVE")}
     raise KeyError(array)
 
 

@@ -6,6 +6,9 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+from numpy.typing import NDArray
+
 from .._jit import (
     jit,
     jit_inline,
@@ -56,7 +59,7 @@ from .layout import (
 
 
 @jit_inline
-def _mech_substeps(dt, jl, jv, omega_h, zeta_max):
+def _mech_substeps(dt: float, jl: float, jv: float, omega_h: float, zeta_max: float) -> int:
     """Number of mechanics sub-steps of a step dt, from the mechanics Jacobian [[0, 1], [jl, jv]]
     (jl = K dG/dL, jv = K dG/dV, 1/s^2 and 1/s) of the previous step's end state: the tendon-mass
     oscillation omega = sqrt(-jl) is resolved (omega h <= omega_h) while its damping ratio
@@ -76,7 +79,7 @@ def _mech_substeps(dt, jl, jv, omega_h, zeta_max):
 
 
 @jit_inline
-def _mech_substeps_resolved(dt, jl, jv, rho_h):
+def _mech_substeps_resolved(dt: float, jl: float, jv: float, rho_h: float) -> int:
     """Number of mechanics sub-steps of a "ros2_resolved" step dt: both modes of the mechanics Jacobian
     [[0, 1], [jl, jv]] resolved, rho(J) h <= rho_h with rho the spectral radius (sqrt(-jl) for the
     underdamped tendon-mass oscillation; (|jv| + sqrt(jv^2 + 4 jl))/2, the fast decay, when overdamped).
@@ -95,7 +98,19 @@ def _mech_substeps_resolved(dt, jl, jv, rho_h):
 
 
 @jit
-def mechanics_residual(m, l_l0, v_l0_per_s, path_m, w_prev, w_new, mpar, tpar, tstate, t_lo, t_hi):
+def mechanics_residual(
+    m: int,
+    l_l0: float,
+    v_l0_per_s: float,
+    path_m: float,
+    w_prev: float,
+    w_new: float,
+    mpar: NDArray[np.float64],
+    tpar: NDArray[np.float64],
+    tstate: NDArray[np.float64],
+    t_lo: int,
+    t_hi: int,
+) -> tuple[float, float, float, float, float]:
     """Net force on the half-mass G = FSE - FCE (F0) and its partials dG/dL, dG/dV (spec 1.2, 5.3-5.4).
 
     A_t = w_prev A_t(step start) + w_new A_t(step end). Returns (G, dG/dL, dG/dV, FSE, FCE).
@@ -155,7 +170,21 @@ def mechanics_residual(m, l_l0, v_l0_per_s, path_m, w_prev, w_new, mpar, tpar, t
 
 
 @jit
-def _solve_stage(m, lc, vc, gdt, path_m, w_prev, w_new, v_guess, mpar, tpar, tstate, t_lo, t_hi):
+def _solve_stage(
+    m: int,
+    lc: float,
+    vc: float,
+    gdt: float,
+    path_m: float,
+    w_prev: float,
+    w_new: float,
+    v_guess: float,
+    mpar: NDArray[np.float64],
+    tpar: NDArray[np.float64],
+    tstate: NDArray[np.float64],
+    t_lo: int,
+    t_hi: int,
+) -> float:
     """Solve V = vc + gdt K G(lc + gdt V, V) for V (Newton, bracketed). Returns V."""
     k = mpar[m, M_K]
     v = v_guess
@@ -187,7 +216,7 @@ def _solve_stage(m, lc, vc, gdt, path_m, w_prev, w_new, v_guess, mpar, tpar, tst
 
 
 @jit_inline
-def _fpe2_pair(l_l0, c2, k2, lr2):
+def _fpe2_pair(l_l0: float, c2: float, k2: float, lr2: float) -> tuple[float, float]:
     """(FPE2, dFPE2/dL) = min(0, c2 (exp(k2 (L - Lr2)) - 1)) (spec 1.1 item 3) without the exp where
     the clip applies (c2 (e^x - 1) < 0 needs c2 and x of opposite signs)."""
     x = k2 * (l_l0 - lr2)
@@ -198,7 +227,7 @@ def _fpe2_pair(l_l0, c2, k2, lr2):
 
 
 @jit_inline
-def _fl_pair(l_l0, log_l, omega, beta, rho):
+def _fl_pair(l_l0: float, log_l: float, omega: float, beta: float, rho: float) -> tuple[float, float]:
     """(FL, dFL/dL) of spec 1.1 item 4 with L^beta = exp(beta ln L) and |x|^rho = exp(rho ln |x|)
     (ln L shared by the fibre types of a muscle)."""
     lb = math.exp(beta * log_l)
@@ -211,7 +240,9 @@ def _fl_pair(l_l0, log_l, omega, beta, rho):
 
 
 @jit_inline
-def _fv_slopes(v, l_l0, vmax, cv0, cv1, av0, av1, av2, bv):
+def _fv_slopes(
+    v: float, l_l0: float, vmax: float, cv0: float, cv1: float, av0: float, av1: float, av2: float, bv: float
+) -> tuple[float, float, float]:
     """(FV, dFV/dV, dFV/dL) of spec 1.1 item 5, as elements.fv_slopes with one division."""
     if v <= 0.0:
         num = vmax - v
@@ -225,7 +256,18 @@ def _fv_slopes(v, l_l0, vmax, cv0, cv1, av0, av1, av2, bv):
 
 
 @jit_inline
-def _fv_branch(lengthening, v, l_l0, vmax, cv0, cv1, av0, av1, av2, bv):
+def _fv_branch(
+    lengthening: bool,
+    v: float,
+    l_l0: float,
+    vmax: float,
+    cv0: float,
+    cv1: float,
+    av0: float,
+    av1: float,
+    av2: float,
+    bv: float,
+) -> float:
     """FV (spec 1.1 item 5) on a GIVEN branch, continued past V = 0 (the branch is held fixed within a
     ROS2 step, so the stage function is smooth); V is clamped half way to the branch's pole."""
     if lengthening:

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._jit import (
     jit,
@@ -152,9 +153,25 @@ from .units_exp import (
 
 @jit
 def _ros2_step(
-    n, dt, act, path, stim, prime, schemes, m_lo, m_hi,
-    mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
-):  # fmt: skip
+    n: int,
+    dt: float,
+    act: NDArray[np.float64],
+    path: NDArray[np.float64],
+    stim: NDArray[np.float64],
+    prime: bool,
+    schemes: NDArray[np.int64],
+    m_lo: int,
+    m_hi: int,
+    mpar: NDArray[np.float64],
+    tpar: NDArray[np.float64],
+    upar: NDArray[np.float64],
+    utype: NDArray[np.int64],
+    tstart: NDArray[np.int64],
+    ustart: NDArray[np.int64],
+    mstate: NDArray[np.float64],
+    ustate: NDArray[np.float64],
+    tstate: NDArray[np.float64],
+) -> None:
     """Schemes "ros2" and "ros2_resolved" (see the module docstring): advance every muscle m in
     m_lo..m_hi-1 whose scheme schemes[m] is of the Rosenbrock family (>= SCHEME_ROS2; the "auto" codes
     step on their base) by dt to the end-of-step inputs in row n of the [time, muscle] arrays act,
@@ -444,7 +461,17 @@ def _ros2_step(
 
 
 @jit
-def prime_batch(mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate):
+def prime_batch(
+    mpar: NDArray[np.float64],
+    tpar: NDArray[np.float64],
+    upar: NDArray[np.float64],
+    utype: NDArray[np.int64],
+    tstart: NDArray[np.int64],
+    ustart: NDArray[np.int64],
+    mstate: NDArray[np.float64],
+    ustate: NDArray[np.float64],
+    tstate: NDArray[np.float64],
+) -> None:
     """Fill the mechanics caches (G and partials, Taylor data) for the current state after a reset."""
     dummy = np.zeros((1, mpar.shape[0]))
     schemes = np.full(mpar.shape[0], SCHEME_ROS2, dtype=np.int64)
@@ -455,7 +482,20 @@ def prime_batch(mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate)
 
 
 @jit
-def jump_inputs(u, p_m, s_pps, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate):
+def jump_inputs(
+    u: NDArray[np.float64],
+    p_m: NDArray[np.float64],
+    s_pps: NDArray[np.float64],
+    mpar: NDArray[np.float64],
+    tpar: NDArray[np.float64],
+    upar: NDArray[np.float64],
+    utype: NDArray[np.int64],
+    tstart: NDArray[np.int64],
+    ustart: NDArray[np.int64],
+    mstate: NDArray[np.float64],
+    ustate: NDArray[np.float64],
+    tstate: NDArray[np.float64],
+) -> None:
     """The inputs of every muscle jump, at the current time, to the per-muscle values u (activation,
     saturated), p_m (path, m) and s_pps (stimulus, pulses/s, saturated): the next step starts from them
     instead of from the last step's end-of-step inputs, so a step to the same values holds them over the

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+from numpy.typing import NDArray
+
 from .._jit import (
     jit,
     jit_inline,
@@ -84,7 +87,22 @@ from .units_rk4 import (
 
 
 @jit_inline
-def _sdirk2_steps(m, n, h_total, f_a, f_b, l_l0, v, p0, p1_m, mpar, tpar, tstate, t_lo, t_hi):
+def _sdirk2_steps(
+    m: int,
+    n: int,
+    h_total: float,
+    f_a: float,
+    f_b: float,
+    l_l0: float,
+    v: float,
+    p0: float,
+    p1_m: float,
+    mpar: NDArray[np.float64],
+    tpar: NDArray[np.float64],
+    tstate: NDArray[np.float64],
+    t_lo: int,
+    t_hi: int,
+) -> tuple[float, float]:
     """n equal SDIRK2 steps over the fraction [f_a, f_b] of the step (length h_total): path and A_t
     interpolated linearly between step start (p0, Y_A) and end (p1_m, Y_ANEW). Returns (L, V)."""
     h = h_total / n
@@ -119,8 +137,21 @@ def _sdirk2_steps(m, n, h_total, f_a, f_b, l_l0, v, p0, p1_m, mpar, tpar, tstate
 
 @jit
 def _step_muscle_implicit(
-    m, dt, u1, p1_m, s1_pps, mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate
-):
+    m: int,
+    dt: float,
+    u1: float,
+    p1_m: float,
+    s1_pps: float,
+    mpar: NDArray[np.float64],
+    tpar: NDArray[np.float64],
+    upar: NDArray[np.float64],
+    utype: NDArray[np.int64],
+    tstart: NDArray[np.int64],
+    ustart: NDArray[np.int64],
+    mstate: NDArray[np.float64],
+    ustate: NDArray[np.float64],
+    tstate: NDArray[np.float64],
+) -> None:
     """Scheme "sdirk2": one step dt of muscle m, RK4 motor units + Newton-iterated SDIRK2 mechanics, to
     the end-of-step inputs (u1, p1_m, s1_pps), linear from the last tick's.
 

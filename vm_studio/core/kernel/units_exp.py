@@ -6,6 +6,9 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+from numpy.typing import NDArray
+
 from .._jit import (
     jit,
     jit_inline,
@@ -65,7 +68,9 @@ from .layout import (
 
 
 @jit_inline
-def _cascade_e(x1, x2, fa, fb, inv_h, tf, r, e):
+def _cascade_e(
+    x1: float, x2: float, fa: float, fb: float, inv_h: float, tf: float, r: float, e: float
+) -> tuple[float, float]:
     """:func:`_cascade` given r = h/Tf and e = exp(-r)."""
     a = tf * (fb - fa) * inv_h  # Tf f'
     d1 = x1 - fa + a  # deviations from the particular solution x1p = f - Tf f', x2p = f - 2 Tf f'
@@ -74,7 +79,9 @@ def _cascade_e(x1, x2, fa, fb, inv_h, tf, r, e):
 
 
 @jit_inline
-def _cascade(x1, x2, fa, fb, h, inv_h, tf):
+def _cascade(
+    x1: float, x2: float, fa: float, fb: float, h: float, inv_h: float, tf: float
+) -> tuple[float, float]:
     """Exact solution over h of x1' = (f - x1)/Tf, x2' = (x1 - x2)/Tf for f linear from fa to fb and Tf
     constant (spec 1.1 item 10 with Tf frozen over the piece); inv_h = 1/h."""
     r = h / tf
@@ -82,7 +89,9 @@ def _cascade(x1, x2, fa, fb, h, inv_h, tf):
 
 
 @jit_inline
-def _tf_branch(rising, l_l0, f_env, af_value, tf1, tf2, tf3, tf4):
+def _tf_branch(
+    rising: bool, l_l0: float, f_env: float, af_value: float, tf1: float, tf2: float, tf3: float, tf4: float
+) -> float:
     """Rise/fall time constant Tf (s) of the chosen branch (spec 1.1 item 10); the falling branch divides
     by L taken at least FASCICLE_LENGTH_MIN_L0 (an extrapolated length can pass the fascicle's stop)."""
     if rising:
@@ -91,7 +100,22 @@ def _tf_branch(rising, l_l0, f_env, af_value, tf1, tf2, tf3, tf4):
 
 
 @jit_inline
-def _cascade_piece(ta, tb, inv_hp, fa, fb, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4):
+def _cascade_piece(
+    ta: float,
+    tb: float,
+    inv_hp: float,
+    fa: float,
+    fb: float,
+    fint: float,
+    feff: float,
+    l0: float,
+    lslope: float,
+    af_mid: float,
+    tf1: float,
+    tf2: float,
+    tf3: float,
+    tf4: float,
+) -> tuple[float, float]:
     """Advance (f_int, f_eff) over [ta, tb] (inv_hp = 1/(tb - ta)) with f_env linear from fa to fb. The
     branch is selected at the start; if f_int - f_eff changes sign over the piece, the crossing time is
     located by linear interpolation and the rest of the piece is integrated with the other branch."""
@@ -127,7 +151,9 @@ def _cascade_piece(ta, tb, inv_hp, fa, fb, fint, feff, l0, lslope, af_mid, tf1, 
 
 
 @jit_inline
-def _f_on(mode, u, stim_pps, threshold, fslope, fmin, inv_fhalf):
+def _f_on(
+    mode: float, u: float, stim_pps: float, threshold: float, fslope: float, fmin: float, inv_fhalf: float
+) -> float:
     """f_env of a recruited unit (no threshold test): natural envelope, FES stimulus (times 1/f0.5:
     a division per unit and step less), or direct."""
     if mode == MODE_DIRECT:
@@ -138,7 +164,7 @@ def _f_on(mode, u, stim_pps, threshold, fslope, fmin, inv_fhalf):
 
 
 @jit_inline
-def _advance_leff(h, l0, lslope, leff, inv_tau):
+def _advance_leff(h: float, l0: float, lslope: float, leff: float, inv_tau: float) -> float:
     """L_eff over h for dL_eff/dt = (L - L_eff)^3 / tau with tau frozen and L = l0 + lslope t (spec 1.1
     item 7): Strang splitting of g = L - L_eff into the drift g' = lslope (exact) and the decay
     g' = -g^3/tau (exact: g / sqrt(1 + 2 g^2 t / tau)). Second order, unconditionally stable."""
@@ -151,7 +177,9 @@ def _advance_leff(h, l0, lslope, leff, inv_tau):
 
 
 @jit_inline
-def _af_value(f_eff_f05, l_eff_l0, yield_, sag, af, nf0, nf1):
+def _af_value(
+    f_eff_f05: float, l_eff_l0: float, yield_: float, sag: float, af: float, nf0: float, nf1: float
+) -> float:
     """Af = 1 - exp(-z), z = (Y S f_eff/(af nf))^nf, nf = nf0 + nf1 (1/L_eff - 1) floored at NF_FLOOR
     (spec 1.1 item 6): as :func:`elements.af_power`, with a single division; z capped at 700. Branch-free
     and libm-free (vmath), so the loop over the units vectorises."""
@@ -172,7 +200,7 @@ def _af_value(f_eff_f05, l_eff_l0, yield_, sag, af, nf0, nf1):
 
 
 @jit_inline
-def _af_mid(af_n, af_prev):
+def _af_mid(af_n: float, af_prev: float) -> float:
     """Af at mid-step, extrapolated from the last two steps and clamped to [0, af_n + (1 - af_n)/2]; it
     freezes Tf (fall) and tau of L_eff over the step."""
     af_mid = af_n + 0.5 * (af_n - af_prev)
@@ -184,7 +212,7 @@ def _af_mid(af_n, af_prev):
 
 
 @jit_inline
-def _leff_inv_tau(af_mid, tl):
+def _leff_inv_tau(af_mid: float, tl: float) -> float:
     """1/tau of the L_eff decay, tau = TL (1 - Af) with 1 - Af floored at 1e-300."""
     om = 1.0 - af_mid
     if om < 1e-300:
@@ -193,7 +221,17 @@ def _leff_inv_tau(af_mid, tl):
 
 
 @jit_inline
-def _envelope_ends(mode, u0, u1, s0, s1, threshold, fslope, fmin, inv_fhalf):
+def _envelope_ends(
+    mode: float,
+    u0: float,
+    u1: float,
+    s0: float,
+    s1: float,
+    threshold: float,
+    fslope: float,
+    fmin: float,
+    inv_fhalf: float,
+) -> tuple[float, bool, bool, float, float]:
     """f_env of a unit at the start and end of a step (activation u0 -> u1, stimulus s0 -> s1): returns
     (on, on_a, on_b, fa, fb), the recruitment threshold in use (natural modes: at least 0.001), whether
     the unit is recruited at either end, and f_env there (0 when not recruited)."""
@@ -209,10 +247,37 @@ def _envelope_ends(mode, u0, u1, s0, s1, threshold, fslope, fmin, inv_fhalf):
 
 @jit_inline
 def _advance_unit_fast(
-    h, inv_h, mode, u0, u1, s0, s1, threshold, fslope, l0, lslope, use_leff,
-    fint, feff, leff, sag, af_n, af_prev, esag,
-    tf1, tf2, tf3, tf4, fmin, inv_fhalf, tl, as1, as2, ts, sag_on,
-):  # fmt: skip
+    h: float,
+    inv_h: float,
+    mode: float,
+    u0: float,
+    u1: float,
+    s0: float,
+    s1: float,
+    threshold: float,
+    fslope: float,
+    l0: float,
+    lslope: float,
+    use_leff: bool,
+    fint: float,
+    feff: float,
+    leff: float,
+    sag: float,
+    af_n: float,
+    af_prev: float,
+    esag: float,
+    tf1: float,
+    tf2: float,
+    tf3: float,
+    tf4: float,
+    fmin: float,
+    inv_fhalf: float,
+    tl: float,
+    as1: float,
+    as2: float,
+    ts: float,
+    sag_on: float,
+) -> tuple[float, float, float, float, float, bool]:
     """The common case of :func:`_advance_unit_exp` with selects only (no data-dependent exit), so that
     the loop over all units vectorises: no recruitment switch, no rise/fall flip and no sag switch
     inside the step, Tf >= 16 h, and not MODE_DIRECT. Returns (f_int, f_eff, L_eff, S, f_env at the end,
@@ -249,7 +314,9 @@ def _advance_unit_fast(
 
 
 @jit
-def _advance_units_vectorised(h, inv_h, upar, ustate, ku_lo, ku_hi):
+def _advance_units_vectorised(
+    h: float, inv_h: float, upar: NDArray[np.float64], ustate: NDArray[np.float64], ku_lo: int, ku_hi: int
+) -> None:
     """Every unit ku_lo..ku_hi-1 with X_IN_STEP set (inputs broadcast to the X_IN_* columns): the common
     case (:func:`_advance_unit_fast`) for all of them in one loop over contiguous columns, stored where it
     applies; X_SLOW is set (and the state left as it was) where the unit must take _advance_unit_exp."""
@@ -292,7 +359,7 @@ def _advance_units_vectorised(h, inv_h, upar, ustate, ku_lo, ku_hi):
 
 
 @jit
-def _af_vectorised(upar, ustate, ku_lo, ku_hi):
+def _af_vectorised(upar: NDArray[np.float64], ustate: NDArray[np.float64], ku_lo: int, ku_hi: int) -> None:
     """Af (:func:`_af_value`) of every unit ku_lo..ku_hi-1 with X_IN_STEP set, in one vectorisable loop."""
     for ku in range(ku_lo, ku_hi):
         af_value = _af_value(
@@ -305,10 +372,37 @@ def _af_vectorised(upar, ustate, ku_lo, ku_hi):
 
 @jit_inline
 def _advance_unit_exp(
-    h, inv_h, mode, u0, u1, s0, s1, threshold, fslope, l0, lslope, use_leff,
-    fint, feff, leff, sag, af_n, af_prev, esag,
-    tf1, tf2, tf3, tf4, fmin, inv_fhalf, tl, as1, as2, ts, sag_on,
-):  # fmt: skip
+    h: float,
+    inv_h: float,
+    mode: float,
+    u0: float,
+    u1: float,
+    s0: float,
+    s1: float,
+    threshold: float,
+    fslope: float,
+    l0: float,
+    lslope: float,
+    use_leff: bool,
+    fint: float,
+    feff: float,
+    leff: float,
+    sag: float,
+    af_n: float,
+    af_prev: float,
+    esag: float,
+    tf1: float,
+    tf2: float,
+    tf3: float,
+    tf4: float,
+    fmin: float,
+    inv_fhalf: float,
+    tl: float,
+    as1: float,
+    as2: float,
+    ts: float,
+    sag_on: float,
+) -> tuple[float, float, float, float, float]:
     """One step of a unit's (f_int, f_eff, L_eff, S), see the module docstring; scalars only (the unit's
     threshold and envelope slope, its type's coefficients). Returns the new (f_int, f_eff, L_eff, S,
     f_env at the step end)."""

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+from numpy.typing import NDArray
+
 from .._jit import (
     jit,
 )
@@ -34,7 +37,19 @@ from .layout import (
 
 
 @jit
-def _unit_rates(fenv, l_l0, y, fint, feff, leff, sag, tpar, ti, use_leff, inv_h):
+def _unit_rates(
+    fenv: float,
+    l_l0: float,
+    y: float,
+    fint: float,
+    feff: float,
+    leff: float,
+    sag: float,
+    tpar: NDArray[np.float64],
+    ti: int,
+    use_leff: bool,
+    inv_h: float,
+) -> tuple[float, float, float, float]:
     """Time derivatives of (f_int, f_eff, L_eff, S) of one unit (spec 1.1 items 6-8, 10) for an RK4
     (sub-)step of length 1/inv_h.
 
@@ -71,28 +86,28 @@ def _unit_rates(fenv, l_l0, y, fint, feff, leff, sag, tpar, ti, use_leff, inv_h)
 
 @jit
 def _advance_unit(
-    dt,
-    n_sub,
-    mode,
-    u0,
-    du,
-    s0,
-    ds,
-    threshold,
-    l0,
-    lslope,
-    ytgt,
-    yn,
-    ehalf,
-    ty,
-    tpar,
-    ti,
-    use_leff,
-    fint,
-    feff,
-    leff,
-    sag,
-):
+    dt: float,
+    n_sub: int,
+    mode: int,
+    u0: float,
+    du: float,
+    s0: float,
+    ds: float,
+    threshold: float,
+    l0: float,
+    lslope: float,
+    ytgt: float,
+    yn: float,
+    ehalf: float,
+    ty: float,
+    tpar: NDArray[np.float64],
+    ti: int,
+    use_leff: bool,
+    fint: float,
+    feff: float,
+    leff: float,
+    sag: float,
+) -> tuple[float, float, float, float]:
     """RK4 over [0, dt] in n_sub equal sub-steps; inputs u(t) = u0 + du t, stim s0 + ds t,
     L(t) = l0 + lslope t, Y(t) = ytgt + (yn - ytgt) exp(-t/TY). Returns the new (f_int, f_eff, L_eff, S)."""
     h = dt / n_sub
@@ -155,7 +170,7 @@ def _advance_unit(
 
 
 @jit
-def _substeps(dt, l_a, l_b, leff, af_value, tl):
+def _substeps(dt: float, l_a: float, l_b: float, leff: float, af_value: float, tl: float) -> int:
     """Number of RK4 sub-steps that keeps the L_eff equation's local rate times h below 1."""
     gap = max(abs(l_a - leff), abs(l_b - leff))
     one_minus_af = 1.0 - af_value
