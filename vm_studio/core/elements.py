@@ -17,6 +17,9 @@ _MAX_EXPONENT = 700.0
 #: L_eff > ~1.7 L0 (far outside the working range, where the model has no meaning); the floor keeps
 #: Af defined there instead of producing NaN.
 NF_FLOOR = 0.05
+#: The lowest activation that recruits a unit in the natural modes: a unit is on when
+#: U >= max(threshold, RECRUITMENT_FLOOR) (spec 4.3); the first unit's threshold is at least this (spec 6).
+RECRUITMENT_FLOOR = 0.001
 
 
 @jit
@@ -207,7 +210,7 @@ def frequency_envelope(u: float, threshold: float, fmin: float, fmax: float) -> 
     to fmin at recruitment, fmax at U = 1 for every unit, linear extrapolation for U > 1. The envelope
     uses the unclamped threshold (VM 3.1.5).
     """
-    on = threshold if threshold > 0.001 else 0.001
+    on = threshold if threshold > RECRUITMENT_FLOOR else RECRUITMENT_FLOOR
     if u < on:
         return 0.0
     return fmin + (fmax - fmin) * (u - threshold) / (1.0 - threshold)

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .elements import RECRUITMENT_FLOOR
+
 __all__ = ["RecruitedUnit", "frequency_envelope", "recruitment_plan"]
 
 
@@ -81,7 +83,7 @@ def recruitment_plan(
         for t in order:
             if float(fractions[t]) <= 0.0 and not len(unit_pcsa[t]):
                 continue
-            plan.append(RecruitedUnit(t, 0, float(fractions[t]), max(0.001, ur * before)))
+            plan.append(RecruitedUnit(t, 0, float(fractions[t]), max(RECRUITMENT_FLOOR, ur * before)))
             before += float(fractions[t])
         return plan
     if mode == "fes":
@@ -115,6 +117,6 @@ def frequency_envelope(
     """Vectorised natural envelope (spec 4.4) in f0.5 units; see elements.frequency_envelope."""
     u = np.asarray(u, dtype=float)
     threshold = np.asarray(threshold, dtype=float)
-    on = u >= np.maximum(threshold, 0.001)
+    on = u >= np.maximum(threshold, RECRUITMENT_FLOOR)
     value = fmin_f05 + (fmax_f05 - fmin_f05) * (u - threshold) / (1.0 - threshold)
     return np.where(on, value, 0.0)

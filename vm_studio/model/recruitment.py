@@ -11,12 +11,11 @@ from typing import TYPE_CHECKING, TypedDict
 
 import numpy as np
 
+from vm_studio.core.elements import RECRUITMENT_FLOOR
+
 if TYPE_CHECKING:
     from vm_studio.model.fibertypes import FiberTypeDatabase
     from vm_studio.model.muscles import Muscle
-
-RECRUITMENT_FLOOR = 0.001
-"""A unit is on when U >= max(threshold, 0.001) (spec 4.3)."""
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from vm_studio.core import BlockParameters
+from vm_studio.core.elements import RECRUITMENT_FLOOR
 from vm_studio.core.initial import initial_length_l0
 
 __all__ = ["ReferenceResult", "reference_simulate"]
@@ -65,7 +66,7 @@ class _Model:
         self.tt = {k: np.asarray(v)[:, None] for k, v in tp.items()}
         self.pcsa = p.units["unit_pcsa_fraction"][:, None]
         self.theta = p.units["unit_threshold"]
-        self.on = self.theta if self.mode == "fes" else np.maximum(self.theta, 0.001)
+        self.on = self.theta if self.mode == "fes" else np.maximum(self.theta, RECRUITMENT_FLOOR)
         self.sag_on = (tp["as1"] != tp["as2"])[ti]
         self.yield_on = tp["cy"] != 0.0
         g = p.globals

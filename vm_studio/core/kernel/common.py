@@ -13,6 +13,7 @@ from .._jit import (
     jit,
     jit_inline,
 )
+from ..elements import RECRUITMENT_FLOOR
 from ..ranges import (
     FASCICLE_LENGTH_MIN_L0,
 )
@@ -53,7 +54,7 @@ def _f_env(
         if u >= threshold:
             return stim_pps / tpar[ti, T_FHALF]  # type: ignore[no-any-return]  # an element of a float64 array is typed Any
         return 0.0
-    on = threshold if threshold > 0.001 else 0.001
+    on = threshold if threshold > RECRUITMENT_FLOOR else RECRUITMENT_FLOOR
     if u < on:
         return 0.0
     fmin = tpar[ti, T_FMIN]

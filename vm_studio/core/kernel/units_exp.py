@@ -15,6 +15,7 @@ from .._jit import (
 )
 from ..elements import (
     NF_FLOOR,
+    RECRUITMENT_FLOOR,
 )
 from ..vmath import (
     vexp,
@@ -233,11 +234,12 @@ def _envelope_ends(
     inv_fhalf: float,
 ) -> tuple[float, bool, bool, float, float]:
     """f_env of a unit at the start and end of a step (activation u0 -> u1, stimulus s0 -> s1): returns
-    (on, on_a, on_b, fa, fb), the recruitment threshold in use (natural modes: at least 0.001), whether
-    the unit is recruited at either end, and f_env there (0 when not recruited)."""
+    (on, on_a, on_b, fa, fb), the recruitment threshold in use (natural modes: at least
+    RECRUITMENT_FLOOR), whether the unit is recruited at either end, and f_env there (0 when not
+    recruited)."""
     on = threshold
-    if mode != MODE_FES and on < 0.001:
-        on = 0.001
+    if mode != MODE_FES and on < RECRUITMENT_FLOOR:
+        on = RECRUITMENT_FLOOR
     on_a = u0 >= on
     on_b = u1 >= on
     fa = _f_on(mode, u0, s0, threshold, fslope, fmin, inv_fhalf) if on_a else 0.0
