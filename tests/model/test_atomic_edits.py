@@ -289,7 +289,7 @@ def test_omega_rescale_refuses_a_negative_base_instead_of_a_complex_omega(unusua
             scaling.fl_scaling_terms(7.5, 2.3, 40.0, 2.4, 2.7, corrected)
     target = FiberTypeDatabase({"sarcomere_length_um": 2.7})
     with pytest.raises(ScalingError, match="'SS'"):
-        target.import_types(unusual, ["F", "SS"], rescale_fl=True)
+        scaling.import_types(target, unusual, ["F", "SS"], rescale_fl=True)
     with pytest.raises(EditError, match="'SS'"):
         commands.ImportTypes(target, unusual, ["F", "SS"], rescale_fl=True).apply()
     assert target.names() == []

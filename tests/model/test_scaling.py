@@ -186,6 +186,6 @@ def test_import_rescale_is_fl_only(feline_db, human_db):
     [(key, old, new)] = scaling.scale_fl_for_import(ft, 2.4, 2.7)
     assert (key, old) == ("omega", 0.81) and sig(new) == 0.746328
     feline_db.types[2].values["name"] = "Ffel"
-    [copy] = human_db.import_types(feline_db, ["Ffel"], rescale_fl=True)
+    [copy] = scaling.import_types(human_db, feline_db, ["Ffel"], rescale_fl=True)
     assert sig(copy["omega"]) == 0.746328
     assert human_db.globals["k2"] == -21.0  # PE2 untouched on import

@@ -307,7 +307,7 @@ def test_clipboard_fiber_types_and_muscles(human_db, muscle_db):
         storage.loads_fiber_types(mtext)
     with pytest.raises(VMFileError, match="clipboard"):
         storage.loads_fiber_types("name: S\n")
-    assert FiberType.from_dict(human_db.types[2].to_dict()) == human_db.types[2]
+    assert storage.fiber_type_from_mapping(human_db.types[2].to_dict())[0] == human_db.types[2]
     assert type(muscle_db.muscles[0]).from_dict(muscle_db.muscles[0].to_dict()) == muscle_db.muscles[0]
 
 
@@ -315,7 +315,7 @@ def test_from_dict_errors_name_the_field(human_db):
     d = human_db.types[0].to_dict()
     d["coefficients"]["beta"] = "steep"
     with pytest.raises(VMFileError) as info:
-        FiberType.from_dict(d)
+        storage.fiber_type_from_mapping(d)
     assert info.value.field == "fiber_type.coefficients.beta" and info.value.path is None
 
 

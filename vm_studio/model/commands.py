@@ -337,7 +337,7 @@ class ImportTypes(Command):
 
     def _apply(self) -> None:
         at = len(self.db.types) if self.index is None else self.index
-        self.db.import_types(self.other, self.names, at, self.rescale_fl)  # checks everything first
+        scaling.import_types(self.db, self.other, self.names, at, self.rescale_fl)  # checks everything first
         self._at = at
 
     def revert(self) -> None:

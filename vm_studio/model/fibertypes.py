@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import weakref
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -142,20 +142,6 @@ class FiberType:
         d: dict[str, Any] = {k: self.values[k] for k in schema.FIRST_LEVEL.keys}
         d["coefficients"] = {k: self.values[k] for k in schema.COEFFICIENTS.keys}
         return d
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> FiberType:
-        """Inverse of :meth:`to_dict` (strict: see :func:`vm_studio.model.storage.fiber_type_from_mapping`).
-
-        Raises
-        ------
-        VMFileError
-            Naming the field and what was expected.
-        """
-        from vm_studio.model.storage import fiber_type_from_mapping
-
-        ft, _ = fiber_type_from_mapping(d)
-        return ft
 
 
 _BLANK: dict[str, Value] = {}
@@ -382,7 +368,7 @@ class FiberTypeDatabase:
         other: FiberTypeDatabase,
         names: Iterable[str],
         index: int | None = None,
-        rescale_fl: bool = False,
+        prepare: Callable[[FiberType], None] | None = None,
     ) -> list[FiberType]:
         """Copy the named types of ``other`` into this database (spec 2.1 last item, 3.5).
 
@@ -394,8 +380,10 @@ class FiberTypeDatabase:
             Types to copy, in that order.
         index : int, optional
             Insert position of the first copy (default: append).
-        rescale_fl : bool
-            Apply the FL-only ω rescale of spec 2.1 from ``other``'s sarcomere length to this one.
+        prepare : callable, optional
+            Applied to every copy after the name checks and before anything is inserted (it may change
+            the copy's values, or raise: then nothing is inserted). ``scaling.import_types`` passes the
+            FL rescale of spec 2.1 this way.
 
         Returns
         -------
@@ -405,29 +393,20 @@ class FiberTypeDatabase:
         Raises
         ------
         ValueError
-            If a name already exists here (rename it first) or is repeated, or the FL rescale is outside
-            its domain or gives a value outside the bounds
-            (:class:`~vm_studio.model.scaling.ScalingError`). Nothing is inserted then.
+            If a name already exists here (rename it first) or is repeated, or ``prepare`` refuses a
+            copy. Nothing is inserted then.
         KeyError
             If ``other`` has no such type.
         """
-        from vm_studio.model.scaling import scale_fl_for_import
-
         copies = [other.type_by_name(n).copy() for n in names]
         seen: set[str] = set()
         for ft in copies:
             if self.has_type(ft.name) or ft.name in seen:
                 raise ValueError(f"a fibre type named {ft.name!r} already exists; rename it before importing")
             seen.add(ft.name)
-        if rescale_fl:
-            old_um = float(other.globals["sarcomere_length_um"])
-            new_um = float(self.globals["sarcomere_length_um"])
+        if prepare is not None:
             for ft in copies:
-                for key, _old, new in scale_fl_for_import(ft, old_um, new_um):
-                    p = schema.param(key)
-                    if not p.in_bounds(new):
-                        raise ValueError(f"fibre type {ft.name!r}: the FL rescale gives {p.bound_error(new)}")
-                    ft.values[key] = new
+                prepare(ft)
         at = len(self.types) if index is None else self._check_index(index, allow_end=True)
         for offset, ft in enumerate(copies):
             self.insert_type(at + offset, ft)
@@ -477,13 +456,6 @@ class FiberTypeDatabase:
             "globals": {k: self.globals[k] for k in schema.GLOBALS.keys},
             "fiber_types": [ft.to_dict() for ft in self.types],
         }
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> FiberTypeDatabase:
-        """Inverse of :meth:`to_dict` (also accepts a full file mapping with format/version)."""
-        from vm_studio.model.storage import fiber_db_from_mapping
-
-        return fiber_db_from_mapping(d, path=None, require_header=False)
 
     def __deepcopy__(self, memo: dict[int, Any]) -> FiberTypeDatabase:
         return self.copy()

@@ -451,3 +451,36 @@ def apply_changes(db: FiberTypeDatabase, changes: list[Change], use_old: bool = 
             db.set_global(c.key, value)
         else:
             db.set_type_value(c.type_index, c.key, value)
+
+
+def import_types(
+    target: FiberTypeDatabase,
+    other: FiberTypeDatabase,
+    names: Iterable[str],
+    index: int | None = None,
+    rescale_fl: bool = False,
+) -> list[FiberType]:
+    """Copy the named types of ``other`` into ``target`` (spec 2.1 last item, 3.5), with the FL-only ω
+    rescale from ``other``'s sarcomere length to ``target``'s when ``rescale_fl``; all or none.
+
+    Raises
+    ------
+    ValueError
+        A name that exists or repeats (see FiberTypeDatabase.import_types), or a rescale outside its
+        domain (:class:`ScalingError`) or giving a value outside the bounds. Nothing is inserted then.
+    KeyError
+        If ``other`` has no such type.
+    """
+    if not rescale_fl:
+        return target.import_types(other, names, index)
+    old_um = float(other.globals["sarcomere_length_um"])
+    new_um = float(target.globals["sarcomere_length_um"])
+
+    def rescale(ft: FiberType) -> None:
+        for key, _old, new in scale_fl_for_import(ft, old_um, new_um):
+            p = schema.param(key)
+            if not p.in_bounds(new):
+                raise ValueError(f"fibre type {ft.name!r}: the FL rescale gives {p.bound_error(new)}")
+            ft.values[key] = new
+
+    return target.import_types(other, names, index, prepare=rescale)
