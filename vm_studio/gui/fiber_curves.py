@@ -1,22 +1,23 @@
 """Live curves of the fibre-type editor (spec 1.1).
 
 Static curves - FL, FV at L = 0.8/1.0/1.2, FPE1/FPE2 (with an Lmax control), FSE, Af against f_eff
-at several L_eff - are cheap numpy and are redrawn synchronously ~50 ms after the last edit. The
-isolated-fibre protocol (isometric tetanus at fmin..fmax, a twitch-like pulse, sag at constant
-frequency) is run by the core (:func:`vm_studio.core.fiber.simulate_fiber`) off the GUI thread through
-a :class:`~vm_studio.gui.worker.LatestJobRunner`. Every plot is a :class:`PlotPanel` (CSV/PNG export).
+at several L_eff - are sampled with numpy (:func:`static_curves`); the isolated-fibre protocol
+(isometric tetanus at fmin..fmax, a twitch-like pulse, sag at constant frequency) is run by the core
+(:func:`vm_studio.core.fiber.simulate_fiber`). Both are computed off the GUI thread, each through a
+:class:`~vm_studio.gui.worker.LatestJobRunner`, and drawn in place. Every plot is a :class:`PlotPanel`
+(CSV/PNG export).
 
 The equations are the core's (:mod:`vm_studio.core.curves`); this module only samples and draws them.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from PySide6.QtCore import Qt, QTimer, Signal
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (
     QComboBox,
     QDoubleSpinBox,
@@ -27,9 +28,9 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from vm_studio.gui.plot_panel import PlotPanel
+from vm_studio.gui.plot_panel import NEUTRAL, BusyLabel, Curve, PlotPanel, would_be_seen
 from vm_studio.gui.user_text import for_users
-from vm_studio.gui.worker import LatestJobRunner
+from vm_studio.gui.worker import JobCancelledError, LatestJobRunner, NextPassTimer
 
 #: Lengths (L0) at which FV is drawn, with their line styles.
 FV_LENGTHS = ((0.8, Qt.PenStyle.DashLine), (1.0, Qt.PenStyle.SolidLine), (1.2, Qt.PenStyle.DotLine))
@@ -98,6 +99,78 @@ def fse_curve(LT: np.ndarray, g: dict) -> np.ndarray:
     return np.asarray(_curve("fse")(LT, g["ct"], g["kt"], g["lrt"]), dtype=float) * np.ones_like(LT)
 
 
+# -- the static plots' curves (worker thread, or the GUI thread for an immediate redraw) ---------------
+#: Sample points of the static curves.
+FL_LENGTHS_L0 = (0.4, 1.8, 281)
+PE_LENGTHS_L0 = (0.5, 1.8, 261)  # FPE2 dives steeply below 0.5 L0 and would hide FPE1
+FSE_LENGTHS_L0T = (0.94, 1.04, 201)
+AF_FREQUENCIES_F05 = (0.0, 3.0, 241)
+
+
+@dataclass
+class StaticCurves:
+    """The curves of the five static plots for one state of the database."""
+
+    fl: list[Curve] = field(default_factory=list)
+    fv: list[Curve] = field(default_factory=list)
+    pe: list[Curve] = field(default_factory=list)
+    fse: list[Curve] = field(default_factory=list)
+    af: list[Curve] = field(default_factory=list)
+
+
+def type_label(db: Any, index: int) -> str:
+    """The name shown for fibre type ``index`` (its column number when unnamed)."""
+    return db.types[index]["name"] or f"type {index + 1}"
+
+
+def static_curves(db: Any, shown: Sequence[int], lmax_l0: float) -> StaticCurves:
+    """FL, FV, FPE1/FPE2, FSE and Af curves of the listed fibre types of ``db`` (pure numpy; reads ``db``
+    only, so a private copy may be handed to a worker thread).
+
+    One legend entry per fibre type (its solid L = 1 curve for FV and Af); every curve keeps its full
+    name for the CSV export. A type whose coefficients cannot be evaluated is left out (validation
+    colours its cells).
+    """
+    out = StaticCurves()
+    L = np.linspace(*FL_LENGTHS_L0)
+    f = np.linspace(*AF_FREQUENCIES_F05)
+    with np.errstate(all="ignore"):
+        for n, i in enumerate(shown):
+            ft = db.types[i]
+            name = type_label(db, i)
+            try:
+                fl = [Curve(L, fl_curve(L, ft), name, n)]
+                fv = []
+                vmax = float(ft["vmax_l0_per_s"])
+                if vmax < 0:
+                    V = np.linspace(vmax, -0.5 * vmax, 241)
+                    for length, style in FV_LENGTHS:
+                        legend = name if length == 1.0 else None
+                        fv.append(Curve(V, fv_curve(V, length, ft), f"{name} L={length:g}", n, style, legend))
+                af = []
+                for length, style in AF_LENGTHS:
+                    legend = name if length == 1.0 else None
+                    af.append(Curve(f, af_curve(f, length, ft), f"{name} L_eff={length:g}", n, style, legend))
+            except (ValueError, ZeroDivisionError, FloatingPointError, OverflowError):
+                continue
+            out.fl += fl
+            out.fv += fv
+            out.af += af
+        g = db.globals
+        try:
+            L_pe = np.linspace(*PE_LENGTHS_L0)
+            LT = np.linspace(*FSE_LENGTHS_L0T)
+            pe = [
+                Curve(L_pe, fpe1_curve(L_pe, lmax_l0, g), f"FPE1 (Lmax={lmax_l0:g})", NEUTRAL),
+                Curve(L_pe, fpe2_curve(L_pe, g), "FPE2", 1, Qt.PenStyle.DashLine),
+            ]
+            fse = [Curve(LT, fse_curve(LT, g), "FSE", NEUTRAL)]
+        except (ValueError, ZeroDivisionError, FloatingPointError, OverflowError):
+            pe, fse = [], []
+        out.pe, out.fse = pe, fse
+    return out
+
+
 # -- protocol runs (worker thread) ---------------------------------------------------------------------
 @dataclass
 class ProtocolTrace:
@@ -108,6 +181,7 @@ class ProtocolTrace:
     style: Qt.PenStyle
     time_s: np.ndarray
     force_f0: np.ndarray
+    type_name: str = ""
 
 
 def _force_of(result: Any) -> np.ndarray:
@@ -134,9 +208,17 @@ def protocol_inputs(protocol: str, ft: Any, dt_s: float = 1e-3) -> list[tuple[st
 
 
 def run_protocol(
-    fiber_db: Any, type_indices: Sequence[int], protocol: str, lmax_l0: float
+    fiber_db: Any,
+    type_indices: Sequence[int],
+    protocol: str,
+    lmax_l0: float,
+    superseded: Callable[[], bool] | None = None,
 ) -> list[ProtocolTrace]:
-    """Run ``protocol`` for each listed fibre type of ``fiber_db`` (a private copy) with the core."""
+    """Run ``protocol`` for each listed fibre type of ``fiber_db`` (a private copy) with the core.
+
+    ``superseded`` (from :meth:`LatestJobRunner.submit_cancellable`) is polled between runs; once it
+    returns True the run stops with :class:`JobCancelledError`.
+    """
     from vm_studio.core.fiber import simulate_fiber
     from vm_studio.model.compile import compile_fiber
 
@@ -145,14 +227,51 @@ def run_protocol(
         ft = fiber_db.types[index]
         params = compile_fiber(fiber_db, index, lmax_l0)
         for k, (label, t, f_env) in enumerate(protocol_inputs(protocol, ft)):
+            if superseded is not None and superseded():
+                raise JobCancelledError
             result = simulate_fiber(params, t, f_env, np.ones_like(t), np.zeros_like(t))
-            name = ft["name"] or f"type {index + 1}"
-            traces.append(ProtocolTrace(f"{name} {label}", n, STYLES[k % len(STYLES)], t, _force_of(result)))
+            name = type_label(fiber_db, index)
+            traces.append(
+                ProtocolTrace(f"{name} {label}", n, STYLES[k % len(STYLES)], t, _force_of(result), name)
+            )
     return traces
 
 
+def protocol_curves(traces: Sequence[ProtocolTrace]) -> list[Curve]:
+    """The protocol plot's curves: one legend entry per fibre type (its first trace)."""
+    seen: set[int] = set()
+    curves = []
+    for trace in traces:
+        legend = (trace.type_name or trace.name) if trace.color not in seen else None
+        seen.add(trace.color)
+        curves.append(Curve(trace.time_s, trace.force_f0, trace.name, trace.color, trace.style, legend))
+    return curves
+
+
+def _static_job(generation: int, db: Any, shown: list[int], lmax_l0: float) -> tuple[int, StaticCurves]:
+    return generation, static_curves(db, shown, lmax_l0)
+
+
+def _protocol_job(
+    generation: int,
+    db: Any,
+    shown: list[int],
+    protocol: str,
+    lmax_l0: float,
+    superseded: Callable[[], bool] | None = None,
+) -> tuple[int, str, list[ProtocolTrace]]:
+    return generation, protocol, run_protocol(db, shown, protocol, lmax_l0, superseded)
+
+
 class FiberCurvesPanel(QWidget):
-    """The live plots for the selected fibre types (all types when none is selected)."""
+    """The live plots for the selected fibre types (all types when none is selected).
+
+    Every change (an edit, the selection, Lmax, the protocol) asks for new curves at the next turn of
+    the event loop: the static curves and the protocol run are computed off the GUI thread on a private
+    copy of the database, each in a :class:`LatestJobRunner` (a newer request supersedes an older one;
+    a superseded protocol run stops early), and drawn in place. While the panel is hidden nothing is
+    computed; it catches up when shown. :meth:`redraw` draws the static curves at once instead.
+    """
 
     #: Emitted after the static curves were redrawn (for tests).
     redrawn = Signal()
@@ -194,9 +313,8 @@ class FiberCurvesPanel(QWidget):
         self.protocol_combo = QComboBox()
         for key, label in PROTOCOLS.items():
             self.protocol_combo.addItem(label, key)
-        self.protocol_combo.currentIndexChanged.connect(lambda _i: self.schedule())
-        self.busy_label = QLabel("")
-        self.busy_label.setStyleSheet("color: #666")
+        self.protocol_combo.currentIndexChanged.connect(lambda _i: self.schedule_protocol())
+        self.busy_label = BusyLabel("simulating…")
         controls = QHBoxLayout()
         controls.setContentsMargins(2, 0, 2, 0)
         controls.addWidget(QLabel("Fascicle Lmax:"))
@@ -219,13 +337,24 @@ class FiberCurvesPanel(QWidget):
         layout.addLayout(controls)
         layout.addLayout(grid, 1)
 
+        #: Protocol runs (core simulations).
         self.runner = LatestJobRunner(self)
-        self.runner.finished.connect(self._draw_protocol)
+        self.runner.finished.connect(self._on_protocol_result)
         self.runner.failed.connect(self._protocol_failed)
         self.runner.busy.connect(lambda busy: self.busy_label.setText("simulating…" if busy else ""))
+        #: The static curves.
+        self.static_runner = LatestJobRunner(self)
+        self.static_runner.finished.connect(self._on_static_result)
+        self.static_runner.failed.connect(self._static_failed)
         self.protocol_error = ""
-        self._timer = QTimer(self, singleShot=True, interval=50)
-        self._timer.timeout.connect(self.redraw)
+        self.static_error = ""
+        #: Requests made so far; a result is drawn only if no newer request was made since.
+        self._static_generation = 0
+        self._protocol_generation = 0
+        self._stale = False
+        self._want_static = False
+        self._timer = NextPassTimer(self)
+        self._timer.timeout.connect(self.update_now)
 
     # -- inputs ----------------------------------------------------------------------------------------
     def set_database(self, db: Any) -> None:
@@ -254,108 +383,148 @@ class FiberCurvesPanel(QWidget):
         self.schedule()
 
     def schedule(self) -> None:
-        """Redraw ~50 ms from now (a burst of edits costs one redraw)."""
+        """Ask for new curves at the next pass of the event loop (the changes of one turn cost one
+        request); while the panel is hidden, only note that it is out of date. Results of earlier
+        requests still running are not drawn."""
+        self._static_generation += 1
+        self._want_static = True
+        self.schedule_protocol()
+
+    def schedule_protocol(self) -> None:
+        """As :meth:`schedule`, for the protocol run only (the static curves do not depend on it)."""
+        self._protocol_generation += 1
+        if not would_be_seen(self):
+            self._stale = True
+            self._timer.stop()
+            return
         self._timer.start()
 
+    def is_updating(self) -> bool:
+        """True while a request is waiting for the next pass of the event loop or a worker."""
+        return self._timer.isActive() or self.static_runner.is_busy() or self.runner.is_busy()
+
+    def is_stale(self) -> bool:
+        """True while the panel is hidden and out of date (it recomputes when shown)."""
+        return self._stale
+
+    def showEvent(self, event) -> None:
+        super().showEvent(event)
+        if self._stale:
+            self._stale = False
+            self._want_static = True
+            self._timer.start()
+
+    def wait(self, timeout_ms: int = 30000) -> bool:
+        """Process events until the pending curves are computed and drawn (tests, shutdown)."""
+        if self._timer.isActive():
+            self.update_now()
+        return self.static_runner.wait(timeout_ms) and self.runner.wait(timeout_ms)
+
     # -- drawing ---------------------------------------------------------------------------------------
-    def redraw(self) -> None:
-        """Redraw the static curves now and ask the worker for the protocol run."""
+    def update_now(self) -> None:
+        """Ask the workers for the static curves (if they are out of date) and the protocol run of the
+        current state."""
         self._timer.stop()
-        for plot in self.plots[:-1]:
-            plot.clear()
+        self._stale = False
+        static, self._want_static = self._want_static, False
         db = self.db
-        if db is None:
-            self.protocol_plot.clear()
-            self.redrawn.emit()
+        if db is None or not db.types:
+            self._draw_empty()
             return
         shown = self.shown_types()
-        names = [db.types[i]["name"] or f"type {i + 1}" for i in shown]
-        self.showing_label.setText("Showing: " + (", ".join(names) if names else "no fibre types"))
-        L = np.linspace(0.4, 1.8, 281)
-        with np.errstate(all="ignore"):
-            self._draw_static(db, shown, names, L)
-        self.redrawn.emit()
-        self.request_protocol()
+        snapshot = db.copy()
+        if static:
+            self._show_names(shown)
+            self._static_generation += 1
+            self.static_runner.submit(
+                _static_job, self._static_generation, snapshot, shown, self.lmax_spin.value()
+            )
+        self._request_protocol(snapshot, shown)
 
-    def _draw_static(self, db: Any, shown: list[int], names: list[str], L: np.ndarray) -> None:
-        for n, i in enumerate(shown):
-            ft = db.types[i]
-            name = names[n]
-            try:
-                self.fl_plot.add_curve(L, fl_curve(L, ft), name, n)
-                vmax = float(ft["vmax_l0_per_s"])
-                if vmax < 0:
-                    V = np.linspace(vmax, -0.5 * vmax, 241)
-                    for length, style in FV_LENGTHS:
-                        item = self.fv_plot.add_curve(
-                            V, fv_curve(V, length, ft), f"{name} L={length:g}", n, style
-                        )
-                        self._legend_once(self.fv_plot, item, name, length == 1.0)
-                f = np.linspace(0.0, 3.0, 241)
-                for length, style in AF_LENGTHS:
-                    item = self.af_plot.add_curve(
-                        f, af_curve(f, length, ft), f"{name} L_eff={length:g}", n, style
-                    )
-                    self._legend_once(self.af_plot, item, name, length == 1.0)
-            except (ValueError, ZeroDivisionError, FloatingPointError, OverflowError):
-                continue  # invalid coefficients: validation colours the cells; skip this type's curves
-        g = db.globals
-        lmax = self.lmax_spin.value()
-        try:
-            L_pe = np.linspace(0.5, 1.8, 261)  # FPE2 dives steeply below 0.5 L0 and would hide FPE1
-            self.pe_plot.add_curve(L_pe, fpe1_curve(L_pe, lmax, g), f"FPE1 (Lmax={lmax:g})", 7)
-            self.pe_plot.add_curve(L_pe, fpe2_curve(L_pe, g), "FPE2", 1, Qt.PenStyle.DashLine)
-            LT = np.linspace(0.94, 1.04, 201)
-            self.fse_plot.add_curve(LT, fse_curve(LT, g), "FSE", 7)
-        except (ValueError, ZeroDivisionError, FloatingPointError, OverflowError):
-            pass
-
-    @staticmethod
-    def _legend_once(plot: PlotPanel, item: Any, label: str, keep: bool) -> None:
-        """One legend entry per fibre type (the solid L = 1 curve); the curve keeps its full name for CSV."""
-        if plot.legend is None:
+    def redraw(self) -> None:
+        """Draw the static curves now (on the calling thread) and ask the worker for the protocol run."""
+        self._timer.stop()
+        self._stale = False
+        self._want_static = False
+        db = self.db
+        if db is None or not db.types:
+            self._draw_empty()
             return
-        plot.legend.removeItem(item)
-        if keep:
-            plot.legend.addItem(item, label)
+        shown = self.shown_types()
+        self._show_names(shown)
+        self._static_generation += 1
+        self._draw_static(static_curves(db, shown, self.lmax_spin.value()))
+        self._request_protocol(db.copy(), shown)
+
+    def _show_names(self, shown: list[int]) -> None:
+        names = [type_label(self.db, i) for i in shown]
+        text = "Showing: " + (", ".join(names) if names else "no fibre types")
+        if self.showing_label.text() != text:
+            self.showing_label.setText(text)
+
+    def _draw_empty(self) -> None:
+        self._static_generation += 1
+        self._protocol_generation += 1
+        self.static_runner.cancel()
+        self.runner.cancel()
+        for plot in self.plots:
+            plot.set_curves([])
+        self.redrawn.emit()
+
+    def _on_static_result(self, result: tuple[int, StaticCurves]) -> None:
+        generation, curves = result
+        if generation == self._static_generation:
+            self.static_error = ""
+            self._draw_static(curves)
+
+    def _static_failed(self, message: str) -> None:
+        self.static_error = message
+
+    def _draw_static(self, curves: StaticCurves) -> None:
+        self.fl_plot.set_curves(curves.fl)
+        self.fv_plot.set_curves(curves.fv)
+        self.pe_plot.set_curves(curves.pe)
+        self.fse_plot.set_curves(curves.fse)
+        self.af_plot.set_curves(curves.af)
+        self.redrawn.emit()
 
     def current_protocol(self) -> str:
         return self.protocol_combo.currentData()
 
     def request_protocol(self) -> None:
+        """Ask the worker for the protocol run of the current state."""
         if self.db is None or not self.db.types:
-            self.protocol_plot.clear()
+            self._protocol_generation += 1
+            self.runner.cancel()
+            self.protocol_plot.set_curves([])
             return
-        self.runner.submit(
-            run_protocol, self.db.copy(), self.shown_types(), self.current_protocol(), self.lmax_spin.value()
+        self._request_protocol(self.db.copy(), self.shown_types())
+
+    def _request_protocol(self, snapshot: Any, shown: list[int]) -> None:
+        self._protocol_generation += 1
+        self.runner.submit_cancellable(
+            _protocol_job,
+            self._protocol_generation,
+            snapshot,
+            shown,
+            self.current_protocol(),
+            self.lmax_spin.value(),
         )
 
-    def _draw_protocol(self, traces: list[ProtocolTrace]) -> None:
+    def _on_protocol_result(self, result: tuple[int, str, list[ProtocolTrace]]) -> None:
+        generation, protocol, traces = result
+        if generation != self._protocol_generation:
+            return
         self.protocol_error = ""
-        self.protocol_plot.clear()
         self.protocol_plot.set_title(
-            f"Isolated fibre (L = 1): {SHORT_TITLES[self.current_protocol()]}",
-            PROTOCOLS.get(self.current_protocol(), ""),
+            f"Isolated fibre (L = 1): {SHORT_TITLES[protocol]}", PROTOCOLS.get(protocol, "")
         )
-        seen: set[int] = set()
-        for trace in traces:
-            item = self.protocol_plot.add_curve(
-                trace.time_s, trace.force_f0, trace.name, trace.color, trace.style
-            )
-            self._legend_once(
-                self.protocol_plot,
-                item,
-                trace.name.rsplit(" ", 2)[0]
-                if self.current_protocol() == "tetanus"
-                else trace.name.split(" ")[0],
-                trace.color not in seen,
-            )
-            seen.add(trace.color)
+        self.protocol_plot.set_curves(protocol_curves(traces))
         self.protocol_drawn.emit()
 
     def _protocol_failed(self, message: str) -> None:
         self.protocol_error = message
-        self.protocol_plot.clear()
+        self.protocol_plot.set_curves([])
         first = message.strip().splitlines()[0] if message.strip() else "failed"
         self.protocol_plot.set_title(f"Isolated fibre ({for_users(first)})", error=True)
         self.protocol_drawn.emit()

@@ -16,8 +16,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from PySide6.QtCore import QAbstractTableModel, QModelIndex, QPersistentModelIndex, Qt
-from PySide6.QtGui import QBrush, QColor, QFont
+from PySide6.QtGui import QFont
 
+from vm_studio.gui.theme import CELL_BRUSHES
 from vm_studio.gui.user_text import for_users
 from vm_studio.model import schema
 
@@ -40,9 +41,10 @@ ELEMENT_TITLES = {
     "general": "General",
 }
 
-ERROR_BRUSH = QBrush(QColor("#f6c6c6"))
-WARNING_BRUSH = QBrush(QColor("#fbeab0"))
-GROUP_BRUSH = QBrush(QColor("#e4e8ee"))
+#: Cell colours, derived from the application palette (dark palettes give dark cells).
+ERROR_BRUSH = CELL_BRUSHES.error
+WARNING_BRUSH = CELL_BRUSHES.warning
+GROUP_BRUSH = CELL_BRUSHES.group
 
 #: The invalid (root) index, used as the default parent.
 _ROOT = QModelIndex()
@@ -250,7 +252,7 @@ class _SheetModel(QAbstractTableModel):
         sheet_row = self.rows[row]
         if sheet_row.is_group:
             if role == Qt.ItemDataRole.BackgroundRole:
-                return GROUP_BRUSH
+                return CELL_BRUSHES.follow_palette().group
             return None
         key = sheet_row.key
         value = self.value(row, column)
@@ -267,6 +269,7 @@ class _SheetModel(QAbstractTableModel):
                 return int(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignVCenter)
             return int(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
         if role == Qt.ItemDataRole.BackgroundRole:
+            CELL_BRUSHES.follow_palette()
             issues = self._issues_at(row, column)
             if any(getattr(i, "severity", "error") == "error" for i in issues):
                 return ERROR_BRUSH

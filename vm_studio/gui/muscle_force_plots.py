@@ -7,19 +7,22 @@ Three plots, each a :class:`PlotPanel` (CSV / PNG export):
 3. steady isometric force against path length: total at U = 1, passive at U = 0 and their difference.
 
 The muscle is compiled on the GUI thread (``vm_studio.model.compile.compile_muscle``; quick, and it reads
-the database while nobody edits it); the simulations run in a :class:`LatestJobRunner`, debounced by
-~100 ms so a burst of edits costs one run. Block ports are SI (spec Decision 7): path length in m,
-force in N; the plots show force in N with F0 on the right axis and path length in cm.
+the database while nobody edits it); the simulations run in a :class:`LatestJobRunner`: the changes of
+one turn of the event loop cost one request, a newer request supersedes an older one (a superseded run
+stops between its simulations), and the curves are updated in place. While the plots are hidden nothing
+is computed; they catch up when shown. Block ports are SI (spec Decision 7): path length in m, force in
+N; the plots show force in N with F0 on the right axis and path length in cm.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from PySide6.QtCore import Qt, QTimer, Signal
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (
     QCheckBox,
     QDoubleSpinBox,
@@ -30,10 +33,9 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from vm_studio.gui.plot_panel import PlotPanel
-from vm_studio.gui.worker import LatestJobRunner
+from vm_studio.gui.plot_panel import BusyLabel, Curve, PlotPanel, would_be_seen
+from vm_studio.gui.worker import JobCancelledError, LatestJobRunner, NextPassTimer
 
-DEBOUNCE_MS = 100
 DT_S = 1e-3
 
 
@@ -80,51 +82,65 @@ def _simulate(
     params: Any,
     times_s: np.ndarray,
     activation: np.ndarray,
-    path_m: np.ndarray,
-    stimulus_pps: np.ndarray | None,
+    path_m: np.ndarray | float,
+    stimulus_pps: float | None,
+    n_runs: int = 1,
 ) -> np.ndarray:
-    """Tendon force (N) of one run through the core's public API (dev-contracts "Numerical core")."""
-    from vm_studio.core import block as core_block
+    """Tendon force (N) of ``n_runs`` runs of one muscle side by side, as one batch of the core
+    (:class:`vm_studio.core.MuscleBatch`; each run is an independent copy of the block).
 
-    simulate = getattr(core_block, "simulate", None)
-    if simulate is not None:
-        result = simulate(params, times_s, activation, path_m, stimulus_pps=stimulus_pps)
-    else:
-        blk = core_block.MuscleBlock(params, dt=DT_S)
-        result = blk.simulate(times_s, activation, path_m, stimulus_pps=stimulus_pps)
+    ``activation`` and ``path_m`` are one value per time (shared) or one column per run; the result has
+    one column per run. The same numbers as one :class:`~vm_studio.core.MuscleBlock` per run.
+    """
+    from vm_studio.core import MuscleBatch
+
+    batch = MuscleBatch([params] * n_runs, dt=DT_S)
+    stimulus = None if stimulus_pps is None else float(stimulus_pps)
+    result = batch.simulate(times_s, activation, path_m, stimulus_pps=stimulus)
     return np.asarray(result.force_n, dtype=float)
 
 
-def compute_force_curves(params: Any, settings: ForceSettings) -> ForceResult:
-    """Run the three protocols (called in the worker thread; pure numpy + core)."""
+def compute_force_curves(
+    params: Any, settings: ForceSettings, superseded: Callable[[], bool] | None = None
+) -> ForceResult:
+    """Run the three protocols (called in the worker thread; pure numpy + core).
+
+    ``superseded`` (from :meth:`LatestJobRunner.submit_cancellable`) is polled between simulations;
+    once it returns True the run stops with :class:`JobCancelledError`.
+    """
     s = settings
     path_m = s.path_length_cm / 100.0
+    stim = s.stimulus_pps
 
-    def stim(n: int) -> np.ndarray | None:
-        return None if s.stimulus_pps is None else np.full(n, float(s.stimulus_pps))
+    def check() -> None:
+        if superseded is not None and superseded():
+            raise JobCancelledError
 
     # 1. slow activation ramp 0 -> 1 at a fixed path length
     t_ramp = np.arange(0.0, s.ramp_duration_s + DT_S / 2, DT_S)
     u_ramp = t_ramp / s.ramp_duration_s
-    f_ramp = _simulate(params, t_ramp, u_ramp, np.full_like(t_ramp, path_m), stim(len(t_ramp)))
+    f_ramp = _simulate(params, t_ramp, u_ramp, path_m, stim)[:, 0]
+    check()
 
-    # 2. tetanus at U = 1 and a twitch-like short pulse
+    # 2. tetanus at U = 1 and a twitch-like short pulse, side by side
     t = np.arange(0.0, s.tetanus_end_s + DT_S / 2, DT_S)
     u_tet = ((t >= s.tetanus_on_s) & (t < s.tetanus_off_s)).astype(float)
     u_twitch = ((t >= s.tetanus_on_s) & (t < s.tetanus_on_s + s.twitch_pulse_s)).astype(float)
-    f_tet = _simulate(params, t, u_tet, np.full_like(t, path_m), stim(len(t)))
-    f_twitch = _simulate(params, t, u_twitch, np.full_like(t, path_m), stim(len(t)))
+    pair = _simulate(params, t, np.stack([u_tet, u_twitch], axis=1), path_m, stim, n_runs=2)
+    f_tet, f_twitch = pair[:, 0], pair[:, 1]
+    check()
 
-    # 3. steady isometric force against path length (U = 1 held, and passive U = 0)
+    # 3. steady isometric force against path length (U = 1 held, and passive U = 0), one run per length
     shortest = s.l0t_cm * 0.95 + 0.5 * s.l0_cm
     paths = np.linspace(min(shortest, s.path_lmax_cm * 0.99), s.path_lmax_cm, s.n_lengths)
     t_hold = np.arange(0.0, s.hold_s + DT_S / 2, DT_S)
     u_hold = np.clip(t_hold / 0.05, 0.0, 1.0)
-    total, passive = [], []
-    for p in paths:
-        p_m = np.full_like(t_hold, p / 100.0)
-        total.append(_simulate(params, t_hold, u_hold, p_m, stim(len(t_hold)))[-1])
-        passive.append(_simulate(params, t_hold[:3], np.zeros(3), p_m[:3], stim(3))[-1])
+    n = len(paths)
+    held_paths_m = np.tile(paths / 100.0, (len(t_hold), 1))
+    u_held = np.repeat(u_hold[:, None], n, axis=1)
+    total = _simulate(params, t_hold, u_held, held_paths_m, stim, n_runs=n)[-1]
+    check()
+    passive = _simulate(params, t_hold[:3], np.zeros((3, n)), held_paths_m[:3], stim, n_runs=n)[-1]
     return ForceResult(
         settings=s,
         ramp_activation=u_ramp,
@@ -136,6 +152,12 @@ def compute_force_curves(params: Any, settings: ForceSettings) -> ForceResult:
         total_force_n=np.asarray(total, dtype=float),
         passive_force_n=np.asarray(passive, dtype=float),
     )
+
+
+def _force_job(
+    generation: int, params: Any, settings: ForceSettings, superseded: Callable[[], bool] | None = None
+) -> tuple[int, ForceResult]:
+    return generation, compute_force_curves(params, settings, superseded)
 
 
 def _add_f0_axis(panel: PlotPanel, f0_n: float) -> None:
@@ -169,11 +191,13 @@ class MuscleForcePlots(QWidget):
         self.last_result: ForceResult | None = None
         self.last_error: str | None = None
         self._stale = False
+        #: Requests made so far; a result is drawn only if no newer request was made since.
+        self._generation = 0
         self.runner = LatestJobRunner(self)
         self.runner.finished.connect(self._on_finished)
         self.runner.failed.connect(self._on_failed)
         self.runner.busy.connect(self._on_busy)
-        self._timer = QTimer(self, singleShot=True, interval=DEBOUNCE_MS)
+        self._timer = NextPassTimer(self)
         self._timer.timeout.connect(self.compute_now)
 
         self.auto_path = QCheckBox("auto (L0 + L0T)", checked=True)
@@ -188,7 +212,8 @@ class MuscleForcePlots(QWidget):
             "Stimulus frequency of intramuscular FES (every recruited unit fires at this rate)"
         )
         self.stim_label = QLabel("FES stimulus:")
-        self.busy_label = QLabel("")
+        self.busy_label = BusyLabel("computing…")
+        self.note_label = QLabel("")  # why there is no plot (rare: its relayout does not matter)
         self.auto_path.toggled.connect(self._on_auto_toggled)
         self.path_spin.valueChanged.connect(lambda _v: self.schedule())
         self.stim_spin.valueChanged.connect(lambda _v: self.schedule())
@@ -208,6 +233,7 @@ class MuscleForcePlots(QWidget):
         controls.addWidget(self.stim_label)
         controls.addWidget(self.stim_spin)
         controls.addStretch(1)
+        controls.addWidget(self.note_label)
         controls.addWidget(self.busy_label)
         grid = QGridLayout()
         grid.addWidget(self.ramp_plot, 0, 0)
@@ -237,16 +263,27 @@ class MuscleForcePlots(QWidget):
         self.schedule()
 
     def schedule(self) -> None:
-        """Ask for a recomputation in ~100 ms (collapses bursts of edits).
+        """Ask for a recomputation at the next turn of the event loop (the changes of one turn cost one
+        run; results of earlier requests still running are not drawn).
 
         While the plots are hidden (another tab is shown) nothing is computed; the plots are brought up
         to date when they are shown again.
         """
         self._update_stim_visibility()
-        if not self.isVisible():
+        self._generation += 1
+        if not would_be_seen(self):
             self._stale = True
+            self._timer.stop()
             return
         self._timer.start()
+
+    def is_updating(self) -> bool:
+        """True while a request is waiting for the next pass of the event loop or the worker."""
+        return self._timer.isActive() or self.runner.is_busy()
+
+    def is_stale(self) -> bool:
+        """True while the plots are hidden and out of date (they recompute when shown)."""
+        return self._stale
 
     def showEvent(self, event) -> None:
         super().showEvent(event)
@@ -283,6 +320,8 @@ class MuscleForcePlots(QWidget):
     def compute_now(self) -> bool:
         """Compile the muscle and submit the simulations (returns False if it cannot be compiled)."""
         self._timer.stop()
+        self._stale = False
+        self._generation += 1
         settings = self.settings()
         if settings is None:
             self._clear()
@@ -295,7 +334,7 @@ class MuscleForcePlots(QWidget):
             self.last_error = str(exc)
             self._clear(f"No force plot: {exc}")
             return False
-        self.runner.submit(compute_force_curves, params, settings)
+        self.runner.submit_cancellable(_force_job, self._generation, params, settings)
         return True
 
     def _on_busy(self, busy: bool) -> None:
@@ -306,30 +345,40 @@ class MuscleForcePlots(QWidget):
         self.status_message.emit(f"Force simulation failed: {self.last_error}")
 
     def _clear(self, note: str = "") -> None:
+        self.runner.cancel()
         for panel in (self.ramp_plot, self.time_plot, self.length_plot):
-            panel.clear()
-        self.busy_label.setText(note)
+            panel.set_curves([])
+        if self.note_label.text() != note:
+            self.note_label.setText(note)
         if note:
             self.status_message.emit(note)
 
-    def _on_finished(self, result: ForceResult) -> None:
+    def _on_finished(self, job_result: tuple[int, ForceResult]) -> None:
+        generation, result = job_result
+        if generation != self._generation:
+            return
         self.last_result = result
         self.last_error = None
+        if self.note_label.text():
+            self.note_label.setText("")
         s = result.settings
-        self.ramp_plot.clear()
         self.ramp_plot.set_title(
             f"Isometric force, U ramp 0→1 ({s.ramp_duration_s:g} s), path {s.path_length_cm:.4g} cm"
         )
-        self.ramp_plot.add_curve(result.ramp_activation, result.ramp_force_n, "force", 0)
-        self.time_plot.clear()
-        self.time_plot.add_curve(result.time_s, result.tetanus_force_n, "tetanus U = 1", 0)
-        self.time_plot.add_curve(
-            result.time_s, result.twitch_force_n, f"pulse {s.twitch_pulse_s * 1000:g} ms", 1
+        self.ramp_plot.set_curves([Curve(result.ramp_activation, result.ramp_force_n, "force", 0)])
+        self.time_plot.set_curves(
+            [
+                Curve(result.time_s, result.tetanus_force_n, "tetanus U = 1", 0),
+                Curve(result.time_s, result.twitch_force_n, f"pulse {s.twitch_pulse_s * 1000:g} ms", 1),
+            ]
         )
-        self.length_plot.clear()
-        self.length_plot.add_curve(result.path_cm, result.total_force_n, "total (U = 1)", 0)
-        self.length_plot.add_curve(result.path_cm, result.active_force_n, "active", 2, Qt.PenStyle.DashLine)
-        self.length_plot.add_curve(result.path_cm, result.passive_force_n, "passive (U = 0)", 1)
+        self.length_plot.set_curves(
+            [
+                Curve(result.path_cm, result.total_force_n, "total (U = 1)", 0),
+                Curve(result.path_cm, result.active_force_n, "active", 2, Qt.PenStyle.DashLine),
+                Curve(result.path_cm, result.passive_force_n, "passive (U = 0)", 1),
+            ]
+        )
         for panel in (self.ramp_plot, self.time_plot, self.length_plot):
             _add_f0_axis(panel, s.f0_n)
         self.computed.emit(result)

@@ -18,9 +18,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from PySide6.QtCore import QAbstractTableModel, QModelIndex, QObject, QPersistentModelIndex, Qt, Signal
-from PySide6.QtGui import QBrush, QColor
 
+from vm_studio.gui.theme import CELL_BRUSHES
 from vm_studio.gui.user_text import for_users
+from vm_studio.gui.validation_panel import accepted_issues
 from vm_studio.model import commands, derived, schema
 from vm_studio.model import muscles as muscles_mod
 
@@ -53,10 +54,11 @@ _FALLBACK_LABELS = {
     "ur": ("Ur", "activation"),
 }
 
-DERIVED_BRUSH = QBrush(QColor("#e6e6e6"))
-DERIVED_TEXT_BRUSH = QBrush(QColor("#505050"))
-ERROR_BRUSH = QBrush(QColor("#f4b6b6"))
-WARNING_BRUSH = QBrush(QColor("#fbe3a6"))
+#: Cell colours, derived from the application palette (dark palettes give dark cells).
+DERIVED_BRUSH = CELL_BRUSHES.derived
+DERIVED_TEXT_BRUSH = CELL_BRUSHES.derived_text
+ERROR_BRUSH = CELL_BRUSHES.error
+WARNING_BRUSH = CELL_BRUSHES.warning
 
 
 def format_number(value: Any, digits: int = 6) -> str:
@@ -162,8 +164,12 @@ class MuscleTableModel(QAbstractTableModel):
         self._db: Any = None
         self._fiber_db: Any = None
         self._type_names: list[str] = []
+        self._keys_source: list[str] | None = None
+        self._key_tuple: tuple[str, ...] = BASE_COLUMNS
         self._n_rows = 0
         self._cell_issues: dict[tuple[int, str], CellIssue] = {}
+        self._all_issues: list[Any] = []
+        self._acceptances: Any = None
         if document is not None:
             self.set_document(document)
 
@@ -283,7 +289,18 @@ class MuscleTableModel(QAbstractTableModel):
 
         An issue's location names the row (or muscle), the field and, for compositions, the fibre type;
         a composition issue without a type (fractions not summing to 1) colours every type cell.
+        Warnings accepted as is (:func:`~vm_studio.gui.validation_panel.accepted_issues`) colour nothing.
         """
+        self._all_issues = list(issues)
+        store = accepted_issues(self._db)
+        if store is not self._acceptances:
+            if self._acceptances is not None:
+                self._acceptances.changed.disconnect(self._reapply_issues)
+            self._acceptances = store
+            if store is not None:
+                store.changed.connect(self._reapply_issues)
+        if store is not None:
+            issues = store.open_issues(self._all_issues)
         cells: dict[tuple[int, str], CellIssue] = {}
         for issue in issues:
             loc = getattr(issue, "location", {}) or {}
@@ -311,6 +328,9 @@ class MuscleTableModel(QAbstractTableModel):
         self._cell_issues = cells
         self._emit_all_changed()
 
+    def _reapply_issues(self) -> None:
+        self.set_issues(self._all_issues)
+
     def cell_issue(self, row: int, key: str) -> CellIssue | None:
         return self._cell_issues.get((row, key))
 
@@ -319,14 +339,21 @@ class MuscleTableModel(QAbstractTableModel):
     def type_names(self) -> list[str]:
         return list(self._type_names)
 
+    def _keys(self) -> tuple[str, ...]:
+        """The column keys, rebuilt only when the list of fibre types is replaced."""
+        if self._keys_source is not self._type_names:
+            self._keys_source = self._type_names
+            self._key_tuple = BASE_COLUMNS + tuple(composition_key(t) for t in self._type_names)
+        return self._key_tuple
+
     def column_keys(self) -> list[str]:
-        return list(BASE_COLUMNS) + [composition_key(t) for t in self._type_names]
+        return list(self._keys())
 
     def column_key(self, column: int) -> str:
-        return self.column_keys()[column]
+        return self._keys()[column]
 
     def column_of(self, key: str) -> int:
-        return self.column_keys().index(key)
+        return self._keys().index(key)
 
     def rowCount(self, parent: QModelIndex | QPersistentModelIndex = QModelIndex()) -> int:  # noqa: B008
         if parent.isValid() or self._db is None:
@@ -429,6 +456,7 @@ class MuscleTableModel(QAbstractTableModel):
         if role == Qt.ItemDataRole.ToolTipRole:
             return self._tooltip(row, key)
         if role == Qt.ItemDataRole.BackgroundRole:
+            CELL_BRUSHES.follow_palette()
             issue = self.cell_issue(row, key)
             if issue is not None:
                 return ERROR_BRUSH if issue.severity == "error" else WARNING_BRUSH
@@ -436,7 +464,7 @@ class MuscleTableModel(QAbstractTableModel):
                 return DERIVED_BRUSH
             return None
         if role == Qt.ItemDataRole.ForegroundRole and key in DERIVED_KEYS:
-            return DERIVED_TEXT_BRUSH
+            return CELL_BRUSHES.follow_palette().derived_text
         if role == Qt.ItemDataRole.TextAlignmentRole:
             if key == "name":
                 return int(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignVCenter)

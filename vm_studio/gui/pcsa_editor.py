@@ -8,8 +8,9 @@ Automatic distribution: default / geometric (asks for g) / equal, for the select
 is selected).
 
 Below the table: the firing-frequency envelope of every unit against activation U (Fig. 2) and the
-PCSA-weighted effective activation against U (Fig. 6), redrawn whenever sizes change. Thresholds and
-envelopes come from :mod:`vm_studio.model.recruitment`.
+PCSA-weighted effective activation against U (Fig. 6), recomputed off the GUI thread whenever the muscle
+changes and updated in place (not while the editor is hidden). Thresholds and envelopes come from
+:mod:`vm_studio.model.recruitment`.
 """
 
 from __future__ import annotations
@@ -24,10 +25,8 @@ from PySide6.QtCore import (
     QObject,
     QPersistentModelIndex,
     Qt,
-    QTimer,
     Signal,
 )
-from PySide6.QtGui import QBrush, QColor
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QHBoxLayout,
@@ -53,12 +52,13 @@ from vm_studio.gui.muscle_table_model import (
     push_checked,
     types_in_rank_order,
 )
-from vm_studio.gui.plot_panel import PlotPanel
+from vm_studio.gui.plot_panel import NEUTRAL, Curve, PlotPanel, would_be_seen
+from vm_studio.gui.theme import CELL_BRUSHES
+from vm_studio.gui.worker import LatestJobRunner, NextPassTimer
 from vm_studio.model import commands, recruitment
 
 HEADER_ROWS = 2  # "PCSA/# units", "Apportioning method"
 NATURAL_MODES = ("natural", "natural_no_leff")
-PLOT_DELAY_MS = 30
 
 
 def ask_geometric_g(parent: QWidget | None, initial: float = 0.5) -> float | None:
@@ -92,6 +92,65 @@ def unit_thresholds(muscle_db: Any, row: int, mode: str | None = None) -> dict[t
     for info in recruitment.recruitment_order(muscle, muscle_db.fiber_db, mode):
         result[(str(info.type_name), int(info.unit_index))] = float(info.threshold)
     return result
+
+
+def recruitment_plot_data(muscle: Any, fiber_db: Any, mode: str) -> dict[str, Any]:
+    """What the Fig. 2 and Fig. 6 plots show for ``muscle`` in recruitment ``mode`` (reads its arguments
+    only, so private copies may be handed to a worker thread).
+
+    - natural modes: each unit's firing-frequency envelope against U (thresholds Ur x cumulative
+      PCSA) and the PCSA-weighted effective activation;
+    - natural continuous: one lumped unit per type (its envelope from the exclusive type threshold)
+      and the type weights w_t at a held activation (U_eff = U);
+    - FES: no U-driven envelope (every recruited unit fires at the stimulus frequency); the
+      recruited PCSA against the recruitment level, in the FES order.
+    """
+    order_mode = mode if mode in (*NATURAL_MODES, "natural_continuous", "fes") else "natural"
+    order = recruitment.recruitment_order(muscle, fiber_db, order_mode)
+    thresholds = [float(u.threshold) for u in order]
+    u = np.unique(
+        np.concatenate(
+            [
+                np.linspace(0.0, 1.0, 401),
+                np.clip(np.array([*thresholds, 0.001]) - 1e-9, 0, 1),
+                np.clip(np.array([*thresholds, 0.001]), 0, 1),
+            ]
+        )
+    )
+    curves = []
+    curve_types: list[tuple[str, bool]] = []
+    total = np.zeros_like(u)
+    recruited = np.zeros_like(u)
+    for info in order:
+        ft = fiber_db.type_by_name(info.type_name)
+        fmin, fmax = float(ft["fmin_f05"]), float(ft["fmax_f05"])
+        recruited += float(info.pcsa) * (u >= float(info.threshold))
+        if order_mode == "fes":
+            continue
+        f_env = np.asarray(recruitment.frequency_envelope(u, float(info.threshold), fmin, fmax), dtype=float)
+        label = str(info.type_name) if order_mode == "natural_continuous" else ""
+        curves.append((label or f"{info.type_name}{int(info.unit_index) + 1}", f_env))
+        curve_types.append((str(info.type_name), all(t != info.type_name for t, _ in curve_types)))
+        if fmax > 0:
+            total += float(info.pcsa) * f_env / fmax
+    weights: list[tuple[str, np.ndarray]] = []
+    if order_mode == "natural_continuous" and order:
+        w = np.array([recruitment.continuous_weights(float(x), np.array(thresholds)) for x in u])
+        weights = [(f"w {info.type_name}", w[:, k]) for k, info in enumerate(order)]
+    return {
+        "mode": order_mode,
+        "u": u,
+        "curves": curves,
+        "curve_types": curve_types,
+        "effective": total,
+        "recruited": recruited,
+        "weights": weights,
+        "thresholds": thresholds,
+    }
+
+
+def _plot_job(generation: int, muscle: Any, fiber_db: Any, mode: str) -> tuple[int, dict[str, Any]]:
+    return generation, recruitment_plot_data(muscle, fiber_db, mode)
 
 
 class PcsaTableModel(QAbstractTableModel):
@@ -274,6 +333,7 @@ class PcsaTableModel(QAbstractTableModel):
                 tip = f"{tip}\n{issue}"
             return tip
         if role == Qt.ItemDataRole.BackgroundRole:
+            CELL_BRUSHES.follow_palette()
             if column % 2 == 1 or row == 1:
                 return DERIVED_BRUSH
             issue = self._issues.get(self.type_of_column(column))
@@ -283,7 +343,7 @@ class PcsaTableModel(QAbstractTableModel):
                 return WARNING_BRUSH
             return None
         if role == Qt.ItemDataRole.ForegroundRole and (column % 2 == 1 or row == 1):
-            return QBrush(QColor("#505050"))
+            return CELL_BRUSHES.follow_palette().derived_text
         if role == Qt.ItemDataRole.TextAlignmentRole:
             return int(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
         return None
@@ -398,8 +458,15 @@ class PcsaEditor(QWidget):
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
         layout.addWidget(splitter)
-        self._plot_timer = QTimer(self, singleShot=True, interval=PLOT_DELAY_MS)
-        self._plot_timer.timeout.connect(self.redraw_plots)
+        self._plot_timer = NextPassTimer(self)
+        self._plot_timer.timeout.connect(self._request_plots)
+        self.plot_runner = LatestJobRunner(self)
+        self.plot_runner.finished.connect(self._on_plot_result)
+        self.plot_runner.failed.connect(self._on_plot_failed)
+        #: Requests made so far; a result is drawn only if no newer request was made since.
+        self._plot_generation = 0
+        self._plots_stale = False
+        self._labelled_mode: str | None = None
         self._set_enabled(False)
 
     # -- target ---------------------------------------------------------------------------------------------
@@ -425,8 +492,9 @@ class PcsaEditor(QWidget):
             self.title.setText("<b>Motor units</b> - select a muscle")
             self._set_enabled(False)
             self._plot_timer.stop()
-            self.envelope_plot.clear()
-            self.activation_plot.clear()
+            self._plot_generation += 1
+            self.envelope_plot.set_curves([])
+            self.activation_plot.set_curves([])
             return
         muscle = db.muscles[row]
         self.title.setText(f"<b>Motor units of {muscle.name or '(unnamed)'}</b> (recruited top-down)")
@@ -473,120 +541,122 @@ class PcsaEditor(QWidget):
 
     # -- plots ----------------------------------------------------------------------------------------------
     def plot_data(self) -> dict[str, Any]:
-        """What the Fig. 2 and Fig. 6 plots show for the database's recruitment mode (plots and tests).
-
-        - natural modes: each unit's firing-frequency envelope against U (thresholds Ur x cumulative
-          PCSA) and the PCSA-weighted effective activation;
-        - natural continuous: one lumped unit per type (its envelope from the exclusive type threshold)
-          and the type weights w_t at a held activation (U_eff = U);
-        - FES: no U-driven envelope (every recruited unit fires at the stimulus frequency); the
-          recruited PCSA against the recruitment level, in the FES order.
-        """
+        """What the Fig. 2 and Fig. 6 plots show now (see :func:`recruitment_plot_data`)."""
         db, row = self.model.db, self.model.muscle_row
-        muscle = db.muscles[row]
-        mode = getattr(db, "recruitment_mode", "natural")
-        order_mode = mode if mode in (*NATURAL_MODES, "natural_continuous", "fes") else "natural"
-        order = recruitment.recruitment_order(muscle, db.fiber_db, order_mode)
-        thresholds = [float(u.threshold) for u in order]
-        u = np.unique(
-            np.concatenate(
-                [
-                    np.linspace(0.0, 1.0, 401),
-                    np.clip(np.array([*thresholds, 0.001]) - 1e-9, 0, 1),
-                    np.clip(np.array([*thresholds, 0.001]), 0, 1),
-                ]
-            )
-        )
-        curves = []
-        curve_types: list[tuple[str, bool]] = []
-        total = np.zeros_like(u)
-        recruited = np.zeros_like(u)
-        for info in order:
-            ft = db.fiber_db.type_by_name(info.type_name)
-            fmin, fmax = float(ft["fmin_f05"]), float(ft["fmax_f05"])
-            recruited += float(info.pcsa) * (u >= float(info.threshold))
-            if order_mode == "fes":
-                continue
-            f_env = np.asarray(
-                recruitment.frequency_envelope(u, float(info.threshold), fmin, fmax), dtype=float
-            )
-            label = str(info.type_name) if order_mode == "natural_continuous" else ""
-            curves.append((label or f"{info.type_name}{int(info.unit_index) + 1}", f_env))
-            curve_types.append((str(info.type_name), all(t != info.type_name for t, _ in curve_types)))
-            if fmax > 0:
-                total += float(info.pcsa) * f_env / fmax
-        weights: list[tuple[str, np.ndarray]] = []
-        if order_mode == "natural_continuous" and order:
-            w = np.array([recruitment.continuous_weights(float(x), np.array(thresholds)) for x in u])
-            weights = [(f"w {info.type_name}", w[:, k]) for k, info in enumerate(order)]
-        return {
-            "mode": order_mode,
-            "u": u,
-            "curves": curves,
-            "curve_types": curve_types,
-            "effective": total,
-            "recruited": recruited,
-            "weights": weights,
-            "thresholds": thresholds,
-        }
+        return recruitment_plot_data(db.muscles[row], db.fiber_db, getattr(db, "recruitment_mode", "natural"))
 
     def schedule_plots(self) -> None:
-        """Redraw the plots shortly (a burst of edits costs one redraw)."""
+        """Ask for new plots at the next turn of the event loop (computed off the GUI thread; the changes
+        of one turn cost one request, a newer request supersedes an older one). While the editor is
+        hidden, only note that the plots are out of date; they catch up when it is shown."""
+        self._plot_generation += 1
+        if not would_be_seen(self):
+            self._plots_stale = True
+            self._plot_timer.stop()
+            return
         self._plot_timer.start()
 
-    def redraw_plots(self) -> None:
-        """Redraw the Fig. 2 and Fig. 6 plots now (what they show follows the recruitment mode)."""
+    def plots_updating(self) -> bool:
+        """True while a plot request is waiting for the next pass of the event loop or the worker."""
+        return self._plot_timer.isActive() or self.plot_runner.is_busy()
+
+    def plots_stale(self) -> bool:
+        """True while the editor is hidden and its plots are out of date."""
+        return self._plots_stale
+
+    def showEvent(self, event) -> None:
+        super().showEvent(event)
+        if self._plots_stale:
+            self._plots_stale = False
+            self._plot_timer.start()
+
+    def _request_plots(self) -> None:
         self._plot_timer.stop()
+        self._plots_stale = False
+        db, row = self.model.db, self.model.muscle_row
+        if row is None or db is None:
+            return
+        self._plot_generation += 1
+        self.plot_runner.submit(
+            _plot_job,
+            self._plot_generation,
+            db.muscles[row].copy(),
+            db.fiber_db.copy(),
+            getattr(db, "recruitment_mode", "natural"),
+        )
+
+    def _on_plot_result(self, result: tuple[int, dict[str, Any]]) -> None:
+        generation, data = result
+        if generation == self._plot_generation and self.model.muscle_row is not None:
+            self._draw_plots(data)
+
+    def _on_plot_failed(self, message: str) -> None:
+        first = message.strip().splitlines()[0] if message.strip() else "failed"
+        self.status_message.emit(f"Cannot plot the recruitment of this muscle: {first}")
+
+    def redraw_plots(self) -> None:
+        """Compute and draw the Fig. 2 and Fig. 6 plots now, on the calling thread (what they show
+        follows the recruitment mode)."""
+        self._plot_timer.stop()
+        self._plots_stale = False
+        self._plot_generation += 1
         if self.model.muscle_row is None or self.model.db is None:
             return
-        self.envelope_plot.clear()
-        self.activation_plot.clear()
         try:
             data = self.plot_data()
         except (ValueError, ZeroDivisionError, ArithmeticError, KeyError) as exc:
             self.status_message.emit(f"Cannot plot the recruitment of this muscle: {exc}")
             return
+        self._draw_plots(data)
+
+    def _draw_plots(self, data: dict[str, Any]) -> None:
+        """Update the plots in place from :func:`recruitment_plot_data`'s ``data``."""
         mode = data["mode"]
-        self._label_plots(mode)
         u = data["u"]
         # one colour per fibre type (units of a type share it); the legend names each type once
         type_names = list(dict.fromkeys(t for t, _ in data["curve_types"]))
         counts = {t: sum(1 for tt, _ in data["curve_types"] if tt == t) for t in type_names}
+        envelope: list[Curve] = []
         for (name, f_env), (type_name, first) in zip(data["curves"], data["curve_types"], strict=True):
-            item = self.envelope_plot.add_curve(u, f_env, name, type_names.index(type_name))
-            legend = self.envelope_plot.legend
-            if legend is None:
-                continue
-            if first and mode != "natural_continuous":
-                label = legend.getLabel(item)
-                if label is not None:
-                    label.setText(
-                        f"{type_name} ({counts[type_name]} unit{'s' if counts[type_name] != 1 else ''})"
-                    )
-            elif not first:
-                legend.removeItem(item)
+            if not first:
+                legend = None
+            elif mode == "natural_continuous":
+                legend = ""
+            else:
+                n = counts[type_name]
+                legend = f"{type_name} ({n} unit{'s' if n != 1 else ''})"
+            envelope.append(Curve(u, f_env, name, type_names.index(type_name), legend=legend))
+        identity = Curve([0.0, 1.0], [0.0, 1.0], "identity", NEUTRAL, Qt.PenStyle.DotLine)
         if mode == "natural_continuous":
-            for k, (name, w) in enumerate(data["weights"]):
-                self.activation_plot.add_curve(u, w, name, k)
+            activation = [Curve(u, w, name, k) for k, (name, w) in enumerate(data["weights"])]
         elif mode == "fes":
-            self.activation_plot.add_curve(u, data["recruited"], "recruited PCSA", 1)
-            self.activation_plot.add_curve([0.0, 1.0], [0.0, 1.0], "identity", 7, Qt.PenStyle.DotLine)
+            activation = [Curve(u, data["recruited"], "recruited PCSA", 1), identity]
         else:
-            self.activation_plot.add_curve(u, data["effective"], "Σ p·f_env/fmax", 0)
-            self.activation_plot.add_curve(u, data["recruited"], "recruited PCSA", 1, Qt.PenStyle.DashLine)
-            self.activation_plot.add_curve([0.0, 1.0], [0.0, 1.0], "identity", 7, Qt.PenStyle.DotLine)
+            activation = [
+                Curve(u, data["effective"], "Σ p·f_env/fmax", 0),
+                Curve(u, data["recruited"], "recruited PCSA", 1, Qt.PenStyle.DashLine),
+                identity,
+            ]
+        self.envelope_plot.set_curves(envelope)
+        self.activation_plot.set_curves(activation)
+        self._label_plots(mode)
 
     def _label_plots(self, mode: str) -> None:
-        """Titles and axis labels that say what the plots show in ``mode``."""
+        """Titles and axis labels that say what the plots show in ``mode`` (set when the mode changes;
+        the FES note is shown in the empty envelope plot)."""
         envelope, activation = self.envelope_plot, self.activation_plot
+        if mode == "fes":
+            envelope.show_note(
+                "Does not apply to FES: every recruited unit fires at the stimulus frequency "
+                "(second input, pps), independent of the activation."
+            )
+        if mode == self._labelled_mode:
+            return
+        self._labelled_mode = mode
         if mode == "fes":
             envelope.set_title(
                 "Firing frequency (Fig. 2): does not apply to FES",
                 "Every recruited unit fires at the stimulus frequency, whatever the activation",
-            )
-            envelope.show_note(
-                "Does not apply to FES: every recruited unit fires at the stimulus frequency "
-                "(second input, pps), independent of the activation."
             )
             activation.set_title("Recruited PCSA, FES order (Fig. 6)")
             activation.plot_item.setLabel("bottom", "recruitment level (stimulus amplitude)")
@@ -603,4 +673,11 @@ class PcsaEditor(QWidget):
             activation.plot_item.setLabel("left", "Σ p·f_env / fmax")
 
 
-__all__ = ["COMPOSITION_PREFIX", "PcsaEditor", "PcsaTableModel", "ask_geometric_g", "unit_thresholds"]
+__all__ = [
+    "COMPOSITION_PREFIX",
+    "PcsaEditor",
+    "PcsaTableModel",
+    "ask_geometric_g",
+    "recruitment_plot_data",
+    "unit_thresholds",
+]

@@ -2,6 +2,10 @@
 
 Every live plot in VM Studio is a :class:`PlotPanel`, so every plot exports the same way. The PNG is
 rendered at a chosen multiple of the on-screen size (:data:`PNG_SCALES`), so text and lines stay sharp.
+
+Live plots are updated in place: :meth:`PlotPanel.set_curves` gives the existing curve items new data
+(``setData``) and keeps the legend entries, creating or removing items only when the number of curves
+changes. Background, axes, text and the neutral curve colour follow the widget's palette.
 """
 
 from __future__ import annotations
@@ -9,12 +13,14 @@ from __future__ import annotations
 import csv
 import os
 import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QSize, Qt
-from PySide6.QtGui import QColor, QFontMetrics, QImage
+from PySide6.QtCore import QEvent, QSize, Qt, Signal
+from PySide6.QtGui import QColor, QFontMetrics, QImage, QPalette
 from PySide6.QtWidgets import (
     QFileDialog,
     QHBoxLayout,
@@ -27,6 +33,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from vm_studio.gui.theme import blend, severity_colour
+
 pg.setConfigOptions(antialias=True, background="w", foreground="k")
 
 #: Resolutions offered for PNG export, as multiples of the on-screen size.
@@ -34,6 +42,8 @@ PNG_SCALES = (1, 2, 3, 4)
 
 #: Colour cycle for curves (colour-blind friendly, Okabe-Ito).
 PALETTE = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#F0E442", "#000000"]
+#: Palette index of the neutral curve colour: drawn in the palette's text colour (black on light).
+NEUTRAL = 7
 
 
 class LiteralUnitsAxis(pg.AxisItem):
@@ -63,9 +73,66 @@ def literal_axes() -> dict[str, LiteralUnitsAxis]:
     return {side: LiteralUnitsAxis(side) for side in ("left", "bottom", "right", "top")}
 
 
-def curve_pen(index: int, width: float = 2.0, style: Qt.PenStyle = Qt.PenStyle.SolidLine) -> pg.mkPen:
-    """Pen number ``index`` of the palette."""
-    return pg.mkPen(PALETTE[index % len(PALETTE)], width=width, style=style)
+def curve_pen(
+    index: int,
+    width: float = 2.0,
+    style: Qt.PenStyle = Qt.PenStyle.SolidLine,
+    neutral: QColor | str | None = None,
+) -> pg.mkPen:
+    """Pen number ``index`` of the palette; the neutral colour is ``neutral`` when given."""
+    colour = PALETTE[index % len(PALETTE)]
+    if index % len(PALETTE) == NEUTRAL and neutral is not None:
+        colour = neutral
+    return pg.mkPen(colour, width=width, style=style)
+
+
+@dataclass(frozen=True, eq=False)
+class Curve:
+    """One curve of a :class:`PlotPanel`.
+
+    Attributes
+    ----------
+    x, y
+        The data (any sequences of numbers).
+    name
+        The curve's name (CSV column headers).
+    color
+        Palette index (:data:`PALETTE`; :data:`NEUTRAL` follows the palette's text colour).
+    style
+        Line style.
+    legend
+        Legend text; ``""`` (default) uses ``name``, ``None`` gives the curve no legend entry.
+    """
+
+    x: Sequence[float] | np.ndarray
+    y: Sequence[float] | np.ndarray
+    name: str
+    color: int = 0
+    style: Qt.PenStyle = Qt.PenStyle.SolidLine
+    legend: str | None = ""
+
+    @property
+    def legend_text(self) -> str | None:
+        return self.name if self.legend == "" else self.legend
+
+
+def _same_data(item: pg.PlotDataItem, x: np.ndarray, y: np.ndarray) -> bool:
+    """True if ``item`` already shows exactly ``x``, ``y``."""
+    old_x, old_y = item.getOriginalDataset()
+    if old_x is None or old_y is None:
+        return len(x) == 0 and len(y) == 0
+    return (
+        old_x.shape == x.shape
+        and old_y.shape == y.shape
+        and np.array_equal(old_x, x, equal_nan=True)
+        and np.array_equal(old_y, y, equal_nan=True)
+    )
+
+
+class CurveItem(pg.PlotDataItem):
+    """A curve item that remembers its pen's look, so an unchanged pen is never set again."""
+
+    pen_key: tuple | None = None
 
 
 def plot_data_columns(plot_item: pg.PlotItem) -> tuple[list[str], list[np.ndarray]]:
@@ -111,6 +178,21 @@ def write_plot_csv(plot_item: pg.PlotItem, path: str | os.PathLike) -> None:
         raise
 
 
+def would_be_seen(widget: QWidget) -> bool:
+    """True if ``widget`` is visible, or will be once its window is shown.
+
+    False for a widget hidden inside its window: on a tab that is not current, or hidden itself or
+    by a hidden parent. Live plots compute only when this is True and catch up in their
+    ``showEvent``.
+    """
+    if widget.isVisible():
+        return True
+    window = widget.window()
+    if window.isVisible():
+        return False
+    return widget is window or widget.isVisibleTo(window)
+
+
 class ElidedLabel(QLabel):
     """A one-line label (bold by default) that shortens itself with "…" when its room is narrower than
     the text.
@@ -146,10 +228,12 @@ class ElidedLabel(QLabel):
 
     def set_full_text(self, text: str, tooltip: str = "", error: bool = False) -> None:
         """Show ``text`` (shortened to fit); ``tooltip`` is added below the full text in the tooltip."""
+        if (text, tooltip, error) == (self._full, self._tip, self._error) and self.text():
+            return
         self._full, self._tip = text, tooltip
         if error != self._error:
             self._error = error
-            self.setStyleSheet("color: #a00000" if error else "")
+            self.setStyleSheet(f"color: {severity_colour('error', self.palette()).name()}" if error else "")
         self.updateGeometry()
         self._elide()
 
@@ -172,6 +256,34 @@ class ElidedLabel(QLabel):
         self.setToolTip("\n".join(tips))
 
 
+class BusyLabel(QLabel):
+    """A one-line status label ("computing…") of fixed size, in the palette's placeholder colour.
+
+    Its size never follows its text, so changing the text repaints the label only: it never asks the
+    window to lay itself out again (which would repaint every plot). Longer text is shortened with "…"
+    (full in the tooltip).
+    """
+
+    def __init__(self, widest: str = "computing…", parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.setForegroundRole(QPalette.ColorRole.PlaceholderText)
+        metrics = QFontMetrics(self.font())
+        self.setFixedSize(metrics.horizontalAdvance(widest) + 8, metrics.height() + 4)
+        self.setAlignment(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
+        self._full = ""
+
+    def full_text(self) -> str:
+        return self._full
+
+    def setText(self, text: str) -> None:
+        if text == self._full:
+            return
+        self._full = text
+        shown = QFontMetrics(self.font()).elidedText(text, Qt.TextElideMode.ElideRight, self.width() - 4)
+        super().setText(shown)
+        self.setToolTip(text if shown != text else "")
+
+
 class QuietLegend(pg.LegendItem):
     """A legend that draws nothing (not even its frame) while it has no entries."""
 
@@ -189,7 +301,14 @@ class PlotPanel(QWidget):
         Shown above the plot and used as the default export file name.
     x_label, x_units, y_label, y_units
         Axis labels; units are shown in brackets and written into the CSV headers.
+
+    Signals
+    -------
+    curves_set()
+        :meth:`set_curves` gave the plot new curves (they are painted at the next repaint).
     """
+
+    curves_set = Signal()
 
     def __init__(
         self,
@@ -209,12 +328,7 @@ class PlotPanel(QWidget):
         self.plot_item.setLabel("bottom", x_label, units=x_units or None)
         self.plot_item.setLabel("left", y_label, units=y_units or None)
         self.plot_item.showGrid(x=True, y=True, alpha=0.25)
-        self.legend = QuietLegend(
-            offset=(-10, 10),
-            labelTextSize="8pt",
-            brush=pg.mkBrush(255, 255, 255, 170),  # curves behind the legend stay visible, text readable
-            pen=pg.mkPen("#c8c8c8"),
-        )
+        self.legend = QuietLegend(offset=(-10, 10), labelTextSize="8pt")
         self.legend.setParentItem(self.plot_item.vb)
         self.plot_item.legend = self.legend  # named curves join it (pyqtgraph's addLegend does the same)
         self.title_label = ElidedLabel(title)
@@ -241,6 +355,65 @@ class PlotPanel(QWidget):
         layout.setSpacing(0)
         layout.addLayout(top)
         layout.addWidget(self.plot_widget, 1)
+        self._notes: list[pg.TextItem] = []
+        self._palette_key: int | None = None
+        self._text_colour = QColor("black")
+        self.follow_palette()
+
+    # -- palette ---------------------------------------------------------------------------------------
+    def changeEvent(self, event: QEvent) -> None:
+        super().changeEvent(event)
+        if event.type() in (QEvent.Type.PaletteChange, QEvent.Type.ApplicationPaletteChange):
+            self.follow_palette()
+
+    def colours(self) -> dict[str, QColor]:
+        """The plot's colours from the widget palette: background, text (axes, labels, the neutral
+        curve), legend frame and note text."""
+        palette = self.palette()
+        base = QColor(palette.color(QPalette.ColorRole.Base))
+        text = QColor(palette.color(QPalette.ColorRole.Text))
+        return {
+            "background": base,
+            "text": text,
+            "frame": blend(base, text, 0.22),
+            "note": blend(text, base, 0.25),
+        }
+
+    def follow_palette(self) -> None:
+        """Colour background, axes, labels, legend and the neutral curves from the widget palette."""
+        key = self.palette().cacheKey()
+        if key == self._palette_key:
+            return
+        self._palette_key = key
+        colours = self.colours()
+        base, text = colours["background"], colours["text"]
+        self._text_colour = text
+        self.plot_widget.setBackground(base)
+        for side in ("left", "bottom", "right", "top"):
+            axis = self.plot_item.getAxis(side)
+            axis.setPen(text)
+            axis.setTextPen(text)
+        legend_brush = QColor(base)
+        legend_brush.setAlpha(170)  # curves behind the legend stay visible, its text readable
+        self.legend.setBrush(legend_brush)
+        self.legend.setPen(colours["frame"])
+        self.legend.setLabelTextColor(text)
+        for note in self._notes:
+            note.setColor(colours["note"])
+        for item in self.plot_item.listDataItems():
+            if isinstance(item, CurveItem) and item.pen_key is not None:
+                color, style, _neutral = item.pen_key
+                self._set_pen(item, color, style)
+
+    def _set_pen(self, item: CurveItem, color: int, style: Qt.PenStyle) -> bool:
+        """Give ``item`` the pen of palette colour ``color`` and ``style``; True if the pen changed."""
+        text = self._text_colour.name() if color % len(PALETTE) == NEUTRAL else None
+        key = (color, style, text)
+        if item.pen_key == key:
+            return False
+        item.setPen(curve_pen(color, style=style, neutral=text))
+        item.pen_key = key
+        return True
 
     def place_legend(self, corner: str) -> None:
         """Put the legend at ``corner`` ("top-left", "top-center", "top-right", "center-left",
@@ -265,29 +438,115 @@ class PlotPanel(QWidget):
         self.title_label.set_full_text(text, tooltip, error)
 
     def show_note(self, text: str) -> None:
-        """Write ``text`` in the middle of an empty plot (e.g. why it shows nothing); :meth:`clear`
-        removes it."""
+        """Write ``text`` in the middle of an empty plot (e.g. why it shows nothing), replacing any
+        earlier note; :meth:`clear` and :meth:`set_curves` with curves remove it."""
+        if [note.toPlainText() for note in self._notes] == [text]:
+            return
+        self._remove_notes()
         self.plot_item.setRange(xRange=(0.0, 1.0), yRange=(0.0, 1.0), padding=0.05)
-        note = pg.TextItem(text, color="#444444", anchor=(0.5, 0.5))
+        note = pg.TextItem(text, color=self.colours()["note"], anchor=(0.5, 0.5))
         note.setTextWidth(max(self.plot_widget.width() * 0.7, 120))
         note.setPos(0.5, 0.5)
         self.plot_item.addItem(note)
+        self._notes.append(note)
+
+    def _remove_notes(self) -> None:
+        if self._notes:
+            for note in self._notes:
+                self.plot_item.removeItem(note)
+            self._notes = []
+            self.plot_item.enableAutoRange()  # a note fixed the range to the unit square
 
     # -- drawing ---------------------------------------------------------------------------------------
     def clear(self) -> None:
-        """Remove every curve (and its legend entry)."""
+        """Remove every curve (and its legend entry) and any note."""
+        self._remove_notes()
         self.plot_item.clear()
         if self.legend is not None:
             self.legend.clear()
 
     def add_curve(self, x, y, name: str, index: int = 0, style: Qt.PenStyle = Qt.PenStyle.SolidLine):
-        """Plot one named curve with palette colour ``index``."""
-        return self.plot_item.plot(
-            np.asarray(x, dtype=float),
-            np.asarray(y, dtype=float),
-            name=name,
-            pen=curve_pen(index, style=style),
-        )
+        """Add one named curve with palette colour ``index`` (it joins the legend)."""
+        item = CurveItem()
+        self._set_pen(item, index, style)
+        item.setData(np.asarray(x, dtype=float), np.asarray(y, dtype=float), name=name)
+        self.plot_item.addItem(item)
+        return item
+
+    def curve_items(self) -> list[pg.PlotDataItem]:
+        """The curve items, in drawing order."""
+        return list(self.plot_item.listDataItems())
+
+    def legend_entries(self) -> list[tuple[pg.PlotDataItem, str]]:
+        """(curve item, legend text) of every legend entry, in order."""
+        if self.legend is None:
+            return []
+        return [(sample.item, label.text) for sample, label in self.legend.items]
+
+    def set_curves(self, curves: Sequence[Curve]) -> list[pg.PlotDataItem]:
+        """Show exactly ``curves``, updating the existing items in place.
+
+        The n-th curve goes to the n-th existing item: ``setData`` when its data or name changed, its
+        pen only when its colour or style changed (an unchanged curve is not touched, so it costs no
+        repaint); items are created or removed only when the number of curves changes. Legend entries
+        are kept and relabelled; the legend is rebuilt only when which items it lists changes. A note
+        is removed when there are curves to show. Emits :attr:`curves_set` if anything changed.
+        Returns the items, in order.
+        """
+        changed = bool(curves and self._notes)
+        if curves:
+            self._remove_notes()
+        items = self.curve_items()
+        for item in items[len(curves) :]:
+            self.plot_item.removeItem(item)  # also leaves the legend
+            changed = True
+        items = items[: len(curves)]
+        while len(items) < len(curves):
+            item = CurveItem()
+            self.plot_item.addItem(item)  # unnamed: joins no legend; set_curves names it below
+            items.append(item)
+        restyled = set()
+        for item, curve in zip(items, curves, strict=True):
+            if not isinstance(item, CurveItem):
+                item.setPen(curve_pen(curve.color, style=curve.style))
+                restyled.add(id(item))
+            elif self._set_pen(item, curve.color, curve.style):
+                restyled.add(id(item))
+            x, y = np.asarray(curve.x, dtype=float), np.asarray(curve.y, dtype=float)
+            if item.name() != curve.name or not _same_data(item, x, y):
+                item.setData(x, y, name=curve.name)
+                changed = True
+        wanted = [(item, c.legend_text) for item, c in zip(items, curves, strict=True) if c.legend_text]
+        changed |= self._sync_legend(wanted, restyled) or bool(restyled)
+        if changed:
+            # apply the new auto range now: the axes take their new ticks before the next paint, which
+            # is then the only one (deferred to the paint, the range change would ask for a second)
+            self.plot_item.getViewBox().prepareForPaint()
+            self.curves_set.emit()
+        return items
+
+    def _sync_legend(self, wanted: list[tuple[pg.PlotDataItem, str]], restyled: set[int]) -> bool:
+        """Make the legend list ``wanted`` (item, text) in order; True if it changed. The samples of
+        the items in ``restyled`` (ids) are redrawn with their new pens."""
+        legend = self.legend
+        if legend is None:
+            return False
+        present = legend.items
+        if [sample.item for sample, _ in present] == [item for item, _ in wanted]:
+            resized = False
+            for (sample, label), (_item, text) in zip(present, wanted, strict=True):
+                if label.text != text:
+                    label.setText(text)
+                    resized = True
+                if id(sample.item) in restyled:
+                    sample.update()  # its line follows the item's pen
+            if resized:
+                legend.updateSize()
+            return resized
+        legend.clear()
+        for item, text in wanted:
+            legend.addItem(item, text)
+        return True
 
     # -- export ----------------------------------------------------------------------------------------
     def export_csv(self, path: str | os.PathLike) -> None:
