@@ -34,7 +34,12 @@ from vm_studio.export.block_cli import (
 __all__ = ["SUBCOMMAND_MODULES", "CliError", "main", "read_spec"]
 
 #: Optional modules that add subcommands; a module that is not installed is skipped.
-SUBCOMMAND_MODULES = ("vm_studio.export.cli_export", "vm_studio.osim.cli_osim", "vm_studio.study.cli_study")
+SUBCOMMAND_MODULES = (
+    "vm_studio.export.cli_export",
+    "vm_studio.osim.cli_osim",
+    "vm_studio.study.cli_study",
+    "vm_studio.study.cli_fit",
+)
 
 PROG = "vm-studio"
 

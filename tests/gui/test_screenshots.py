@@ -16,7 +16,15 @@ from pathlib import Path
 import pytest
 from PySide6.QtGui import QImage
 
-EXPECTED = ["fiber_types_first_level.png", "fiber_types_coefficients.png", "scaling_dialog.png", "help.png"]
+from vm_studio.gui.editor_screenshots import SIZES, screenshot_names
+
+EXPECTED = [
+    "fiber_types_first_level.png",
+    "fiber_types_coefficients.png",
+    "scaling_dialog.png",
+    "help.png",
+    *screenshot_names(),
+]
 
 
 def distinct_colours(path: Path, samples: int = 4000) -> int:
@@ -65,3 +73,7 @@ def test_screenshots_under_xvfb(tmp_path):
         assert distinct_colours(path) > 20, f"{name} is (nearly) one flat colour"
     main = QImage(str(out / EXPECTED[0]))
     assert main.width() >= 1200 and main.height() >= 800
+    for width, height in SIZES:  # the sized shots are the whole window at that size
+        for view in ("fiber_editor", "protocol_lab", "muscle_editor", "run_panel"):
+            image = QImage(str(out / f"{view}_{width}x{height}.png"))
+            assert (image.width(), image.height()) == (width, height), view

@@ -308,7 +308,7 @@ def test_clipboard_fiber_types_and_muscles(human_db, muscle_db):
     with pytest.raises(VMFileError, match="clipboard"):
         storage.loads_fiber_types("name: S\n")
     assert storage.fiber_type_from_mapping(human_db.types[2].to_dict())[0] == human_db.types[2]
-    assert type(muscle_db.muscles[0]).from_dict(muscle_db.muscles[0].to_dict()) == muscle_db.muscles[0]
+    assert storage.muscle_from_mapping(muscle_db.muscles[0].to_dict()) == muscle_db.muscles[0]
 
 
 def test_from_dict_errors_name_the_field(human_db):

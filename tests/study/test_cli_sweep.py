@@ -93,7 +93,6 @@ DRIVER = """\
 import sys
 from vm_studio import cli
 if __name__ == "__main__":
-    cli.SUBCOMMAND_MODULES = (*cli.SUBCOMMAND_MODULES, "vm_studio.study.cli_study")
     sys.exit(cli.main(sys.argv[1:]))
 """
 

@@ -3,7 +3,8 @@
 A researcher sees each fibre type as a column, edits it like a spreadsheet and sees what the change does
 to the fibre's force. Two sheets - the first level (name, rank, V0.5, f0.5, fmin, fmax, comments, with the
 global sarcomere length, specific tension and viscosity beside it) and the coefficients of every element
-(with the global FPE1/FPE2/FSE coefficients) - and live curves beside them.
+(with the global FPE1/FPE2/FSE coefficients) - and below them the live curves and a protocol lab of
+isolated-fibre experiments (:class:`~vm_studio.gui.protocol_lab.ProtocolLab`).
 
 No model logic here: values are parsed by :func:`vm_studio.model.schema.parse_value`, scaling comes
 from :mod:`vm_studio.model.scaling`, validation from :mod:`vm_studio.model.validation`, and every edit
@@ -251,13 +252,15 @@ class FiberEditor(QWidget):
         self.comments_edit = QPlainTextEdit()
         self.comments_edit.setObjectName("database_comments")
         self.comments_edit.setPlaceholderText("Comments on this database (sources, changes)…")
-        self.comments_edit.setMinimumHeight(40)  # the sheets keep their room in a 700 px window
+        self.comments_edit.setMinimumHeight(30)  # the sheets keep their room in a 700 px window
         self.comments_edit.installEventFilter(_FocusOutFilter(self.commit_comments, self))
 
-        first_globals = QGroupBox("Database (all fibre types)")
+        # the comments box names itself (placeholder, tooltip): no label row, so the sheets keep their
+        # room above the curves and the protocol lab in a 700 px window
+        self.comments_edit.setToolTip("Comments on this database (sources, changes)")
+        first_globals = QGroupBox("Database (all fibre types) and its comments")
         box = QVBoxLayout(first_globals)
         box.addWidget(self.globals_view, 0)
-        box.addWidget(QLabel("Comments"))
         box.addWidget(self.comments_edit, 1)
         self.globals_view.setVerticalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
         self.globals_view.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
@@ -292,11 +295,21 @@ class FiberEditor(QWidget):
         self.sheets.currentChanged.connect(lambda _i: self._emit_selection())
 
         from vm_studio.gui.fiber_curves import FiberCurvesPanel
+        from vm_studio.gui.protocol_lab import ProtocolLab
 
         self.curves = FiberCurvesPanel(self)
+        self.lab = ProtocolLab(self)
+        self.lab.status_message.connect(self.status_message)
+        self.lower_tabs = QTabWidget()
+        self.lower_tabs.setObjectName("fiber_lower_tabs")
+        self.lower_tabs.addTab(self.curves, "Curves")
+        self.lower_tabs.addTab(self.lab, "Protocol lab")
+        self.lower_tabs.setTabToolTip(
+            1, "Isolated-fibre experiments with editable settings (tetanus, twitch, sag, yield, FL, FV)"
+        )
         self.splitter = QSplitter(Qt.Orientation.Vertical)
         self.splitter.addWidget(self.sheets)
-        self.splitter.addWidget(self.curves)
+        self.splitter.addWidget(self.lower_tabs)
         self.splitter.setStretchFactor(0, 4)
         self.splitter.setStretchFactor(1, 5)
         self.splitter.setSizes([430, 540])
@@ -307,6 +320,7 @@ class FiberEditor(QWidget):
         for view in self.type_views:
             view.selectionModel().selectionChanged.connect(lambda *_a: self._emit_selection())
         self.selection_changed.connect(self.curves.set_selected_types)
+        self.selection_changed.connect(self.lab.set_selected_types)
 
         self._validate_timer = QTimer(self, singleShot=True, interval=50)
         self._validate_timer.timeout.connect(self.validate)
@@ -345,6 +359,7 @@ class FiberEditor(QWidget):
             db.events.connect(self._on_db_event)
         self.comments_edit.setPlainText("" if db is None else str(db.globals.get("comments", "")))
         self.curves.set_database(db)
+        self.lab.set_database(db)
         self.validate()
         self._emit_selection()
 

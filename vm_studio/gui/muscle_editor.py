@@ -3,7 +3,9 @@
 Layout: a top bar (linked fibre-type database with "Change…", recruitment mode), the muscle sheet
 (:class:`~vm_studio.gui.muscle_table_model.MuscleTableModel`), an inline message line for refused
 entries, and below it tabs for the selected muscle's motor units (:class:`PcsaEditor`), its live force
-(:class:`MuscleForcePlots`) and the validation issues (:class:`ValidationPanel`).
+(:class:`MuscleForcePlots`), the validation issues (:class:`ValidationPanel`) and a run panel that
+simulates it with the user's input traces (:class:`RunPanel`), and paper Fig. 6 for 2, 5 and 10 units
+per fibre type (:class:`UnitCountFigure`).
 
 Implements the editor-widget interface of docs/dev-contracts.md ("Editor widgets and the main
 window"): ``document``, ``set_document``, ``edit_cut/copy/paste/insert/delete/move``, ``extra_menus``
@@ -54,6 +56,8 @@ from vm_studio.gui.muscle_table_model import (
 from vm_studio.gui.pcsa_editor import PcsaEditor, ask_geometric_g
 from vm_studio.gui.plot_panel import ElidedLabel
 from vm_studio.gui.retarget_dialog import ask_type_mapping
+from vm_studio.gui.run_panel import RunPanel
+from vm_studio.gui.unit_count_figure import UnitCountFigure
 from vm_studio.gui.user_text import for_users
 from vm_studio.gui.validation_panel import ValidationPanel
 from vm_studio.model import commands, schema, storage
@@ -265,6 +269,18 @@ class MuscleEditor(QWidget):
         self.tabs.addTab(self.pcsa_editor, "Motor units (PCSA)")
         self.tabs.addTab(self.force_plots, "Force")
         self.tabs.addTab(self.validation_panel, "Issues")
+        self.run_panel = RunPanel()
+        self.run_panel.status_message.connect(self.status_message)
+        self.tabs.addTab(self.run_panel, "Run")
+        self.tabs.setTabToolTip(
+            self.tabs.indexOf(self.run_panel), "Simulate the selected muscle with your own input traces"
+        )
+        self.unit_count_figure = UnitCountFigure()
+        self.tabs.addTab(self.unit_count_figure, "Units 2/5/10")
+        self.tabs.setTabToolTip(
+            self.tabs.indexOf(self.unit_count_figure),
+            "Paper Fig. 6 with 2, 5 and 10 units per fibre type, and the √U input",
+        )
         self.notes = NotesPanel()
         self.notes.database_comments_edited.connect(self.set_database_comments)
         self.notes.muscle_comments_edited.connect(self.set_muscle_comments)
@@ -328,6 +344,7 @@ class MuscleEditor(QWidget):
             self._db.events.disconnect(self._on_db_event)
         self._set_fiber_db(None)
         self._db = db
+        self.validation_panel.set_database(db)
         if db is not None:
             db.events.connect(self._on_db_event)
             self._set_fiber_db(db.fiber_db)
@@ -379,6 +396,8 @@ class MuscleEditor(QWidget):
         self.pcsa_editor.set_muscle(self._document, row)
         self.pcsa_editor.set_issues(self._type_issues(row))
         self.force_plots.set_muscle(self._document, row)
+        self.run_panel.set_muscle(self._document, row)
+        self.unit_count_figure.set_muscle(self._document, row)
         self.notes.show_texts(
             self._db.comments if self._db is not None else None,
             self._db.muscles[row].name if row is not None else None,
@@ -631,7 +650,7 @@ class MuscleEditor(QWidget):
                 d["name"] = unique_name(d["name"] or "muscle", taken)
                 taken.add(d["name"])
                 try:
-                    muscle = muscles_mod.Muscle.from_dict(d, self._db.fiber_db)
+                    muscle = storage.muscle_from_mapping(d, self._db.fiber_db)
                 except ValueError as exc:
                     self._refuse(f"paste refused, nothing changed - row {n_rows + k + 1}: {exc}")
                     return False
@@ -965,7 +984,7 @@ class MuscleEditor(QWidget):
         self.table_model.set_issues(self.issues)
         self.validation_panel.set_issues(self.issues)
         n_err = sum(1 for i in self.issues if i.severity == "error")
-        self.tabs.setTabText(2, f"Issues ({len(self.issues)})" if self.issues else "Issues")
+        self.tabs.setTabText(self.tabs.indexOf(self.validation_panel), self.validation_panel.tab_title())
         self.pcsa_editor.set_issues(self._type_issues(self.current_row()))
         if show:
             self.tabs.setCurrentWidget(self.validation_panel)

@@ -2,13 +2,16 @@
 
 Usage: ``python -m vm_studio.gui.screenshot OUT_DIR`` under a real display (e.g. ``xvfb-run -a``).
 Shows each tab (fibre types: first level and coefficients; muscles), a scaling dialog and the help
-window, waits for the live plots, and writes PNG files via ``QWidget.grab``.
+window, waits for the live plots, and writes PNG files via ``QWidget.grab``; then both editors, the
+protocol lab and the run panel at 1600 × 1000 and 1024 × 700
+(:func:`vm_studio.gui.editor_screenshots.take_size_screenshots`).
 """
 
 from __future__ import annotations
 
 import os
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -45,7 +48,9 @@ def take_screenshots(out_dir: str | os.PathLike) -> list[Path]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     app = application()
-    settings = QSettings(str(out / ".screenshot-settings.ini"), QSettings.Format.IniFormat)
+    # the window's settings (recent files, geometry) go to a scratch file, never into ``out_dir``
+    scratch = tempfile.TemporaryDirectory(prefix="vm-studio-screenshots-")
+    settings = QSettings(str(Path(scratch.name) / "settings.ini"), QSettings.Format.IniFormat)
     window = MainWindow(settings=settings)
     window.ask_unsaved = lambda _docs: "discard"
     window.open_initial()
@@ -98,6 +103,11 @@ def take_screenshots(out_dir: str | os.PathLike) -> list[Path]:
     viewer.close()
     window.close()
     _settle(app, 0.1)
+    settings.sync()
+    scratch.cleanup()
+    from vm_studio.gui.editor_screenshots import take_size_screenshots
+
+    saved += take_size_screenshots(out)
     return saved
 
 

@@ -129,19 +129,6 @@ class Muscle:
             "composition": {k: c.to_dict() for k, c in self.composition.items()},
         }
 
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any], fiber_db: FiberTypeDatabase | None = None) -> Muscle:
-        """Inverse of :meth:`to_dict`. ``fiber_db`` supplies ranks when ``unit_pcsa`` must be apportioned.
-
-        Raises
-        ------
-        VMFileError
-            Naming the field and what was expected.
-        """
-        from vm_studio.model.storage import muscle_from_mapping
-
-        return muscle_from_mapping(d, fiber_db)
-
 
 def parse_composition_cell(text: str) -> tuple[float, int]:
     """Parse a fibre-type cell "x/n" (spec 3.3).

@@ -25,3 +25,9 @@ __all__ = [
     "trace_metrics",
     "variant_database",
 ]
+
+# Fitting parameters to recordings (docs/fitting.md).
+from vm_studio.study.fit import FitError, FitProgress, FitResult, fit_to_data
+from vm_studio.study.fitfile import Fit, load_fit, loads_fit
+
+__all__ += ["Fit", "FitError", "FitProgress", "FitResult", "fit_to_data", "load_fit", "loads_fit"]
