@@ -194,8 +194,11 @@ def write_csv(run: ElbowRun, path: Path) -> Path:
         for k in range(run.time_s.shape[0]):
             row = [f"{run.time_s[k]:.6f}", repr(float(run.angle_deg[k]))]
             for m in muscles:
-                row += [repr(float(run.activation[m][k])), repr(float(run.path_length_m[m][k])),
-                        repr(float(run.force_n[m][k]))]
+                row += [
+                    repr(float(run.activation[m][k])),
+                    repr(float(run.path_length_m[m][k])),
+                    repr(float(run.force_n[m][k])),
+                ]
             writer.writerow(row)
     return path
 
@@ -242,12 +245,20 @@ def write_png(run: ElbowRun, path: Path) -> Path | None:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--duration", type=float, default=2.0, help="simulated time in s (default 2)")
-    parser.add_argument("--output-dir", type=Path, default=Path("elbow_out"),
-                        help="folder for CSV, PNG and exported blocks (default ./elbow_out)")
-    parser.add_argument("--blocks", type=Path, default=None,
-                        help="an exported block package holding biceps_long and triceps_long "
-                             "(default: export them from databases/human_arm.yaml into "
-                             "OUTPUT_DIR/elbow_blocks)")
+    parser.add_argument(
+        "--output-dir",
+        type=Path,
+        default=Path("elbow_out"),
+        help="folder for CSV, PNG and exported blocks (default ./elbow_out)",
+    )
+    parser.add_argument(
+        "--blocks",
+        type=Path,
+        default=None,
+        help="an exported block package holding biceps_long and triceps_long "
+        "(default: export them from databases/human_arm.yaml into "
+        "OUTPUT_DIR/elbow_blocks)",
+    )
     parser.add_argument("--no-plot", action="store_true", help="do not write the PNG")
     args = parser.parse_args(argv)
 
@@ -258,10 +269,14 @@ def main(argv=None) -> int:
     run = simulate(blocks, args.duration)
     csv_path = write_csv(run, out / "elbow.csv")
     png_path = None if args.no_plot else write_png(run, out / "elbow.png")
-    print(f"simulated {run.time_s[-1]:.3f} s in {run.wall_time_s:.3f} s wall time "
-          f"({run.real_time_factor:.1f}x real time)")
-    print(f"elbow flexion: start {run.angle_deg[0]:.1f} deg, min {run.angle_deg.min():.1f}, "
-          f"max {run.angle_deg.max():.1f}, end {run.angle_deg[-1]:.1f}")
+    print(
+        f"simulated {run.time_s[-1]:.3f} s in {run.wall_time_s:.3f} s wall time "
+        f"({run.real_time_factor:.1f}x real time)"
+    )
+    print(
+        f"elbow flexion: start {run.angle_deg[0]:.1f} deg, min {run.angle_deg.min():.1f}, "
+        f"max {run.angle_deg.max():.1f}, end {run.angle_deg[-1]:.1f}"
+    )
     print(f"wrote {csv_path}" + (f" and {png_path}" if png_path else ""))
     return 0
 

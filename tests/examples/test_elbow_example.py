@@ -74,8 +74,12 @@ def test_faster_than_real_time(run):
 
 
 def test_unactivated_forearm_falls_under_gravity(package):
-    relaxed = elbow.simulate(elbow.load_blocks(package), duration_s=0.3,
-                             script=lambda t: {elbow.FLEXOR: 0.0, elbow.EXTENSOR: 0.0}, preactivation_s=0.0)
+    relaxed = elbow.simulate(
+        elbow.load_blocks(package),
+        duration_s=0.3,
+        script=lambda t: {elbow.FLEXOR: 0.0, elbow.EXTENSOR: 0.0},
+        preactivation_s=0.0,
+    )
     assert relaxed.angle_deg[-1] < elbow.START_ANGLE_DEG - 20.0
 
 

@@ -92,8 +92,9 @@ def test_hostile_names_export_to_blocks_that_import_and_run(tmp_path):
         "print(json.dumps(rows))\n"
     )
     env = dict(os.environ, VM_STUDIO_NO_NUMBA="1", PYTHONPATH=str(tmp_path))
-    done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=env, capture_output=True,
-                          text=True, timeout=300)
+    done = subprocess.run(
+        [sys.executable, "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300
+    )
     assert done.returncode == 0, done.stderr
     rows = json.loads(done.stdout)
     assert sorted(r[0] for r in rows) == sorted(HOSTILE_NAMES)
@@ -163,8 +164,14 @@ def test_fmu_of_a_hostile_name_builds_loads_and_runs_no_code(tmp_path):
         "    print(fmpy.read_model_description(f).description)\n"
     )
     env = dict(os.environ, VM_STUDIO_NO_NUMBA="1")
-    done = subprocess.run([sys.executable, "-c", script, *map(str, fmus)], cwd=tmp_path, env=env,
-                          capture_output=True, text=True, timeout=300)
+    done = subprocess.run(
+        [sys.executable, "-c", script, *map(str, fmus)],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     assert "nul\\x00name\\x0aline" in done.stdout
     assert not list(tmp_path.rglob("PWNED")), "loading the FMU ran code from a muscle name"
@@ -274,9 +281,21 @@ def test_cli_update_attack_gives_one_error_and_no_traceback(export_dir):
     _db, out = export_dir
     _edit_manifest(out, _rename_key("../../../victim_deep"))
     done = subprocess.run(
-        [sys.executable, "-m", "vm_studio", "export", str(ARM_DB), "--muscle", "brachialis", "--output",
-         str(out), "--update"],
-        capture_output=True, text=True, timeout=120,
+        [
+            sys.executable,
+            "-m",
+            "vm_studio",
+            "export",
+            str(ARM_DB),
+            "--muscle",
+            "brachialis",
+            "--output",
+            str(out),
+            "--update",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert done.returncode != 0
     assert "Traceback" not in done.stderr
