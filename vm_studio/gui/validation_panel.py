@@ -212,6 +212,13 @@ class ValidationPanel(QWidget):
         self._refresh()
 
     def _refresh(self) -> None:
+        # the fix buttons go at once (the view would only schedule their deletion): a second refresh
+        # before the event loop runs must not leave two sets of buttons
+        for k in range(self.tree.topLevelItemCount()):
+            widget = self.tree.itemWidget(self.tree.topLevelItem(k), 3)
+            if widget is not None:
+                widget.setParent(None)
+                widget.deleteLater()
         self.tree.clear()
         open_issues = self.open_issues()
         accepted = [i for i in self.issues if self.is_accepted(i)]
