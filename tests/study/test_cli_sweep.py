@@ -102,6 +102,21 @@ def test_ctrl_c_stops_cleanly_and_keeps_finished_chunks(tmp_path):
     body = SMALL.replace("n: 4", "n: 3000").replace("chunk_size: 2", "chunk_size: 20")
     study = write_study(tmp_path, body.replace("duration_s: 0.3", "duration_s: 1.0"))
     (tmp_path / "driver.py").write_text(DRIVER)
+    # a small study to completion first: the workers of a fresh checkout compile the kernel (cold numba
+    # cache, minutes), and the Ctrl-C below must reach a running study, not the cluster's start-up
+    warm = write_study(tmp_path, SMALL, name="warm.yaml")
+    warm_run = [
+        sys.executable,
+        str(tmp_path / "driver.py"),
+        "sweep",
+        str(warm),
+        "--output",
+        str(tmp_path / "w"),
+    ]
+    done = subprocess.run(
+        [*warm_run, "--workers", "2"], capture_output=True, text=True, timeout=900, cwd=tmp_path
+    )
+    assert done.returncode == 0, done.stderr
     out = tmp_path / "out"
     process = subprocess.Popen(
         [
@@ -121,10 +136,13 @@ def test_ctrl_c_stops_cleanly_and_keeps_finished_chunks(tmp_path):
         cwd=tmp_path,
     )
     start = time.monotonic()
-    while not list(out.glob("chunks/*.parquet")) and time.monotonic() - start < 60:
+    # (a fresh checkout compiles the kernel in the workers first: minutes on a cold numba cache)
+    while not list(out.glob("chunks/*.parquet")) and time.monotonic() - start < 600:
+        if process.poll() is not None:
+            break
         time.sleep(0.02)
     os.killpg(process.pid, signal.SIGINT)  # what Ctrl-C on a terminal does
-    _, err = process.communicate(timeout=60)
+    _, err = process.communicate(timeout=120)
     assert process.returncode == 130, err
     assert "Traceback" not in err and "interrupted; the finished chunks are kept" in err
     kept = list(out.glob("chunks/*.parquet"))

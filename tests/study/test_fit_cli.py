@@ -93,6 +93,19 @@ if __name__ == "__main__":
 def test_ctrl_c_writes_the_best_point_and_exits_130(tmp_path):
     fit = synthetic_fibre_fit(tmp_path, 13, 0.001, {k: v * 1.3 for k, v in TRUTH.items()})
     (tmp_path / "driver.py").write_text(DRIVER)
+    # one short fit to completion first: a fresh checkout's workers compile the kernel (cold numba
+    # cache, minutes), and the Ctrl-C below must reach a running fit, not the cluster's start-up
+    warm = synthetic_fibre_fit(tmp_path / "warm", 13, 0.001, dict(TRUTH))
+    warm_run = [
+        sys.executable,
+        str(tmp_path / "driver.py"),
+        "fit",
+        str(warm.path),
+        "--output",
+        str(tmp_path / "w"),
+    ]
+    done = subprocess.run([*warm_run, "--workers", "2"], capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr
     out = tmp_path / "out"
     process = subprocess.Popen(
         [sys.executable, str(tmp_path / "driver.py"), "fit", str(fit.path), "--output", str(out)]
@@ -102,12 +115,12 @@ def test_ctrl_c_writes_the_best_point_and_exits_130(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 600  # a fresh checkout compiles the kernel first (cold numba cache)
     while not (out / "best.json").exists() and time.monotonic() < deadline and process.poll() is None:
         time.sleep(0.1)
     time.sleep(0.5)
     os.killpg(process.pid, signal.SIGINT)  # what Ctrl-C on a terminal does
-    _, err = process.communicate(timeout=60)
+    _, err = process.communicate(timeout=120)
     assert process.returncode == 130, err
     assert "Traceback" not in err and "interrupted; the best point so far is written" in err
     results = json.loads((out / "results.json").read_text())

@@ -157,14 +157,23 @@ def _dask_client(client, scheduler: str | None, workers: int | None, timeout_s: 
             f"cannot start a local Dask cluster of {n} workers: {detail} (a script that runs a study must "
             "guard it with 'if __name__ == \"__main__\":', as worker processes import the main module)"
         ) from None
+    distributed_log = logging.getLogger("distributed")
+    level = distributed_log.level
     try:
         own = Client(cluster, set_as_default=False)
         try:
             yield own
+        except BaseException:
+            # an interrupted or failed run: the cluster is torn down under running tasks, and the
+            # scheduler's and client's complaints about the closing connections (tracebacks at warning
+            # level) say nothing to the user; the run's own message does
+            distributed_log.setLevel(logging.CRITICAL)
+            raise
         finally:
             own.close()
     finally:
         cluster.close()
+        distributed_log.setLevel(level)
 
 
 def _dashboard_text(client) -> str:
