@@ -28,11 +28,23 @@ def _clear_clipboard_after_gui_tests(request):
     clipboard crashes the interpreter when QApplication is torn down at exit (seen as exit code 139)."""
     yield
     if "qtbot" in request.fixturenames:
+        import gc
+
+        from PySide6.QtCore import QCoreApplication, QEvent
         from PySide6.QtWidgets import QApplication
 
         app = QApplication.instance()
         if app is not None:
             app.clipboard().clear()
+            # Widgets a test left behind are deleted here, while Qt is in the state the test left: the
+            # garbage collector deleting them later, in the middle of an unrelated test of the same
+            # worker process, was seen to deadlock in QObject's destructor (a Qt mutex).
+            for widget in app.topLevelWidgets():
+                widget.close()
+                widget.deleteLater()
+            QCoreApplication.sendPostedEvents(None, QEvent.Type.DeferredDelete)
+            gc.collect()
+            QCoreApplication.sendPostedEvents(None, QEvent.Type.DeferredDelete)
 
 
 # Markers by place (registered in pyproject.toml): ``gui`` = Qt widget tests, ``xvfb`` = tests that start
