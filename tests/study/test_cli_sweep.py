@@ -89,10 +89,13 @@ def test_bad_study_file_is_one_line(tmp_path, sweep_cli, capsys):
     assert err.count("\n") == 1 and not (tmp_path / "out").exists()
 
 
+# The driver restores Python's Ctrl-C handler: a test run started in the background of a shell inherits
+# SIGINT ignored, and a terminal session (what the test stands for) has it.
 DRIVER = """\
-import sys
+import signal, sys
 from vm_studio import cli
 if __name__ == "__main__":
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     sys.exit(cli.main(sys.argv[1:]))
 """
 

@@ -77,11 +77,14 @@ def test_errors_are_one_line_value_errors(tmp_path, dask_cluster):
         parse(["fit", str(fit.path), "--output", "x", "--starts", "0"])
 
 
+# The driver restores Python's Ctrl-C handler: a test run started in the background of a shell inherits
+# SIGINT ignored, and a terminal session (what the test stands for) has it.
 DRIVER = """\
-import argparse, sys
+import argparse, signal, sys
 from vm_studio.study import cli_fit
 
 if __name__ == "__main__":
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     parser = argparse.ArgumentParser(prog="vm-studio")
     cli_fit.add_parser(parser.add_subparsers(dest="command"))
     args = parser.parse_args(sys.argv[1:])
