@@ -18,7 +18,7 @@ import argparse
 import sys
 import time
 
-from vm_studio.study.cli_study import _positive_float, _positive_int
+from vm_studio.study.cli_study import _positive_int, add_cluster_arguments
 
 __all__ = ["add_parser", "run"]
 
@@ -44,27 +44,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     parser.add_argument("fit", metavar="FIT.yaml", help="fit file (format: vm-studio-fit)")
     parser.add_argument("--output", "-o", required=True, metavar="DIR", help="output folder (new)")
-    parser.add_argument(
-        "--scheduler", metavar="ADDRESS", help="run on an existing Dask cluster (e.g. tcp://host:8786)"
-    )
-    parser.add_argument(
-        "--workers",
-        type=_positive_int,
-        metavar="N",
-        help="worker processes of the local cluster (default: one per core)",
-    )
+    add_cluster_arguments(parser)
     parser.add_argument(
         "--starts",
         type=_positive_int,
         metavar="N",
         help="starts: the file's start values, then N-1 points of a Latin hypercube (default: the file's)",
-    )
-    parser.add_argument(
-        "--connect-timeout",
-        type=_positive_float,
-        default=10.0,
-        metavar="S",
-        help="how long to try to reach --scheduler (default 10 s)",
     )
     parser.set_defaults(run=run)
     return parser

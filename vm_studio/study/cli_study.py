@@ -52,6 +52,26 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def add_cluster_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of every subcommand that runs on Dask: --scheduler, --workers, --connect-timeout."""
+    parser.add_argument(
+        "--scheduler", metavar="ADDRESS", help="run on an existing Dask cluster (e.g. tcp://host:8786)"
+    )
+    parser.add_argument(
+        "--workers",
+        type=_positive_int,
+        metavar="N",
+        help="worker processes of the local cluster (default: one per core)",
+    )
+    parser.add_argument(
+        "--connect-timeout",
+        type=_positive_float,
+        default=10.0,
+        metavar="S",
+        help="how long to try to reach --scheduler (default 10 s)",
+    )
+
+
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``sweep`` subcommand to ``subparsers`` (from ``ArgumentParser.add_subparsers``)."""
     parser = subparsers.add_parser(
@@ -63,24 +83,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     parser.add_argument("study", metavar="STUDY.yaml", help="study file (format: vm-studio-study)")
     parser.add_argument("--output", "-o", required=True, metavar="DIR", help="output folder")
-    parser.add_argument(
-        "--scheduler", metavar="ADDRESS", help="run on an existing Dask cluster (e.g. tcp://host:8786)"
-    )
-    parser.add_argument(
-        "--workers",
-        type=_positive_int,
-        metavar="N",
-        help="worker processes of the local cluster (default: one per core)",
-    )
+    add_cluster_arguments(parser)
     parser.add_argument(
         "--resume", action="store_true", help="continue the study in DIR: run only the missing chunks"
-    )
-    parser.add_argument(
-        "--connect-timeout",
-        type=_positive_float,
-        default=10.0,
-        metavar="S",
-        help="how long to try to reach --scheduler (default 10 s)",
     )
     parser.set_defaults(run=run)
     return parser
