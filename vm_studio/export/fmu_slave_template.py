@@ -54,16 +54,25 @@ be a discarded step (leaving initialisation mode with refused parameters, a stat
 raise, which pythonfmu reports as fmi2Fatal. A message logged in the same call as an exception replaces
 the exception's text in pythonfmu's report ("unknown error"), so the setters log (status error) and
 return, and the refusals that raise do not log.
+
+A Python host exits cleanly (see :func:`_release_wrapper_at_exit`): pythonfmu 0.7's Linux wrapper
+releases its interpreter handle in a library destructor that runs after the C++ static destructors at
+process exit, on a handle those have already freed (a use-after-free that aborts the host at random,
+"corrupted double-linked list", exit code 134, after a finished simulation).
 """
 
 from __future__ import annotations
 
+import atexit
 import base64
+import ctypes
+import glob
 import importlib
 import json
 import math
 import os
 import sys
+import threading
 from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
@@ -105,11 +114,56 @@ CONFIG = {
 }
 
 
+#: realpath of a wrapper library -> its handle, for the libraries whose release is scheduled
+_RELEASED_AT_EXIT: dict[str, ctypes.CDLL] = {}
+
+
+def _release_wrapper_at_exit(resources: str | None) -> bool:
+    """In a Python host on Linux, release pythonfmu's interpreter handle at the interpreter's exit.
+
+    pythonfmu 0.7's wrapper library (``binaries/linux64/<model>.so``, exported symbol
+    ``finalizePythonInterpreter``) keeps a static ``std::shared_ptr`` to its interpreter state and
+    clears it in an ELF destructor. A library still loaded at process exit (FMPy's ``dlclose`` does not
+    unload it) has the shared_ptr's C++ static destructor run first, from ``exit()``, and the ELF
+    destructor then assigns to the destroyed shared_ptr: a use-after-free of its control block
+    (valgrind: "Invalid read ... finalizePythonInterpreter ... Address is inside a block free'd"), which
+    corrupts the heap and aborts the host at random. Calling ``finalizePythonInterpreter`` from an
+    :mod:`atexit` handler, which a Python host runs before ``exit()``, clears the pointer while it is
+    valid; both destructors then find it empty. The handle only drops the library's own reference:
+    a live FMU instance holds another, so the interpreter state lives on while any instance does.
+
+    Only where the interpreter's main thread is the process's (a Python host): in a C host the wrapper
+    initialises Python on a thread of its own and finalises it from the static destructor, and calling
+    back into it from there would re-enter it. Returns whether the release is scheduled (once per
+    library); a wrapper without the symbol (another pythonfmu) is left as it is.
+    """
+    if not resources or not sys.platform.startswith("linux"):
+        return False
+    if threading.main_thread().native_id != os.getpid():
+        return False
+    folder = os.path.join(os.path.dirname(os.path.abspath(resources)), "binaries", "linux64")
+    for path in sorted(glob.glob(os.path.join(folder, "*.so"))):
+        real = os.path.realpath(path)
+        if real in _RELEASED_AT_EXIT:
+            return True
+        try:
+            library = ctypes.CDLL(real)
+            release = library.finalizePythonInterpreter
+        except (OSError, AttributeError):
+            continue
+        release.argtypes, release.restype = [], None
+        _RELEASED_AT_EXIT[real] = library
+        atexit.register(release)
+        return True
+    return False
+
+
 class VMMuscleSlave(Fmi2Slave):  # type: ignore[misc]  # pythonfmu is untyped
     """Co-simulation wrapper around the exported ``MuscleBlock`` subclass named in ``CONFIG``."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
+        _release_wrapper_at_exit(self.resources)
         config = CONFIG
         self.description = config["description"]
         self.author = config["author"]
