@@ -103,10 +103,78 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+#: Module every LocalCluster worker imports at its start (vm_studio.study.worker_setup).
+WORKER_PRELOAD = "vm_studio.study.worker_setup"
+
+
+#: The worker processes started in a process group of their own (kept: multiprocessing reaps them).
+_SPAWNED_IN_OWN_GROUP: list = []
+
+
+@contextlib.contextmanager
+def _workers_in_their_own_process_group():
+    """While the cluster starts, start every worker process in a process group of its own (POSIX,
+    Python 3.11+): Ctrl-C on a terminal (SIGINT to the terminal's foreground process group) then never
+    reaches a worker, not even one still starting. Yields whether this is in effect.
+
+    multiprocessing's spawn start method launches its processes through
+    ``multiprocessing.util.spawnv_passfds(path, args, passfds)`` (path and arguments of the new
+    interpreter, the descriptors it keeps, its pid returned); for the start-up it is replaced by the
+    same launch through :class:`subprocess.Popen` with ``process_group=0``."""
+    import multiprocessing.util as mp_util
+    import subprocess
+    import sys
+
+    original = getattr(mp_util, "spawnv_passfds", None)
+    if original is None or sys.version_info < (3, 11) or not hasattr(os, "setpgid"):
+        yield False
+        return
+
+    def spawnv_passfds(path, args, passfds):
+        process = subprocess.Popen(
+            list(args), executable=path, close_fds=True, pass_fds=tuple(sorted(map(int, passfds))),
+            process_group=0,
+        )  # fmt: skip
+        _SPAWNED_IN_OWN_GROUP.append(process)  # multiprocessing waits for it, not subprocess
+        return process.pid
+
+    mp_util.spawnv_passfds = spawnv_passfds
+    try:
+        yield True
+    finally:
+        mp_util.spawnv_passfds = original
+
+
+@contextlib.contextmanager
+def _ctrl_c_deferred():
+    """A Ctrl-C while the block runs is remembered and raised as KeyboardInterrupt after it (main
+    thread only), so that the cluster is whole, and closed, when the interrupt is handled; if the block
+    fails after a Ctrl-C, KeyboardInterrupt is raised instead of its error."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "SIGINT"):
+        yield
+        return
+    pressed: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, _frame: pressed.append(signum))
+    try:
+        yield
+    except Exception:
+        if pressed:  # what failed was interrupted (a process killed as it started, say)
+            raise KeyboardInterrupt from None
+        raise
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if pressed:
+        raise KeyboardInterrupt
+
+
 @contextlib.contextmanager
 def _workers_ignore_ctrl_c():
-    """Start processes with SIGINT ignored (inherited by the workers): Ctrl-C on a terminal reaches the
-    whole process group, and only this process must handle it (it stops the study, then the cluster)."""
+    """Start processes with SIGINT ignored (inherited by the workers), where they cannot be started in
+    a process group of their own: only this process must handle Ctrl-C, and one during the start-up
+    is not seen."""
     import signal
     import threading
 
@@ -120,13 +188,42 @@ def _workers_ignore_ctrl_c():
         signal.signal(signal.SIGINT, previous)
 
 
+def _start_local_cluster(n: int):
+    """A LocalCluster of ``n`` single-threaded worker processes, started so that Ctrl-C reaches only
+    this process (the run stops, writes what is finished, then closes the cluster): the workers are
+    started in process groups of their own and a Ctrl-C during the start-up raises KeyboardInterrupt
+    once the cluster is up, after closing it; where process groups are not available, the workers
+    inherit SIGINT ignored. The workers that the cluster restarts later leave the terminal's group as
+    they start (WORKER_PRELOAD)."""
+    from dask.distributed import LocalCluster
+
+    cluster = None
+    try:
+        with contextlib.ExitStack() as guards:
+            grouped = guards.enter_context(_workers_in_their_own_process_group())
+            guards.enter_context(_ctrl_c_deferred() if grouped else _workers_ignore_ctrl_c())
+            cluster = LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                silence_logs=logging.ERROR,
+                dashboard_address=":0",
+                preload=[WORKER_PRELOAD],
+            )
+    except KeyboardInterrupt:
+        if cluster is not None:
+            cluster.close()
+        raise
+    return cluster
+
+
 @contextlib.contextmanager
 def _dask_client(client, scheduler: str | None, workers: int | None, timeout_s: float, log):
     """The client to run on: the caller's, one connected to ``scheduler``, or a LocalCluster's."""
     if client is not None:
         yield client
         return
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client
 
     if scheduler:
         try:
@@ -143,14 +240,7 @@ def _dask_client(client, scheduler: str | None, workers: int | None, timeout_s: 
     if n < 1:
         raise StudyError(f"the number of workers must be >= 1, got {n}")
     try:
-        with _workers_ignore_ctrl_c():
-            cluster = LocalCluster(
-                n_workers=n,
-                threads_per_worker=1,
-                processes=True,
-                silence_logs=logging.ERROR,
-                dashboard_address=":0",
-            )
+        cluster = _start_local_cluster(n)
     except (OSError, RuntimeError, TimeoutError) as exc:
         detail = " ".join(str(exc).split()) or type(exc).__name__
         raise StudyError(
