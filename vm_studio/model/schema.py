@@ -92,14 +92,19 @@ class Param:
         """Human-readable bounds, e.g. ``"> 0"``, ``"in (0, 1)"`` or ``""``."""
         lo, hi = self.lower, self.upper
         if lo is not None and hi is not None:
-            return (
-                f"in {'(' if self.lower_open else '['}{_fmt(lo)}, {_fmt(hi)}{')' if self.upper_open else ']'}"
-            )
+            opening, closing = "(" if self.lower_open else "[", ")" if self.upper_open else "]"
+            return f"in {opening}{format_number(lo)}, {format_number(hi)}{closing}"
         if lo is not None:
-            return f"{'>' if self.lower_open else '>='} {_fmt(lo)}"
+            return f"{'>' if self.lower_open else '>='} {format_number(lo)}"
         if hi is not None:
-            return f"{'<' if self.upper_open else '<='} {_fmt(hi)}"
+            return f"{'<' if self.upper_open else '<='} {format_number(hi)}"
         return ""
+
+    def valid_text(self) -> str:
+        """The bounds with the unit, e.g. ``"in [0.1, 1000] pps"`` (``""`` when unbounded): the one
+        wording of the valid range in bound errors, tooltips and the help's ranges table."""
+        bounds = self.bounds_text()
+        return f"{bounds} {self.unit}" if bounds and self.unit else bounds
 
     def in_bounds(self, value: float) -> bool:
         """True when ``value`` satisfies the bounds (strings are always in bounds)."""
@@ -122,19 +127,18 @@ class Param:
         if self.typical is None:
             return ""
         unit = f" {self.unit}" if self.unit else ""
-        return f"{_fmt(self.typical[0])} to {_fmt(self.typical[1])}{unit}"
+        return f"{format_number(self.typical[0])} to {format_number(self.typical[1])}{unit}"
 
     def bound_error(self, value: float) -> str:
         """The message for a value outside the bounds: field, value, valid range and the reason."""
-        unit = f" {self.unit}" if self.unit else ""
         why = f": {self.reason}" if self.reason else ""
-        return f"{self.symbol} must be {self.bounds_text()}{unit}, got {_fmt(value)}{why}"
+        return f"{self.symbol} must be {self.valid_text()}, got {format_number(value)}{why}"
 
     def typical_warning(self, value: float) -> str:
         """The message for a legal value outside the physiological range."""
         unit = f" {self.unit}" if self.unit else ""
         return (
-            f"{self.symbol} = {_fmt(value)}{unit} is outside the physiological range "
+            f"{self.symbol} = {format_number(value)}{unit} is outside the physiological range "
             f"{self.typical_text()} (legal, but check the value)"
         )
 
@@ -143,16 +147,18 @@ class Param:
         parts = [f"{self.symbol}: {self.description}"]
         if self.unit:
             parts.append(f"unit: {self.unit}")
-        b = self.bounds_text()
-        if b:
-            parts.append(f"valid: {b}")
+        valid = self.valid_text()
+        if valid:
+            parts.append(f"valid: {valid}")
         if self.typical is not None:
             parts.append(f"physiological: {self.typical_text()}")
         parts.append(f"spec {self.spec}")
         return "\n".join(parts)
 
 
-def _fmt(x: float) -> str:
+def format_number(x: float) -> str:
+    """A number as every message, tooltip and help table of the schema prints it (``%g``: ``0.0047``,
+    ``1e+06``)."""
     return f"{x:g}"
 
 
@@ -444,7 +450,7 @@ _TABLE: list[Param] = [
         10000.0,
         _C,
         "L_eff",
-        "Effective-length time constant (ms; 0.088 ms, see spec 7.2)",
+        "Effective-length time constant (Table 1's 0.088 is in ms, not s)",
         "1.1.7, 7.2",
         reason="divides dL_eff/dt",
         typical=(0.01, 10.0),
@@ -650,7 +656,7 @@ _TABLE: list[Param] = [
         10.0,
         _G,
         "general",
-        "Sarcomere length at L0; changing it offers the spec 2.1 rescale",
+        "Sarcomere length at L0; changing it offers to rescale FL and FPE2",
         "1.3, 2.1",
         reason="a length (the scaling of spec 2.1 divides by it)",
         typical=(1.5, 4.0),
@@ -1056,12 +1062,11 @@ def bounds_markdown() -> str:
     for p in _TABLE:
         if p.kind == "str" or (p.lower is None and p.upper is None):
             continue
-        unit = f" {p.unit}" if p.unit else ""
         cells = (
             f"`{p.key}`",
             p.symbol,
             names[p.group],
-            p.bounds_text() + unit,
+            p.valid_text(),
             p.typical_text() or "-",
             p.reason,
         )
