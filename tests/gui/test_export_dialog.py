@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from vm_studio.gui import export_dialog as dialog_mod
-from vm_studio.gui import muscle_editor as editor_mod
+from vm_studio.gui import muscle_questions as questions_mod
 from vm_studio.gui.document import MuscleDocument
 from vm_studio.gui.muscle_editor import MuscleEditor
 
@@ -20,8 +20,8 @@ DATABASES = Path(__file__).resolve().parents[2] / "databases"
 def editor(qtbot, tmp_path: Path, monkeypatch) -> MuscleEditor:
     for name in ("human.yaml", "human_arm.yaml"):
         shutil.copy(DATABASES / name, tmp_path / name)
-    monkeypatch.setattr(editor_mod, "ask_export_dir", lambda *a, **k: pytest.fail("no folder question"))
-    monkeypatch.setattr(editor_mod, "ask_existing_dir", lambda *a, **k: pytest.fail("no folder question"))
+    monkeypatch.setattr(questions_mod, "ask_export_dir", lambda *a, **k: pytest.fail("no folder question"))
+    monkeypatch.setattr(questions_mod, "ask_existing_dir", lambda *a, **k: pytest.fail("no folder question"))
     widget = MuscleEditor(MuscleDocument.open(tmp_path / "human_arm.yaml"))
     qtbot.addWidget(widget)
     widget.show()

@@ -11,7 +11,7 @@ import pytest
 from PySide6.QtCore import QModelIndex, Qt
 from PySide6.QtGui import QGuiApplication
 
-from vm_studio.gui import muscle_editor as editor_mod
+from vm_studio.gui import muscle_questions as questions_mod
 from vm_studio.gui import pcsa_editor as pcsa_mod
 from vm_studio.gui.document import MuscleDocument
 from vm_studio.gui.muscle_editor import MUSCLE_MIME, MuscleEditor
@@ -323,7 +323,7 @@ def test_model_menu_distributes_selected_muscles(editor: MuscleEditor, monkeypat
     assert db.muscles[1].composition["S"].unit_pcsa == pytest.approx([0.12] * 5)
     assert db.muscles[0].composition["S"].method == "default"
     assert db.default_apportion == "default"  # not all muscles were selected
-    monkeypatch.setattr(editor_mod, "ask_geometric", lambda parent: 0.5)
+    monkeypatch.setattr(questions_mod, "ask_geometric", lambda parent: 0.5)
     editor.select_rows([0, 1])
     editor.distribute_actions["geometric"].trigger()
     assert db.muscles[1].composition["S"].unit_pcsa == pytest.approx(
@@ -464,9 +464,9 @@ def test_copy_a_muscle_between_two_databases(qtbot, dbdir: Path) -> None:
 
 def test_import_muscles_from_another_database(editor: MuscleEditor, dbdir: Path, monkeypatch) -> None:
     monkeypatch.setattr(
-        editor_mod, "ask_muscle_db_path", lambda parent, start="": str(dbdir / "human_arm.yaml")
+        questions_mod, "ask_muscle_db_path", lambda parent, start="": str(dbdir / "human_arm.yaml")
     )
-    monkeypatch.setattr(editor_mod, "ask_import_names", lambda parent, names: names[:2])
+    monkeypatch.setattr(questions_mod, "ask_import_names", lambda parent, names: names[:2])
     assert editor.import_muscles()
     other = storage.load_muscle_db(dbdir / "human_arm.yaml")
     assert editor.document.db.muscles == other.muscles[:2]
@@ -496,9 +496,13 @@ def test_change_fiber_database_with_mapping(editor: MuscleEditor, dbdir: Path, q
 
     asked = []
     monkeypatch.setattr(
-        editor_mod, "ask_type_mapping", lambda parent, db, new, name="": asked.append(name) or {"S": "slow"}
+        questions_mod,
+        "ask_type_mapping",
+        lambda parent, db, new, name="": asked.append(name) or {"S": "slow"},
     )
-    monkeypatch.setattr(editor_mod, "ask_fiber_db_path", lambda parent, start="": str(dbdir / "renamed.yaml"))
+    monkeypatch.setattr(
+        questions_mod, "ask_fiber_db_path", lambda parent, start="": str(dbdir / "renamed.yaml")
+    )
     changed = []
     editor.fiber_database_changed.connect(changed.append)
     before = editor.document.db.muscles[0].copy()
@@ -529,7 +533,7 @@ def test_change_fiber_database_with_mapping(editor: MuscleEditor, dbdir: Path, q
     editor.document.undo_stack.redo()
     assert set(db.muscles[0].composition) == {"slow", "F"}
     # cancelling the mapping changes nothing
-    monkeypatch.setattr(editor_mod, "ask_type_mapping", lambda parent, db, new, name="": None)
+    monkeypatch.setattr(questions_mod, "ask_type_mapping", lambda parent, db, new, name="": None)
     count = editor.document.undo_stack.count()
     assert not editor.change_fiber_database(dbdir / "human.yaml")
     assert editor.document.undo_stack.count() == count
@@ -604,7 +608,7 @@ def test_export_and_rebuild_actions(qtbot, dbdir: Path, monkeypatch) -> None:
     qtbot.addWidget(ed)
     ed.select_rows([0, 1])
     out = dbdir / "arm_blocks"
-    monkeypatch.setattr(editor_mod, "ask_export_dir", lambda parent, start="": str(out))
+    monkeypatch.setattr(questions_mod, "ask_export_dir", lambda parent, start="": str(out))
     assert ed.export_action.isEnabled()
     with qtbot.waitSignal(ed.status_message, timeout=60000) as blocker:
         ed.export_blocks()  # the selected rows (the menu action opens the export dialog instead)
@@ -620,7 +624,7 @@ def test_export_and_rebuild_actions(qtbot, dbdir: Path, monkeypatch) -> None:
     (out / "my_notes.txt").write_text("mine")
     old_second = (out / f"{second}.py").read_bytes()
     ed.document.push(commands.SetMuscleValue(ed.document.db, 0, "mass_g", 60.0))
-    monkeypatch.setattr(editor_mod, "ask_existing_dir", lambda parent, title, start="": str(out))
+    monkeypatch.setattr(questions_mod, "ask_existing_dir", lambda parent, title, start="": str(out))
     with qtbot.waitSignal(ed.status_message, timeout=60000) as blocker:
         ed.rebuild_action.trigger()
     assert blocker.args[0] == f"Rebuild to {out}: added 0, replaced 1, unchanged 1, left alone 0"
