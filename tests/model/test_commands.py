@@ -114,6 +114,15 @@ def test_muscle_commands_apply_revert_apply(muscle_db, name):
     _check(lambda: MUSCLE_COMMANDS[name](muscle_db), _muscle_state, muscle_db)
 
 
+@pytest.mark.parametrize("which", ["fiber", "muscle"])
+def test_database_field_reverted_before_it_was_applied_changes_nothing(muscle_db, which):
+    db = muscle_db.fiber_db if which == "fiber" else muscle_db
+    field_name = "comments" if which == "muscle" else "c1"
+    before = _muscle_state(muscle_db)
+    commands.SetDatabaseField(db, field_name, "never applied" if which == "muscle" else 20.0).revert()
+    assert _muscle_state(muscle_db) == before
+
+
 def test_revert_restores_manual_units_and_methods(muscle_db):
     muscle_db.set_unit_pcsa(0, "S", 0, 0.01)
     manual = muscle_db.muscles[0].copy()

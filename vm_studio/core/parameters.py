@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -136,7 +136,6 @@ class BlockParameters:
     units: dict[str, NDArray[Any]]
     initial_length_method: str = "equilibrium"
     comments: str = ""
-    _packed: object = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         self.name = str(self.name)
@@ -209,7 +208,6 @@ class BlockParameters:
                 f"muscle {self.name!r}: thresholds must be < 1 (Ur < 1), got {thresholds.max()!r}"
             )
         self.units = units
-        self._packed = None
 
     # ------------------------------------------------------------------ derived
     @property

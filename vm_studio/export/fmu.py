@@ -254,6 +254,14 @@ def variable_ranges(path_range_m: tuple[float, float] | None = None) -> dict[str
     return ranges
 
 
+def _required(root: ET.Element, tag: str) -> ET.Element:
+    """The child ``tag`` of pythonfmu's modelDescription.xml (FMI 2.0 requires it), or ExportError."""
+    element = root.find(tag)
+    if element is None:
+        raise ExportError(f"pythonfmu wrote a modelDescription.xml without <{tag}>; the FMU is not built")
+    return element
+
+
 def _postprocess_model_description(
     xml_bytes: bytes, tool: str, starts: dict[str, float], limits: dict[str, tuple[float, float]]
 ) -> bytes:
@@ -263,7 +271,7 @@ def _postprocess_model_description(
     round-trip every float64)."""
     root = ET.fromstring(xml_bytes)
     root.set("generationTool", tool)
-    cosim: ET.Element = root.find("CoSimulation")  # type: ignore[assignment]  # pythonfmu always writes it
+    cosim = _required(root, "CoSimulation")
     for flag, value in CAPABILITIES.items():
         cosim.set(flag, value)
     # UnitDefinitions go right after CoSimulation (FMI 2.0 element order)
@@ -280,7 +288,7 @@ def _postprocess_model_description(
     cosim_index = next(i for i, child in enumerate(children) if child.tag == "CoSimulation")
     root.insert(cosim_index + 1, units)
 
-    variables: ET.Element = root.find("ModelVariables")  # type: ignore[assignment]  # as CoSimulation
+    variables = _required(root, "ModelVariables")
     initial_unknowns = []
     for index, sv in enumerate(variables.findall("ScalarVariable"), start=1):
         var_name = cast(str, sv.get("name"))  # FMI 2.0: every ScalarVariable has a name

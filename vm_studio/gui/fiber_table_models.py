@@ -110,14 +110,9 @@ def param_tooltip(key: str, value: Any = None, extra: Sequence[str] = ()) -> str
     description = for_users(getattr(p, "description", ""))
     if description:
         lines.append(description)
-    bounds = []
-    lower, upper = getattr(p, "lower", None), getattr(p, "upper", None)
-    if lower is not None:
-        bounds.append(("> " if getattr(p, "lower_open", False) else "≥ ") + format_full(lower))
-    if upper is not None:
-        bounds.append(("< " if getattr(p, "upper_open", False) else "≤ ") + format_full(upper))
-    if bounds:
-        lines.append("allowed: " + ", ".join(bounds))
+    valid = p.valid_text()  # the schema's one wording of the valid range
+    if valid:
+        lines.append("valid: " + valid)
     lines.append(f"key <code>{key}</code>")
     if value is not None and value != "":
         lines.append(f"value: <code>{format_full(value)}</code>")

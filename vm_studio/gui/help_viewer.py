@@ -17,7 +17,7 @@ import re
 from pathlib import Path
 
 from PySide6.QtCore import Qt, QTimer, QUrl
-from PySide6.QtGui import QDesktopServices, QKeySequence, QTextCursor
+from PySide6.QtGui import QDesktopServices, QKeySequence, QTextCursor, QTextOption
 from PySide6.QtWidgets import (
     QListWidget,
     QListWidgetItem,
@@ -85,6 +85,8 @@ class HelpViewer(QWidget):
         self.contents.setMaximumWidth(300)
         self.contents.setMinimumWidth(240)
         self.browser = QTextBrowser()
+        # wrap at word boundaries: long parameter keys in the tables stay whole
+        self.browser.setWordWrapMode(QTextOption.WrapMode.WordWrap)
         self.browser.setOpenLinks(False)
         self.browser.anchorClicked.connect(self._on_link)
         self.browser.setSearchPaths([str(self.help_dir)])

@@ -604,6 +604,7 @@ class SetDatabaseField(Command):
         self.db, self.field_name, self.value = db, field_name, value
         self._old: Any = None
         self._global: SetGlobal | None = None
+        self._applied = False
         self.text = f"Set {field_name}"
 
     def _apply(self) -> None:
@@ -614,13 +615,14 @@ class SetDatabaseField(Command):
         else:
             old = getattr(self.db, self.field_name, None)
             self.db.set_field(self.field_name, self.value)  # checks before it sets
-            self._old = old
+            self._old, self._applied = old, True
 
     def revert(self) -> None:
+        """Undo :meth:`apply`; nothing to undo if it was never applied."""
         if self._global is not None:
             self._global.revert()
-        else:
-            self.db.set_field(self.field_name, self._old)  # type: ignore[union-attr]  # _global is set for a FiberTypeDatabase
+        elif isinstance(self.db, MuscleDatabase) and self._applied:
+            self.db.set_field(self.field_name, self._old)
 
 
 class Macro(Command):
