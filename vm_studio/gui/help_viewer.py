@@ -34,7 +34,15 @@ from vm_studio.data import help_dir
 HELP_DIR = help_dir()
 
 #: Pages in the order of the contents list; pages found on disk but not listed here follow them.
-PAGE_ORDER = ["index.md", "parameters.md", "scaling.md", "recruitment.md", "databases.md", "model.md"]
+PAGE_ORDER = [
+    "index.md",
+    "parameters.md",
+    "scaling.md",
+    "recruitment.md",
+    "databases.md",
+    "model.md",
+    "fitting.md",
+]
 
 
 def help_pages(help_dir: Path = HELP_DIR) -> list[str]:

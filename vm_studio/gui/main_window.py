@@ -171,6 +171,8 @@ class MainWindow(QMainWindow):
         self.path_label.setMaximumWidth(PATH_LABEL_WIDTH)
         self.statusBar().addPermanentWidget(self.path_label, 1)
         self.tabs.currentChanged.connect(self._on_tab_changed)
+        self.fit_dialog: Any = None
+        self._watch_fit_context()
         self._on_tab_changed(self.tabs.currentIndex())
 
     # ------------------------------------------------------------------------------------------------
@@ -270,6 +272,12 @@ class MainWindow(QMainWindow):
             sp.SP_ArrowRight,
             "Move the selection right / down",
         )
+        self.fit_action = self._action(
+            "Fit to &data…",
+            self.open_fit_dialog,
+            "Ctrl+Shift+F",
+            tip="Estimate the current fibre type's or muscle's parameters from recordings",
+        )
         self.help_action = self._action(
             "VM Studio &help",
             lambda: self.open_help("index.md"),
@@ -330,6 +338,11 @@ class MainWindow(QMainWindow):
                     bar.addMenu(menu)
                 self.editor_menus.append((editor, menus))
 
+        self.fit_menu = bar.addMenu("Fi&t")
+        self.fit_menu.setToolTipsVisible(True)
+        self.fit_menu.addAction(self.fit_action)
+        self.fit_menu.aboutToShow.connect(self._update_fit_action)
+
         help_menu = bar.addMenu("&Help")
         help_menu.addAction(self.help_action)
         for page, title in (
@@ -340,6 +353,7 @@ class MainWindow(QMainWindow):
             ("model.md", "The &model"),
         ):
             help_menu.addAction(self._action(title, lambda p=page: self.open_help(p)))
+        help_menu.addAction(self._action("&Fitting to data", lambda: self.open_help("fitting.md")))
         help_menu.addSeparator()
         help_menu.addAction(self._action("&About VM Studio", self.show_about))
 
@@ -413,12 +427,83 @@ class MainWindow(QMainWindow):
                 has_editor and (document is not None or action not in (self.save_action, self.save_as_action))
             )
         self._update_save_all()
+        self._update_fit_action()
         self.update_title()
 
     def _update_save_all(self) -> None:
         self.save_all_action.setEnabled(
             any(d is not None and d.dirty for d in (self.fiber_document, self.muscle_document))
         )
+
+    # ------------------------------------------------------------------------------------------------
+    # fitting (docs/fitting.md "In the editors")
+    # ------------------------------------------------------------------------------------------------
+    def _watch_fit_context(self) -> None:
+        """Keep the Fit action's state with the editors' current fibre type / muscle."""
+        selection = getattr(self.fiber_editor, "selection_changed", None)
+        if selection is not None:
+            selection.connect(lambda *_: self._update_fit_action())
+        table = getattr(self.muscle_editor, "table", None)
+        if table is not None and table.selectionModel() is not None:
+            table.selectionModel().currentRowChanged.connect(lambda *_: self._update_fit_action())
+
+    def fit_target(self) -> tuple[str, Document, str] | str:
+        """(kind, document, name) of what "Fit to data…" fits now, or why there is nothing to fit: the
+        current tab's fibre type (the first selected column, else the current one) or muscle."""
+        editor = self.current_editor()
+        if editor is None:
+            return "Open a fibre-type or muscle editor tab first"
+        if editor is self.fiber_editor:
+            db = self.fiber_document.db
+            columns = list(editor.selected_type_indices())
+            if not columns:
+                current = editor.current_view().currentIndex()
+                columns = [current.column()] if current.isValid() else []
+            columns = [c for c in columns if 0 <= c < len(db.types)]
+            if not columns:
+                return "Select a fibre type (a column of the sheet) to fit"
+            name = db.types[columns[0]].name
+            return ("fiber", self.fiber_document, name) if name else "Name the fibre type before fitting it"
+        document = self.muscle_document
+        row = editor.current_row() if document is not None else None
+        if document is None or row is None:
+            return "Select a muscle (a row of the sheet) to fit"
+        name = document.db.muscles[row].name
+        if not name or sum(m.name == name for m in document.db.muscles) != 1:
+            return "The muscle to fit needs a unique name"
+        return "muscle", document, name
+
+    def _update_fit_action(self) -> None:
+        if not hasattr(self, "fit_action"):
+            return
+        target = self.fit_target()
+        ok = not isinstance(target, str)
+        self.fit_action.setEnabled(ok)
+        if isinstance(target, str):
+            tip = target
+        else:
+            what = "fibre type" if target[0] == "fiber" else "muscle"
+            tip = f"Estimate parameters of {what} {target[2]} from recordings"
+        self.fit_action.setToolTip(tip)
+        self.fit_action.setStatusTip(tip)
+
+    def open_fit_dialog(self) -> Any:
+        """Open the "Fit to data…" dialog for the current tab's fibre type or muscle (None, with a status
+        message, when nothing is selected)."""
+        from vm_studio.gui.fit_dialog import FitDialog
+
+        target = self.fit_target()
+        if isinstance(target, str):
+            self.show_status(target)
+            return None
+        kind, document, name = target
+        dialog = FitDialog(document, kind, name, self)
+        dialog.setAttribute(Qt.WidgetAttribute.WA_DeleteOnClose)
+        dialog.resize(min(1120, max(self.width() - 40, 800)), min(740, max(self.height() - 40, 560)))
+        dialog.finished.connect(lambda _result: setattr(self, "fit_dialog", None))
+        self.fit_dialog = dialog
+        dialog.open()
+        return dialog
 
     # ------------------------------------------------------------------------------------------------
     # documents

@@ -96,11 +96,25 @@ class _Stopped(Exception):  # noqa: N818 (a control-flow signal, never shown)
     """The fit stops: the model cannot be run near the current point."""
 
 
+class _Cancelled(Exception):  # noqa: N818 (a control-flow signal, never shown)
+    """The caller's ``should_stop`` turned True: the fit stops with the best point so far."""
+
+
 class _Evaluator:
     """Evaluations of the payload on a Dask client, with the best point so far."""
 
-    def __init__(self, client, payload: FitPayload, lower, upper, progress, n_starts: int) -> None:
+    def __init__(
+        self,
+        client,
+        payload: FitPayload,
+        lower,
+        upper,
+        progress,
+        n_starts: int,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> None:
         self.client = client
+        self.should_stop: Callable[[], bool] | None = should_stop
         self.payload_future = client.scatter(payload, broadcast=True, hash=False)
         self.lower, self.upper = lower, upper
         self.width = upper - lower
@@ -160,6 +174,7 @@ class _Evaluator:
             self.client.cancel([self.payload_future])
 
     def report(self) -> None:
+        """Tell ``progress`` after an evaluation round; then stop if ``should_stop()`` says so."""
         if self.progress is not None:
             self.progress(
                 FitProgress(
@@ -171,6 +186,8 @@ class _Evaluator:
                     time.perf_counter() - self.t0,
                 )
             )
+        if self.should_stop is not None and self.should_stop():
+            raise _Cancelled
 
     # least_squares works on z in [0, 1]^p: x = lower + z * width
     def x_of(self, z) -> np.ndarray:
@@ -335,6 +352,7 @@ def fit_to_data(
     progress: Callable[[FitProgress], None] | None = None,
     log: Callable[[str], None] | None = None,
     connect_timeout_s: float = 10.0,
+    should_stop: Callable[[], bool] | None = None,
 ) -> FitResult:
     """Estimate the fit file's parameters from its recordings and write the output folder.
 
@@ -353,17 +371,22 @@ def fit_to_data(
         Called after every evaluation round.
     log : callable(str), optional
         One-line messages (dashboard, start results, files written).
+    should_stop : callable() -> bool, optional
+        Checked after every evaluation round (after ``progress``); True stops the fit with the best point
+        so far, which is returned (and written) with the status ``cancelled`` (the GUI's Cancel button,
+        docs/fitting.md "In the editors"). Intervals are given when the Jacobian at that point is known.
 
     Returns
     -------
     FitResult
         ``status`` is ``converged``, ``max_evaluations`` (stopped by the evaluation budget) or, with the
-        best point kept and written, ``interrupted`` (KeyboardInterrupt is re-raised after writing) or
-        ``failed`` (FitError is raised after writing).
+        best point kept and written, ``cancelled`` (``should_stop``), ``interrupted`` (KeyboardInterrupt
+        is re-raised after writing) or ``failed`` (FitError is raised after writing).
 
     Raises
     ------
     VMFileError, FitError, KeyboardInterrupt
+        FitError also when ``should_stop`` stops the fit before any point was evaluated.
     """
     from scipy.optimize import least_squares
 
@@ -391,11 +414,13 @@ def fit_to_data(
     try:
         with _dask_client(client, scheduler, workers, connect_timeout_s, log) as dask_client:
             log(_dashboard_text(dask_client))
-            evaluator = _Evaluator(dask_client, payload, lower, upper, progress, n_starts)
+            evaluator = _Evaluator(dask_client, payload, lower, upper, progress, n_starts, should_stop)
             evaluator._m = fit.n_residuals
             if out is not None:
                 evaluator.on_best = out.write_best
             try:
+                if should_stop is not None and should_stop():  # cancelled while the cluster started
+                    raise _Cancelled
                 ((r0, why),) = evaluator.run([first])
                 if r0 is None:
                     raise FitError(f"the model cannot be run at the start values: {why}")
@@ -458,11 +483,15 @@ def fit_to_data(
             "interrupted (Ctrl-C); the best point so far is kept",
             True,
         )
+    except _Cancelled:
+        status, message = "cancelled", "cancelled; the best point so far is kept"
     except _Stopped as exc:
         status, message = "failed", f"the fit diverged: {exc}"
     if evaluator is None or evaluator.best_x is None:
         if interrupted:
             raise KeyboardInterrupt
+        if status == "cancelled":
+            raise FitError("the fit was cancelled before any point was evaluated")
         raise FitError(message or "the fit did not evaluate any point")
     x = evaluator.best_x
     r = evaluator.best_r
