@@ -80,10 +80,9 @@ def test_simulate_scheme_option(tmp_path, scheme, capsys):
 
 
 def test_scheme_choices_are_the_core_scheme_names():
-    from vm_studio.core import batch
-    from vm_studio.export import block_cli
+    from vm_studio.core import batch, signals
 
-    assert tuple(batch._SCHEMES) == block_cli.SCHEMES
+    assert tuple(batch._SCHEMES) == signals.SCHEMES
 
 
 def test_fiber_test_protocol(tmp_path):
@@ -357,12 +356,12 @@ def test_check_of_a_fifo_does_not_block(tmp_path, capsys):
 
 
 def test_chunked_csv_is_the_same_text_as_one_piece(monkeypatch, tmp_path):
-    from vm_studio.export import block_cli
+    from vm_studio.core import signals
 
     argv = ["simulate", str(MUSCLES), "--muscle", "brachialis", "--duration", "0.05", "--activation", "0.5"]
     argv += ["--path-length", "0.13", "--output"]
     assert main([*argv, str(tmp_path / "one.csv")]) == 0
-    monkeypatch.setattr(block_cli, "CSV_CHUNK_ROWS", 7)
+    monkeypatch.setattr(signals, "CSV_CHUNK_ROWS", 7)
     assert main([*argv, str(tmp_path / "chunks.csv")]) == 0
     assert (tmp_path / "one.csv").read_bytes() == (tmp_path / "chunks.csv").read_bytes()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["chunks.csv", "one.csv"]  # no partial file left

@@ -960,7 +960,7 @@ def test_unwritable_output(ws, capsys, target):
 def test_output_written_atomically(ws, capsys, monkeypatch):
     """A failure while the CSV is written leaves the previous file under the output name and no partial
     file; a refused run leaves the previous file too."""
-    from vm_studio.export import block_cli
+    from vm_studio.core import signals
 
     write(ws, "out.csv", "previous\n")
     before = tree(ws)
@@ -976,7 +976,7 @@ def test_output_written_atomically(ws, capsys, monkeypatch):
     import vm_studio.cli
 
     with monkeypatch.context() as patch:
-        patch.setattr(block_cli, "_csv_chunks", failing_chunks)
+        patch.setattr(signals, "_csv_chunks", failing_chunks)
         patch.setattr(vm_studio.cli, "simulation_csv_chunks", failing_chunks)
         run = cli(["simulate", "human_arm.yaml", *SIM, "--output", "out.csv"], capsys)
     assert_one_error(run, "cannot write", "No space left")

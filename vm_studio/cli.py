@@ -18,18 +18,18 @@ from pathlib import Path
 import numpy as np
 
 from vm_studio.core.ranges import FIBER_TEST_FREQUENCY_F05, FIBER_TEST_LENGTH_L0, FIBER_TEST_LMAX_L0
-from vm_studio.export.block_cli import (
+from vm_studio.core.signals import (
     MAX_OUTPUT_ROWS,
-    _positive_float,
-    add_signal_arguments,
     linear,
     output_rows,
     read_spec,
     signals_on_grid,
     simulation_csv_chunks,
+    table_chunks,
     time_grid,
     write_chunks,
 )
+from vm_studio.export.block_cli import add_signal_arguments, positive_float
 
 __all__ = ["SUBCOMMAND_MODULES", "CliError", "main", "read_spec"]
 
@@ -64,9 +64,10 @@ def default_database_dir() -> Path:
 
 
 # ---------------------------------------------------------------------------------------- inputs
-# The SPEC parsing, time grid and CSV text are shared with the exported blocks' command line
-# (vm_studio/export/block_cli.py is copied into every export), so `vm-studio simulate` and
-# `python -m DIR.muscle` write byte-identical files. SpecError is a ValueError: main() reports it.
+# The SPEC parsing, time grid and CSV text are the core's (vm_studio/core/signals.py), and the simulate
+# options are the exported blocks' (vm_studio/export/block_cli.py, copied into every export), so
+# `vm-studio simulate` and `python -m DIR.muscle` write byte-identical files. SpecError is a ValueError:
+# main() reports it.
 
 
 def _piecewise_constant(spec, t: np.ndarray) -> np.ndarray:
@@ -80,20 +81,8 @@ def _piecewise_constant(spec, t: np.ndarray) -> np.ndarray:
 
 def _write_table_csv(path: str | None, header, columns) -> None:
     """Write named columns as CSV (a chunk of rows at a time, atomically to a file)."""
-    from vm_studio.export import block_cli
-
-    header = tuple(header)
-    chunk = block_cli.CSV_CHUNK_ROWS
-    n = len(columns[0])
-
-    def chunks():
-        yield ",".join(header) + "\n"
-        for start in range(0, n, chunk):
-            rows = np.column_stack([c[start : start + chunk] for c in columns]).tolist()
-            yield "".join(",".join(repr(x) for x in row) + "\n" for row in rows)
-
     try:
-        block_cli.write_chunks(chunks(), path)
+        write_chunks(table_chunks(",".join(header) + "\n", columns), path)
     except BrokenPipeError:
         raise
     except OSError as exc:
@@ -256,11 +245,11 @@ def _add_fiber_test(subparsers) -> None:
     )
     p.add_argument("fiber_db", metavar="FIBER_DB", help="fibre-type database (YAML)")
     p.add_argument("--type", required=True, metavar="NAME", help="fibre-type name")
-    p.add_argument("--duration", required=True, type=_positive_float, metavar="S", help="simulated time in s")
+    p.add_argument("--duration", required=True, type=positive_float, metavar="S", help="simulated time in s")
     p.add_argument("--frequency", required=True, metavar="SPEC", help="f_env in units of f0.5")
     p.add_argument("--length", required=True, metavar="SPEC", help="fascicle length in L0")
-    p.add_argument("--lmax", type=_positive_float, default=1.3, metavar="X", help="fascicle Lmax in L0 (1.3)")
-    p.add_argument("--dt", type=_positive_float, default=1e-4, metavar="S", help="step in s (default 0.0001)")
+    p.add_argument("--lmax", type=positive_float, default=1.3, metavar="X", help="fascicle Lmax in L0 (1.3)")
+    p.add_argument("--dt", type=positive_float, default=1e-4, metavar="S", help="step in s (default 0.0001)")
     p.add_argument("--output", metavar="FILE.csv", help="output CSV (default: standard output)")
     p.add_argument(
         "--max-rows",

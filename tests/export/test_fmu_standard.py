@@ -33,10 +33,9 @@ pytest.importorskip("pythonfmu")
 from fmpy.validation import validate_fmu  # noqa: E402
 
 from vm_studio.cli import main  # noqa: E402
-from vm_studio.core import MuscleBlock  # noqa: E402
+from vm_studio.core import MuscleBlock, signals  # noqa: E402
 from vm_studio.core.batch import INTERPOLATIONS  # noqa: E402
 from vm_studio.core.ranges import STIMULUS_MAX_PPS  # noqa: E402
-from vm_studio.export import block_cli  # noqa: E402
 from vm_studio.export.fmu import export_fmus  # noqa: E402
 from vm_studio.model.compile import compile_muscle  # noqa: E402
 from vm_studio.model.storage import load_muscle_db  # noqa: E402
@@ -119,7 +118,7 @@ def test_model_description_declares_fmi_semantics_ranges_and_quantities(fmu, fes
 
 
 def test_interpolation_choices_are_the_core_ones():
-    assert block_cli.INTERPOLATIONS == INTERPOLATIONS
+    assert signals.INTERPOLATIONS == INTERPOLATIONS
 
 
 # ---------------------------------------------------------------------------------------------- inputs
@@ -177,9 +176,7 @@ def test_fmpy_on_the_samples_of_a_hold_run_gives_that_run(fmu, fes_fmu, params, 
     names = ["activation", "path_length_m"] + (["stimulus_pps"] if fes else [])
     columns = {"activation": run["activation"], "path_length_m": run["path_length_m"]}
     if fes:
-        columns["stimulus_pps"] = block_cli.linear(
-            block_cli.read_spec(str(stim), "--stimulus"), run["time_s"]
-        )
+        columns["stimulus_pps"] = signals.linear(signals.read_spec(str(stim), "--stimulus"), run["time_s"])
     result = _child(
         _SIMULATE,
         {

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from vm_studio.core import BlockParameters
-from vm_studio.export import package
+from vm_studio.export import package, templates
 from vm_studio.export.package import ExportError, export_blocks, update_export
 from vm_studio.model import derived
 from vm_studio.model.compile import compile_muscle
@@ -59,7 +59,8 @@ def test_export_layout_manifest_and_readme(arm_db, tmp_path):
     for rel in package._core_files(core):
         assert files[f"_vm_core/{rel}"] == (core / rel).read_bytes()
     assert package.core_hash(out / "_vm_core") == package.core_hash() == report.core_hash
-    assert (out / "_vm_cli.py").read_bytes() == (Path(package.__file__).parent / "block_cli.py").read_bytes()
+    block_cli = (Path(package.__file__).parent / "block_cli.py").read_text(encoding="utf-8")
+    assert (out / "_vm_cli.py").read_bytes() == templates.cli_module(block_cli).encode("utf-8")
     for rel, data in files.items():
         if rel.endswith(".py"):
             assert b"import vm_studio" not in data and b"from vm_studio" not in data, rel

@@ -14,10 +14,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from fiber_fixtures import copy_all
 
 from vm_studio.core import simulate_fiber
-from vm_studio.gui import protocol_runs as pr
 from vm_studio.gui.document import FiberDocument
 from vm_studio.gui.fiber_editor import FiberEditor
 from vm_studio.gui.plot_exports import export_svg
+from vm_studio.model import protocols as pr
 from vm_studio.model.compile import compile_fiber
 
 DT_S = 0.5e-3

@@ -15,11 +15,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from fiber_fixtures import copy_all
 
 from vm_studio.core import MuscleBlock
-from vm_studio.export.block_cli import linear, read_spec, time_grid
-from vm_studio.gui import run_traces as rt
+from vm_studio.core.signals import linear, read_spec, time_grid
 from vm_studio.gui.document import MuscleDocument
 from vm_studio.gui.muscle_editor import MuscleEditor
 from vm_studio.gui.plot_exports import export_svg
+from vm_studio.model import run_traces as rt
 from vm_studio.model.compile import compile_muscle
 
 

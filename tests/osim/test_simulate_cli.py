@@ -8,7 +8,7 @@ import opensim
 
 from vm_studio.cli import main
 from vm_studio.core import MuscleBlock
-from vm_studio.export.block_cli import linear, time_grid
+from vm_studio.core.signals import linear, time_grid
 from vm_studio.model.compile import compile_muscle
 from vm_studio.model.storage import load_muscle_db
 from vm_studio.osim import path_length_input, write_mot

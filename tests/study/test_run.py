@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 from vm_studio.core import MuscleBlock
-from vm_studio.export.block_cli import time_grid
+from vm_studio.core.signals import time_grid
 from vm_studio.model.compile import compile_muscle
 from vm_studio.model.storage import load_muscle_db, save_fiber_db, save_muscle_db
 from vm_studio.study import METRICS, StudyError, load_study, run_study, trace_metrics

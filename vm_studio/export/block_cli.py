@@ -1,392 +1,72 @@
-"""Command line of one exported block, and the simulation CSV format.
+"""Command line of one exported block: ``python -m DIR.<module> ...`` (argparse front only).
 
-This module is copied verbatim into every export as ``DIR/_vm_cli.py`` and must stay self-contained:
-standard library and numpy only, no ``vm_studio`` import. It follows ``vm-studio simulate`` (``cli.py``)
-rule for rule, so that ``python -m DIR.<module> ...`` and ``vm-studio simulate ... --output`` write
-byte-identical CSV files for the same inputs (a test checks this for every example muscle and mode):
-
-- SPEC (``--activation``, ``--path-length``, ``--stimulus``): a number (constant), or a CSV file whose
-  header is ``time_s,value`` (strictly increasing times; linear interpolation, constant beyond the ends).
-- Time grid: ``t_k = round(k * dt, 12)`` for ``k = 0 .. floor(duration / dt + 1e-9)``, plus
-  ``duration`` itself when it is not on the grid.
-- CSV: the header line of ``SimulationResult.CSV_COLUMNS`` (time_s, activation, path_length_m, force_N,
-  force_F0, fascicle_length_L0, fascicle_velocity_L0_per_s), then one row per time (row 0 = the initial
-  state, decisions item 9); every number written with ``repr`` (exact float64); lines end with ``\\n``.
-
-``vm-studio simulate`` could import these functions (:func:`read_spec`, :func:`time_grid`,
-:func:`linear`, :func:`csv_text`) instead of keeping its own copies; until then the fidelity test keeps
-the two in step.
+This module is copied into every export as ``DIR/_vm_cli.py`` with one change: its import of
+:mod:`vm_studio.core.signals` reads the export's verbatim core copy (``._vm_core.signals``, see
+:func:`vm_studio.export.templates.cli_module`), so it needs the standard library, numpy and that copy only.
+The input SPECs, the time grid, the input ranges and the CSV text are the core's
+(:mod:`vm_studio.core.signals`); the options are declared here once (:func:`add_signal_arguments`) and
+``vm-studio simulate`` adds the same ones, so that ``python -m DIR.<module> ...`` and
+``vm-studio simulate ... --output`` write byte-identical CSV files for the same inputs (a test checks this
+for every example muscle and mode).
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
-import csv
 import math
 import os
 import sys
-from collections.abc import Callable, Iterable, Iterator, Sequence
-from pathlib import Path
-from typing import TYPE_CHECKING, Protocol
+from collections.abc import Callable, Sequence
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
-if TYPE_CHECKING:
-    #: A SPEC read by :func:`read_spec`: a number, or (times_s, values).
-    _Spec = float | tuple[NDArray[np.float64], NDArray[np.float64]]
+from vm_studio.core.signals import (
+    INTERPOLATIONS,
+    MAX_OUTPUT_ROWS,
+    SCHEMES,
+    BlockLike,
+    SpecError,
+    excerpt,
+    output_rows,
+    read_spec,
+    signals_on_grid,
+    simulation_csv_chunks,
+    time_grid,
+    write_chunks,
+)
 
 __all__ = [
-    "CSV_COLUMNS",
-    "CSV_HEADER",
-    "SpecError",
     "add_signal_arguments",
-    "check_signal_ranges",
-    "csv_text",
     "inputs_from_args",
-    "linear",
-    "output_rows",
-    "read_spec",
+    "positive_float",
+    "positive_int",
     "run_block_cli",
-    "signals_on_grid",
-    "simulation_csv_chunks",
-    "time_grid",
-    "write_chunks",
-    "write_csv_output",
 ]
 
-#: Result attributes written to the CSV, in column order.
-CSV_COLUMNS = (
-    "time_s",
-    "activation",
-    "path_length_m",
-    "force_n",
-    "force_f0",
-    "fascicle_length_l0",
-    "fascicle_velocity_l0_per_s",
-)
-#: Header names of those columns (the core's ``SimulationResult.CSV_COLUMNS``: the unit in each name).
-CSV_HEADER = (
-    "time_s",
-    "activation",
-    "path_length_m",
-    "force_N",
-    "force_F0",
-    "fascicle_length_L0",
-    "fascicle_velocity_L0_per_s",
-)
 
-
-class SpecError(ValueError):
-    """A bad command-line input; the message names the option and what was expected."""
-
-
-MAX_OUTPUT_ROWS = 10_000_000
-"""Default limit on the rows of one output CSV (about 1.5 GB of text; ``--max-rows`` raises it)."""
-MAX_SPEC_BYTES = 100 * 1024 * 1024
-"""A SPEC CSV file larger than this (100 MiB) is refused before it is read."""
-CSV_CHUNK_ROWS = 100_000
-"""Rows formatted and written at a time (the text of the whole output is never held in memory)."""
-MAX_STIMULUS_PPS = 1000.0
-"""Highest FES stimulus frequency accepted, pulses/s (a motor axon cannot follow faster trains)."""
-
-
-class _BlockParams(Protocol):
-    @property
-    def recruitment_mode(self) -> str: ...
-
-
-class _Block(Protocol):
-    """What the command line needs of a block (the core's MuscleBlock)."""
-
-    @property
-    def params(self) -> _BlockParams: ...
-
-    def simulate(
-        self,
-        times_s: NDArray[np.float64],
-        activation: NDArray[np.float64],
-        path_length_m: NDArray[np.float64],
-        stimulus_pps: NDArray[np.float64] | None = ...,
-        *,
-        resume: bool = ...,
-        interpolation: str = ...,
-    ) -> object: ...
-
-
-def read_spec(spec: str, what: str) -> _Spec:
-    """A SPEC argument: a number, or a CSV file with the header ``time_s,value``.
-
-    Returns a float, or a pair (times_s, values) of float arrays with strictly increasing times.
-    Raises :class:`SpecError`.
-    """
-    try:
-        value = float(spec)
-    except ValueError:
-        pass
-    else:
-        if not math.isfinite(value):
-            raise SpecError(f"{what}: expected a finite number, got {spec!r}")
-        return value
-    path = Path(spec)
-    if not path.is_file():  # False for folders, FIFOs and devices as well
-        raise SpecError(f"{what}: {_excerpt(spec)} is neither a number nor an existing regular CSV file")
-    try:
-        size = path.stat().st_size
-    except OSError as exc:
-        raise SpecError(f"{what}: cannot read {path}: {exc.strerror or exc}") from None
-    if size > MAX_SPEC_BYTES:
-        raise SpecError(
-            f"{what}: {path} is {size / 2**20:.0f} MiB, over the {MAX_SPEC_BYTES // 2**20} MiB limit"
-        )
-    try:
-        with path.open(newline="") as handle:
-            rows = [row for row in csv.reader(handle) if row and any(cell.strip() for cell in row)]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SpecError(f"{what}: cannot read {path}: {exc}") from None
-    except csv.Error as exc:  # e.g. a field longer than the csv module's limit
-        raise SpecError(f"{what}: {path} is not a readable CSV file ({exc})") from None
-    if not rows or [c.strip() for c in rows[0]][:2] != ["time_s", "value"]:
-        raise SpecError(f"{what}: {path} must start with the header line 'time_s,value'")
-    times, values = [], []
-    for line_no, row in enumerate(rows[1:], start=2):
-        if len(row) < 2:
-            raise SpecError(f"{what}: {path} line {line_no}: expected two columns time_s,value")
-        try:
-            t, v = float(row[0]), float(row[1])
-        except ValueError:
-            raise SpecError(
-                f"{what}: {path} line {line_no}: expected two numbers, got {_excerpt(','.join(row))}"
-            ) from None
-        if not (math.isfinite(t) and math.isfinite(v)):
-            raise SpecError(f"{what}: {path} line {line_no}: values must be finite")
-        times.append(t)
-        values.append(v)
-    if not times:
-        raise SpecError(f"{what}: {path} has no data rows")
-    times_arr = np.array(times)
-    if np.any(np.diff(times_arr) <= 0.0):
-        raise SpecError(f"{what}: {path}: time_s must be strictly increasing")
-    return times_arr, np.array(values)
-
-
-def linear(spec: _Spec, t: NDArray[np.float64]) -> NDArray[np.float64]:
-    """A SPEC evaluated at times ``t`` (s): piecewise linear, constant beyond the ends."""
-    if isinstance(spec, float):
-        return np.full_like(t, spec)
-    return np.interp(t, spec[0], spec[1])
-
-
-def _excerpt(value: object, limit: int = 60) -> str:
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 1] + "…"
-
-
-def output_rows(duration_s: float, dt_s: float, max_rows: int = MAX_OUTPUT_ROWS) -> int:
-    """Rows of the output of ``duration_s`` at ``dt_s`` (row 0 included), checked before anything is
-    allocated: raises :class:`SpecError` with the figure when they exceed ``max_rows``."""
-    steps = duration_s / dt_s
-    if not math.isfinite(steps) or steps + 2 > max_rows:
-        figure = f"{steps:.3g}" if math.isfinite(steps) else "too many"
-        raise SpecError(
-            f"--duration {duration_s:g} s at --dt {dt_s:g} s gives {figure} output rows, over the limit of "
-            f"{max_rows} (raise it with --max-rows, or use a larger --dt or a shorter --duration)"
-        )
-    return math.floor(steps + 1e-9) + 2
-
-
-def time_grid(duration_s: float, dt_s: float, max_rows: int = MAX_OUTPUT_ROWS) -> NDArray[np.float64]:
-    """Output times in s: ``k * dt`` rounded to 1e-12 s up to ``duration`` (plus ``duration`` if off grid).
-
-    Raises :class:`SpecError` when the grid would have more than ``max_rows`` rows (see
-    :func:`output_rows`)."""
-    output_rows(duration_s, dt_s, max_rows)
-    n = math.floor(duration_s / dt_s + 1e-9)
-    t = np.round(np.arange(n + 1) * dt_s, 12)
-    if duration_s - t[-1] > 1e-9 * dt_s:
-        t = np.append(t, duration_s)
-    return t
-
-
-def _header_and_columns(result: object) -> tuple[tuple[str, ...], list[NDArray[np.float64]]]:
-    header = tuple(getattr(type(result), "CSV_COLUMNS", CSV_HEADER))
-    columns = [np.asarray(getattr(result, c), dtype=np.float64) for c in CSV_COLUMNS]
-    return header, columns
-
-
-def _csv_chunks(result: object) -> Iterator[str]:
-    """The CSV text in pieces of at most :data:`CSV_CHUNK_ROWS` rows (header first)."""
-    header, columns = _header_and_columns(result)
-    yield ",".join(header) + "\n"
-    n = columns[0].shape[0]
-    for start in range(0, n, CSV_CHUNK_ROWS):
-        block = np.column_stack([c[start : start + CSV_CHUNK_ROWS] for c in columns]).tolist()
-        yield "".join(",".join(repr(x) for x in row) + "\n" for row in block)
-
-
-def csv_text(result: object) -> str:
-    """The CSV text of a core ``SimulationResult`` (format in the module docstring)."""
-    return "".join(_csv_chunks(result))
-
-
-def write_chunks(chunks: Iterable[str], output: str | os.PathLike[str] | None) -> None:
-    """Write the text pieces ``chunks`` to the file ``output`` (None or ``"-"``: standard output) as they
-    come. A file is written under a temporary name beside it and renamed when complete, so an
-    interrupted run never leaves a truncated CSV under the requested name."""
-    if output is None or output == "-":
-        for chunk in chunks:
-            sys.stdout.write(chunk)
-        sys.stdout.flush()
-        return
-    target = Path(output)
-    partial = target.with_name(f".{target.name}.partial")
-    try:
-        with partial.open("w", encoding="utf-8", newline="\n") as handle:
-            for chunk in chunks:
-                handle.write(chunk)
-        os.replace(partial, target)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            partial.unlink()
-        raise
-
-
-def write_csv_output(result: object, output: str | os.PathLike[str] | None) -> None:
-    """Write ``result`` as CSV to the file ``output`` (None or ``"-"``: standard output), a chunk of rows
-    at a time (see :func:`write_chunks`)."""
-    write_chunks(_csv_chunks(result), output)
-
-
-def _chunk_times(duration_s: float, dt_s: float, k0: int, k1: int, last: bool) -> NDArray[np.float64]:
-    t = np.round(np.arange(k0, k1 + 1) * dt_s, 12)
-    if last and duration_s - t[-1] > 1e-9 * dt_s:
-        t = np.append(t, duration_s)
-    return t
-
-
-def _pieces(
-    duration_s: float, dt_s: float, activation: _Spec, path: _Spec, stimulus: _Spec | None
-) -> Iterator[
-    tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None]
-]:
-    """(t, activation, path, stimulus) of each piece of the grid, inputs checked (SpecError)."""
-    n = math.floor(duration_s / dt_s + 1e-9)
-    k0 = 0
-    while True:
-        k1 = min(n, k0 + CSV_CHUNK_ROWS)
-        t = _chunk_times(duration_s, dt_s, k0, k1, k1 == n)
-        yield (t, *signals_on_grid(t, activation, path, stimulus))
-        if k1 == n:
-            return
-        k0 = k1
-
-
-def simulation_csv_chunks(
-    block: _Block,
-    duration_s: float,
-    dt_s: float,
-    activation: _Spec,
-    path: _Spec,
-    stimulus: _Spec | None = None,
-    max_rows: int = MAX_OUTPUT_ROWS,
-    interpolation: str = "linear",
-) -> Iterator[str]:
-    """The CSV text of a run (header first), simulated and formatted :data:`CSV_CHUNK_ROWS` rows at a
-    time, so memory does not grow with the duration.
-
-    ``activation``, ``path`` and ``stimulus`` are SPECs (:func:`read_spec`: a number or (times, values)).
-    The grid is :func:`time_grid`'s; each piece continues the previous one (``simulate(resume=True)``),
-    which gives the bits of one call over the whole grid. ``interpolation`` is the block's: "linear"
-    between the rows of the grid, or "hold" (each row's inputs held until the next row, FMI 2.0
-    co-simulation). Every input is checked against the command line's ranges (:class:`SpecError`) in a
-    first pass, before anything is simulated or yielded.
-    """
-    output_rows(duration_s, dt_s, max_rows)
-    for _ in _pieces(duration_s, dt_s, activation, path, stimulus):
-        pass
-    return _simulated_chunks(block, duration_s, dt_s, activation, path, stimulus, interpolation)
-
-
-def _simulated_chunks(
-    block: _Block,
-    duration_s: float,
-    dt_s: float,
-    activation: _Spec,
-    path: _Spec,
-    stimulus: _Spec | None,
-    interpolation: str,
-) -> Iterator[str]:
-    first = True
-    for t, act, path_m, stim in _pieces(duration_s, dt_s, activation, path, stimulus):
-        result = block.simulate(t, act, path_m, stim, resume=not first, interpolation=interpolation)
-        columns = [np.asarray(getattr(result, c), dtype=np.float64)[0 if first else 1 :] for c in CSV_COLUMNS]
-        text = "".join(",".join(repr(x) for x in row) + "\n" for row in np.column_stack(columns).tolist())
-        # the header goes out with the first piece: a run refused at its start writes nothing
-        yield (",".join(CSV_HEADER) + "\n" + text) if first else text
-        first = False
-
-
-def signals_on_grid(
-    t: NDArray[np.float64], activation: _Spec, path: _Spec, stimulus: _Spec | None = None
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None]:
-    """(activation, path_length_m, stimulus or None) of the SPECs at times ``t``, checked against the
-    command line's ranges (:class:`SpecError`)."""
-    path_m = linear(path, t)
-    if np.any(path_m <= 0.0):
-        raise SpecError("--path-length must be positive (metres)")
-    act = linear(activation, t)
-    stim = None if stimulus is None else linear(stimulus, t)
-    check_signal_ranges(act, stim)
-    return act, path_m, stim
-
-
-def check_signal_ranges(activation: ArrayLike, stimulus: ArrayLike | None = None) -> None:
-    """The defined input ranges of the command line: activation in [0, 1] (a percentage typed for a
-    fraction is refused, not saturated), stimulus in [0, MAX_STIMULUS_PPS] pulses/s. Raises
-    :class:`SpecError` naming the first offending value and its time index."""
-    act = np.asarray(activation, dtype=np.float64)
-    bad = np.flatnonzero((act < 0.0) | (act > 1.0))
-    if bad.size:
-        raise SpecError(
-            f"--activation must lie in [0, 1] (a fraction, not a percentage), got {act.flat[bad[0]]:g}"
-        )
-    if stimulus is not None:
-        stim = np.asarray(stimulus, dtype=np.float64)
-        bad = np.flatnonzero((stim < 0.0) | (stim > MAX_STIMULUS_PPS))
-        if bad.size:
-            raise SpecError(
-                f"--stimulus must lie in [0, {MAX_STIMULUS_PPS:g}] pulses/s, got {stim.flat[bad[0]]:g}"
-            )
-
-
-def _positive_float(text: str) -> float:
+def positive_float(text: str) -> float:
+    """An option's value as a finite number > 0; ``argparse.ArgumentTypeError`` otherwise."""
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {_excerpt(text)}") from None
+        raise argparse.ArgumentTypeError(f"expected a number, got {excerpt(text)}") from None
     if not (math.isfinite(value) and value > 0.0):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {_excerpt(text)}")
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {excerpt(text)}")
     return value
-
-
-#: The --scheme choices: the scheme names of vm_studio.core.batch (this file cannot import it; a test
-#: checks that the two lists agree).
-SCHEMES = ("auto", "ros2", "ros2_resolved", "sdirk2")
-#: The --interpolation choices: vm_studio.core.batch.INTERPOLATIONS (a test checks that they agree).
-INTERPOLATIONS = ("linear", "hold")
 
 
 def add_signal_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The input options of ``vm-studio simulate`` (without ``MUSCLE_DB`` and ``--muscle``)."""
     parser.add_argument(
-        "--duration", required=True, type=_positive_float, metavar="S", help="simulated time in s"
+        "--duration", required=True, type=positive_float, metavar="S", help="simulated time in s"
     )
     parser.add_argument("--activation", required=True, metavar="SPEC", help="activation 0..1")
     parser.add_argument("--path-length", required=True, metavar="SPEC", help="musculotendon path length in m")
     parser.add_argument("--stimulus", metavar="SPEC", help="FES stimulus frequency in pulses/s (fes mode)")
     parser.add_argument(
-        "--dt", type=_positive_float, default=1e-3, metavar="S", help="step in s (default 0.001)"
+        "--dt", type=positive_float, default=1e-3, metavar="S", help="step in s (default 0.001)"
     )
     parser.add_argument(
         "--scheme",
@@ -407,7 +87,7 @@ def add_signal_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPa
     parser.add_argument("--output", metavar="FILE.csv", help="output CSV (default: standard output)")
     parser.add_argument(
         "--max-rows",
-        type=_positive_int,
+        type=positive_int,
         default=MAX_OUTPUT_ROWS,
         metavar="N",
         help=f"refuse runs whose output has more than N rows (default {MAX_OUTPUT_ROWS})",
@@ -415,13 +95,14 @@ def add_signal_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPa
     return parser
 
 
-def _positive_int(text: str) -> int:
+def positive_int(text: str) -> int:
+    """An option's value as a whole number >= 1; ``argparse.ArgumentTypeError`` otherwise."""
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {_excerpt(text)}") from None
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {excerpt(text)}") from None
     if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {_excerpt(text)}")
+        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {excerpt(text)}")
     return value
 
 
@@ -435,17 +116,11 @@ def inputs_from_args(
     if recruitment_mode == "fes" and stimulus is None:
         raise SpecError("this block uses FES recruitment: give --stimulus (pulses/s)")
     t = time_grid(args.duration, args.dt, getattr(args, "max_rows", MAX_OUTPUT_ROWS))
-    path_m = linear(path, t)
-    if np.any(path_m <= 0.0):
-        raise SpecError("--path-length must be positive (metres)")
-    act = linear(activation, t)
-    stim = None if stimulus is None else linear(stimulus, t)
-    check_signal_ranges(act, stim)
-    return t, act, path_m, stim
+    return (t, *signals_on_grid(t, activation, path, stimulus))
 
 
 def run_block_cli(
-    block_class: Callable[..., _Block], argv: Sequence[str] | None = None, prog: str | None = None
+    block_class: Callable[..., BlockLike], argv: Sequence[str] | None = None, prog: str | None = None
 ) -> int:
     """Entry point of ``python -m DIR.<module>``: simulate the block and write the CSV.
 

@@ -5,7 +5,7 @@ The generated package (see :mod:`vm_studio.export.templates`)::
 
     DIR/__init__.py               BLOCKS (muscle name -> module, class), get_block(name)
     DIR/_vm_core/                 verbatim copy of vm_studio/core (content hash in the manifest)
-    DIR/_vm_cli.py                the block command line (CSV writer shared with "vm-studio simulate")
+    DIR/_vm_cli.py                the block command line (export/block_cli.py, importing _vm_core.signals)
     DIR/<module>.py               one per muscle: PARAMETERS literal, block class, main()
     DIR/vm_studio_manifest.json   versions, hashes, sources, per-block numbers, warnings
     DIR/README.md                 usage
@@ -597,7 +597,9 @@ def _generated_texts(package_name: str, blocks: list[templates.BlockInfo], core:
     return {
         "__init__.py": templates.package_init(blocks, version),
         "__main__.py": templates.PACKAGE_MAIN,
-        CLI_FILE: (Path(__file__).resolve().parent / "block_cli.py").read_text(encoding="utf-8"),
+        CLI_FILE: templates.cli_module(
+            (Path(__file__).resolve().parent / "block_cli.py").read_text(encoding="utf-8")
+        ),
         "README.md": templates.readme(package_name, blocks, version, core, templates.CLI_HELP),
     }
 

@@ -41,7 +41,7 @@ def _save(widget: QWidget, path: Path) -> Path:
 
 def _demo_run(panel) -> None:
     """A contraction with a stretch: activation ramp, path sine about the reference length."""
-    from vm_studio.gui import run_traces as rt
+    from vm_studio.model import run_traces as rt
 
     base = panel.path_editor.spec.param("value")
     panel.activation_editor.set_spec(rt.shape("ramp", start_value=0.0, end_value=0.7, start_s=0.1, end_s=0.5))

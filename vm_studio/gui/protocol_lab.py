@@ -1,8 +1,8 @@
 """The protocol lab of the fibre-type editor: isolated-fibre experiments with editable settings.
 
 One experiment at a time (tetanus, twitch, sag, yield, force-length, force-velocity; see
-:mod:`vm_studio.gui.protocol_runs`), for the fibre types selected in the sheets (all when none is). Its
-settings are generated from the experiment's :class:`~vm_studio.gui.protocol_runs.Setting` table; a
+:mod:`vm_studio.model.protocols`), for the fibre types selected in the sheets (all when none is). Its
+settings are generated from the experiment's :class:`~vm_studio.model.protocols.Setting` table; a
 change, or an edit of the database, reruns it off the GUI thread (coalesced, and only while the lab is
 shown). Each experiment has its own plot (CSV, PNG and SVG export) and a line of its numbers.
 """
@@ -28,11 +28,11 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from vm_studio.gui import protocol_runs as pr
 from vm_studio.gui.plot_exports import add_svg_button
 from vm_studio.gui.plot_panel import ElidedLabel, PlotPanel
 from vm_studio.gui.user_text import for_users
 from vm_studio.gui.worker import LatestJobRunner
+from vm_studio.model import protocols as pr
 
 STYLES = (Qt.PenStyle.SolidLine, Qt.PenStyle.DashLine, Qt.PenStyle.DotLine, Qt.PenStyle.DashDotLine)
 DELAY_MS = 80
@@ -44,7 +44,7 @@ class ProtocolLab(QWidget):
     Signals
     -------
     computed(object)
-        The :class:`~vm_studio.gui.protocol_runs.LabResult` after it was drawn.
+        The :class:`~vm_studio.model.protocols.LabResult` after it was drawn.
     status_message(str)
         Refused settings and failed runs.
     """

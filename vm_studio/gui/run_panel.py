@@ -33,12 +33,12 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from vm_studio.gui import run_traces as rt
 from vm_studio.gui.plot_exports import add_svg_button
 from vm_studio.gui.plot_panel import ElidedLabel, PlotPanel
 from vm_studio.gui.trace_editor import TraceEditor
 from vm_studio.gui.user_text import for_users
 from vm_studio.gui.worker import LatestJobRunner
+from vm_studio.model import run_traces as rt
 
 SCHEMES = {
     "auto": "auto (error controlled)",
@@ -76,7 +76,7 @@ class RunPanel(QWidget):
     status_message(str)
         Refusals and run summaries for the status bar.
     run_finished(object)
-        The :class:`~vm_studio.gui.run_traces.RunOutcome` after it was drawn (or a cancelled one).
+        The :class:`~vm_studio.model.run_traces.RunOutcome` after it was drawn (or a cancelled one).
     """
 
     status_message = Signal(str)

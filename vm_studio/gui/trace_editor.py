@@ -1,6 +1,6 @@
 """Editor of one input trace of the run panel: a number, a step, a ramp, a sine, or a CSV file.
 
-The fields are generated from :data:`~vm_studio.gui.run_traces.SHAPE_PARAMS`. An entry is checked
+The fields are generated from :data:`~vm_studio.model.run_traces.SHAPE_PARAMS`. An entry is checked
 when it is committed (Enter or leaving the field): a value that is not a number, a shape that does not
 describe a trace, or values outside the quantity's accepted range are refused with a message, and the
 editor goes back to the last accepted trace. Choosing "CSV file" asks for a ``time_s,value`` file; a
@@ -27,7 +27,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from vm_studio.gui.run_traces import SHAPE_PARAMS, SHAPES, Quantity, TraceSpec, load_csv_trace, shape
+from vm_studio.model.run_traces import SHAPE_PARAMS, SHAPES, Quantity, TraceSpec, load_csv_trace, shape
 
 
 def ask_csv_path(parent: QWidget | None, what: str) -> str | None:

@@ -231,7 +231,7 @@ def path_length_input(
 
     Finds the OpenSim muscle with :func:`opensim_muscle_name` and returns (times_s, path_length_m) with
     the times shifted so that the motion's first frame is t = 0 (the simulation's start), ready for
-    :func:`vm_studio.export.block_cli.linear` (linear between frames, constant beyond the ends).
+    :func:`vm_studio.core.signals.linear` (linear between frames, constant beyond the ends).
     """
     osim, model, state = load_model(model_path)
     name = opensim_muscle_name(muscle, muscle_names(model))

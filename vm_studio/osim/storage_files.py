@@ -22,12 +22,12 @@ item 7). Files are written under a temporary name and renamed when complete.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
-from vm_studio.export import block_cli
+from vm_studio.core.signals import CSV_COLUMNS, CSV_HEADER, table_chunks, write_chunks
 
 #: Unit of a column from the end of its name (longest suffix first); VM Studio names carry their unit.
 UNIT_SUFFIXES = (
@@ -142,15 +142,8 @@ def write_sto(
         + "\n"
     )
     table = [t, *(v for _, v in data)]
-
-    def chunks() -> Iterator[str]:
-        yield header
-        for start in range(0, t.size, ROWS_PER_CHUNK):
-            rows = np.column_stack([c[start : start + ROWS_PER_CHUNK] for c in table]).tolist()
-            yield "".join("\t".join(repr(x) for x in row) + "\n" for row in rows)
-
     target = Path(path)
-    block_cli.write_chunks(chunks(), str(target))
+    write_chunks(table_chunks(header, table, "\t", ROWS_PER_CHUNK), str(target))
     return target
 
 
@@ -162,7 +155,7 @@ def write_simulation_sto(path: str | Path, result: object, name: str = "VM Studi
     """
     columns = {
         header: np.asarray(getattr(result, attr), dtype=np.float64)
-        for attr, header in zip(block_cli.CSV_COLUMNS, block_cli.CSV_HEADER, strict=True)
+        for attr, header in zip(CSV_COLUMNS, CSV_HEADER, strict=True)
         if attr != "time_s"
     }
     return write_sto(path, columns, np.asarray(result.time_s, dtype=np.float64), name=name)  # type: ignore[attr-defined]

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vm_studio.core import MuscleBatch, SimulationError
-from vm_studio.export.block_cli import time_grid
+from vm_studio.core.signals import time_grid
 from vm_studio.model import derived
 from vm_studio.model.compile import compile_muscle
 from vm_studio.model.muscles import MuscleDatabase

@@ -26,7 +26,7 @@ from vm_studio.core.ranges import (
     FIBER_TEST_LENGTH_L0,
     FIBER_TEST_LMAX_L0,
 )
-from vm_studio.export.block_cli import MAX_SPEC_BYTES, SCHEMES
+from vm_studio.core.signals import MAX_SPEC_BYTES, SCHEMES
 from vm_studio.model import derived, schema, storage
 from vm_studio.model.errors import VMFileError
 from vm_studio.model.fibertypes import FiberTypeDatabase

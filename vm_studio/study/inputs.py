@@ -2,7 +2,8 @@
 
 Every signal is evaluated on the study's time grid (the grid of ``vm-studio simulate``); the core takes
 the samples linearly between grid points, exactly as it does for ``vm-studio simulate`` given the same
-samples. A shape's numeric parameters can be varied by a study (``inputs.<signal>.<parameter>``).
+samples. A shape's numeric parameters can be varied by a study (``inputs.<signal>.<parameter>``). The
+shapes are the run panel's (:mod:`vm_studio.model.input_shapes`), under the study file's parameter names.
 """
 
 from __future__ import annotations
@@ -13,13 +14,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from vm_studio.core.signals import MAX_STIMULUS_PPS, linear
+from vm_studio.model import input_shapes
+
 __all__ = ["SHAPES", "SIGNALS", "InputSignal", "signal_problem"]
 
 #: Signals a study can drive, with their unit and accepted range (the ranges of ``vm-studio simulate``).
 SIGNALS = {
     "activation": ("", 0.0, 1.0),
     "path_length_m": ("m", 0.0, math.inf),
-    "stimulus_pps": ("pulses/s", 0.0, 1000.0),
+    "stimulus_pps": ("pulses/s", 0.0, MAX_STIMULUS_PPS),
 }
 
 #: Shapes and their parameters (required, optional with default). Times in s.
@@ -52,20 +56,18 @@ class InputSignal:
         t = np.asarray(t, dtype=np.float64)
         if self.shape == "table":
             assert self.table is not None
-            return np.interp(t, self.table[0], self.table[1])
+            return linear(self.table, t)
         p = dict(self.params)
         if overrides:
             p.update(overrides)
         if self.shape == "constant":
-            return np.full_like(t, float(p["value"]))
+            return input_shapes.constant(t, p["value"])
         if self.shape == "step":
-            return np.where(t >= p["time_s"], float(p["after"]), float(p["before"]))
+            return input_shapes.step(t, p["time_s"], p["before"], p["after"])
         if self.shape == "ramp":
-            start, end = float(p["start_s"]), float(p["end_s"])
-            return np.interp(t, [start, end], [float(p["before"]), float(p["after"])])
+            return input_shapes.ramp(t, p["start_s"], p["end_s"], p["before"], p["after"])
         if self.shape == "sine":
-            phase = 2.0 * math.pi * float(p["frequency_hz"]) * t + float(p["phase_rad"])
-            return float(p["mean"]) + float(p["amplitude"]) * np.sin(phase)
+            return input_shapes.sine(t, p["mean"], p["amplitude"], p["frequency_hz"], p["phase_rad"])
         raise ValueError(f"unknown input shape {self.shape!r}")
 
 

@@ -273,7 +273,7 @@ class StudyOutput:
     def _create_traces(self) -> None:
         import zarr
 
-        from vm_studio.export.block_cli import time_grid
+        from vm_studio.core.signals import time_grid
 
         traces = self.study.traces
         t = time_grid(self.study.duration_s, self.study.dt_s)[:: traces.decimate]

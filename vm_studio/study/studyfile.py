@@ -21,7 +21,7 @@ from typing import Any
 import yaml
 
 from vm_studio.core.ranges import DT_RANGE_S
-from vm_studio.export.block_cli import INTERPOLATIONS, MAX_OUTPUT_ROWS, SCHEMES, SpecError, read_spec
+from vm_studio.core.signals import INTERPOLATIONS, MAX_OUTPUT_ROWS, SCHEMES, SpecError, read_spec
 from vm_studio.model import schema, storage
 from vm_studio.model.errors import VMFileError
 from vm_studio.model.muscles import RECRUITMENT_MODES, MuscleDatabase

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vm_studio.export.block_cli import time_grid
+from vm_studio.core.signals import time_grid
 from vm_studio.study.chunk import build_variant
 
 __all__ = ["run_variant", "variant_database", "variant_inputs"]

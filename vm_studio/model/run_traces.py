@@ -1,9 +1,10 @@
-"""Input traces and runs of the muscle editor's run panel (no Qt here).
+"""Input traces and runs of the muscle editor's run panel (the GUI shows them; no Qt here).
 
-A trace is a number, a shape (step, ramp, sine) with parameters, or a CSV file with the header
-``time_s,value`` (read by :func:`vm_studio.export.block_cli.read_spec`, linear between its rows and
-constant beyond its ends, as for ``vm-studio simulate``). Traces are sampled on the command line's time
-grid (:func:`~vm_studio.export.block_cli.time_grid`), and the muscle is run through the public
+A trace is a number, a shape (step, ramp, sine; :mod:`vm_studio.model.input_shapes`, the study inputs'
+shapes) with parameters, or a CSV file with the header ``time_s,value`` (read by
+:func:`vm_studio.core.signals.read_spec`, linear between its rows and constant beyond its ends, as for
+``vm-studio simulate``). Traces are sampled on the command line's time grid
+(:func:`~vm_studio.core.signals.time_grid`), and the muscle is run through the public
 :class:`vm_studio.core.MuscleBlock` in pieces (``simulate(resume=True)``, the bits of one call), so a
 long run reports its progress and can be cancelled between pieces.
 
@@ -21,7 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from vm_studio.export import block_cli
+from vm_studio.core.signals import MAX_STIMULUS_PPS, linear, read_spec, table_chunks, time_grid, write_chunks
+from vm_studio.model import input_shapes
 
 #: Shapes a trace can take, with their labels.
 SHAPES = {
@@ -98,7 +100,7 @@ class Quantity:
 
 ACTIVATION = Quantity("activation", "activation", "", 0.0, 1.0)
 PATH_LENGTH = Quantity("path_length_m", "path length", "m", 0.0, math.inf, low_inclusive=False)
-STIMULUS = Quantity("stimulus_pps", "stimulus", "pulses/s", 0.0, block_cli.MAX_STIMULUS_PPS)
+STIMULUS = Quantity("stimulus_pps", "stimulus", "pulses/s", 0.0, MAX_STIMULUS_PPS)
 
 
 @dataclass(frozen=True)
@@ -122,16 +124,16 @@ class TraceSpec:
         t = np.asarray(times_s, dtype=float)
         p = self.param
         if self.shape == "constant":
-            return np.full_like(t, p("value"))
+            return input_shapes.constant(t, p("value"))
         if self.shape == "step":
-            return np.where(t >= p("at_s"), p("after"), p("before"))
+            return input_shapes.step(t, p("at_s"), p("before"), p("after"))
         if self.shape == "ramp":
-            return np.interp(t, [p("start_s"), p("end_s")], [p("start_value"), p("end_value")])
+            return input_shapes.ramp(t, p("start_s"), p("end_s"), p("start_value"), p("end_value"))
         if self.shape == "sine":
-            phase = math.radians(p("phase_deg"))
-            return p("offset") + p("amplitude") * np.sin(2.0 * math.pi * p("frequency_hz") * t + phase)
+            phase_rad = math.radians(p("phase_deg"))
+            return input_shapes.sine(t, p("offset"), p("amplitude"), p("frequency_hz"), phase_rad)
         if self.shape == "csv":
-            return block_cli.linear((np.array(self.csv_times_s), np.array(self.csv_values)), t)
+            return linear((np.array(self.csv_times_s), np.array(self.csv_values)), t)
         raise ValueError(f"unknown trace shape {self.shape!r}")
 
     def check_shape(self) -> None:
@@ -182,8 +184,8 @@ def shape(name: str, **params: float) -> TraceSpec:
 
 
 def load_csv_trace(path: str | Path, quantity: Quantity) -> TraceSpec:
-    """A trace from a ``time_s,value`` CSV file; ValueError (block_cli.SpecError) with a clear message."""
-    spec = block_cli.read_spec(str(path), f"{quantity.label} file")
+    """A trace from a ``time_s,value`` CSV file; ValueError (a core ``SpecError``) with a clear message."""
+    spec = read_spec(str(path), f"{quantity.label} file")
     if isinstance(spec, float):  # a file name that reads as a number
         raise ValueError(f"{quantity.label}: {path} is not a CSV file")
     times, values = spec
@@ -227,7 +229,7 @@ class RunRequest:
                 f"over the panel's limit of {MAX_RUN_ROWS}; use a larger dt, a shorter run, or "
                 "'vm-studio simulate' (no limit)"
             )
-        return block_cli.time_grid(self.duration_s, self.dt_s, MAX_RUN_ROWS)
+        return time_grid(self.duration_s, self.dt_s, MAX_RUN_ROWS)
 
     def signals(
         self, times_s: np.ndarray, path_range_m: tuple[float, float] | None = None
@@ -303,15 +305,7 @@ class RunOutcome:
     def write_csv(self, path: str | Path) -> None:
         """Write every trace as CSV (exact float64 text; temporary name, renamed when complete)."""
         names, cols = self.columns()
-        data = np.column_stack(cols)
-
-        def chunks():
-            yield ",".join(names) + "\n"
-            for start in range(0, data.shape[0], block_cli.CSV_CHUNK_ROWS):
-                rows = data[start : start + block_cli.CSV_CHUNK_ROWS].tolist()
-                yield "".join(",".join(repr(x) for x in row) + "\n" for row in rows)
-
-        block_cli.write_chunks(chunks(), str(path))
+        write_chunks(table_chunks(",".join(names) + "\n", cols), str(path))
 
 
 def unit_labels(params: Any) -> list[str]:

@@ -1,4 +1,4 @@
-"""The isolated-fibre experiments of the protocol lab (no Qt here).
+"""The isolated-fibre experiments of the fibre-type editor's protocol lab (the GUI draws them; no Qt here).
 
 Each experiment prescribes the firing frequency f_env (units of f0.5, constant between samples) and the
 fascicle length L (L0, linear between samples) of one motor unit that has the whole fascicle, and runs it
@@ -20,11 +20,12 @@ shown fibre type. Force is in F0: Af (FL FV + FPE2) + FPE1.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from vm_studio.core.ranges import FIBER_TEST_FREQUENCY_F05, FIBER_TEST_LENGTH_L0
 
@@ -190,15 +191,17 @@ def grid(total_s: float, dt_s: float, knots: Sequence[float] = ()) -> np.ndarray
     return np.union1d(t, extra) if extra.size else t
 
 
-def steady_frequency_f05(coefficients: dict, activation: float) -> float:
+def steady_frequency_f05(coefficients: dict[str, float], activation: float) -> float:
     """f_env (f0.5) whose isometric steady state at L = L_eff = 1 has Af = ``activation`` (Y = 1)."""
     c = coefficients
     sag = c["as2"] if c["as1"] != c["as2"] else 1.0
     nf = c["nf0"]
-    return c["af"] * nf * (-math.log(1.0 - activation)) ** (1.0 / nf) / sag
+    return float(c["af"] * nf * (-math.log(1.0 - activation)) ** (1.0 / nf) / sag)
 
 
-def _run(params, t, f_env, length) -> dict:
+def _run(
+    params: Any, t: NDArray[np.float64], f_env: ArrayLike, length: ArrayLike
+) -> dict[str, NDArray[np.float64]]:
     from vm_studio.core import simulate_fiber
 
     return simulate_fiber(params, t, f_env, length)
@@ -216,7 +219,7 @@ def run_experiment(
     from vm_studio.model.compile import compile_fiber
 
     s = {**default_settings(key), **settings}
-    run = {
+    run: Callable[..., LabResult] = {
         "tetanus": _tetanus,
         "twitch": _twitch,
         "sag": _sag,
@@ -234,7 +237,14 @@ def run_experiment(
 
 # Each experiment is called once without a type (returns the empty LabResult with its labels), then once
 # per type (adds curves and numbers to it).
-def _tetanus(s, dt, result=None, params=None, name="", n=0):
+def _tetanus(
+    s: dict[str, Any],
+    dt: float,
+    result: LabResult | None = None,
+    params: Any = None,
+    name: str = "",
+    n: int = 0,
+) -> LabResult:
     if result is None:
         return LabResult(
             "tetanus",
@@ -259,7 +269,14 @@ def twitch_pulse_s(frequency_f05: float, f_half_pps: float) -> float:
     return 1.0 / (frequency_f05 * f_half_pps)
 
 
-def _twitch(s, dt, result=None, params=None, name="", n=0):
+def _twitch(
+    s: dict[str, Any],
+    dt: float,
+    result: LabResult | None = None,
+    params: Any = None,
+    name: str = "",
+    n: int = 0,
+) -> LabResult:
     if result is None:
         return LabResult(
             "twitch",
@@ -280,7 +297,14 @@ def _twitch(s, dt, result=None, params=None, name="", n=0):
     return result
 
 
-def _sag(s, dt, result=None, params=None, name="", n=0):
+def _sag(
+    s: dict[str, Any],
+    dt: float,
+    result: LabResult | None = None,
+    params: Any = None,
+    name: str = "",
+    n: int = 0,
+) -> LabResult:
     if result is None:
         return LabResult(
             "sag",
@@ -304,7 +328,14 @@ def _sag(s, dt, result=None, params=None, name="", n=0):
     return result
 
 
-def _yield(s, dt, result=None, params=None, name="", n=0):
+def _yield(
+    s: dict[str, Any],
+    dt: float,
+    result: LabResult | None = None,
+    params: Any = None,
+    name: str = "",
+    n: int = 0,
+) -> LabResult:
     start, span, v = s["stretch_start_s"], s["stretch_s"], s["velocity_l0_per_s"]
     if result is None:
         end_l = s["length_l0"] + v * span
@@ -337,7 +368,14 @@ def _yield(s, dt, result=None, params=None, name="", n=0):
     return result
 
 
-def _force_length(s, dt, result=None, params=None, name="", n=0):
+def _force_length(
+    s: dict[str, Any],
+    dt: float,
+    result: LabResult | None = None,
+    params: Any = None,
+    name: str = "",
+    n: int = 0,
+) -> LabResult:
     lengths = np.linspace(s["length_min_l0"], s["length_max_l0"], int(s["points"]))
     if result is None:
         if not s["length_max_l0"] > s["length_min_l0"]:
@@ -366,7 +404,14 @@ def _force_length(s, dt, result=None, params=None, name="", n=0):
     return result
 
 
-def _force_velocity(s, dt, result=None, params=None, name="", n=0):
+def _force_velocity(
+    s: dict[str, Any],
+    dt: float,
+    result: LabResult | None = None,
+    params: Any = None,
+    name: str = "",
+    n: int = 0,
+) -> LabResult:
     if result is None:
         levels = _styled(s["activations"])
         return LabResult(
@@ -399,7 +444,7 @@ def _force_velocity(s, dt, result=None, params=None, name="", n=0):
 FV_HALF_RAMP_L0 = 0.05
 
 
-def _fv_point(params, hold_s: float, dt: float, f: float, velocity: float) -> float:
+def _fv_point(params: Any, hold_s: float, dt: float, f: float, velocity: float) -> float:
     """Force (F0) at L = 1 of an isovelocity ramp at ``velocity`` after ``hold_s`` isometric at f."""
     if velocity == 0.0:
         t = grid(hold_s, dt)
