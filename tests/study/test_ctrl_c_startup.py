@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from vm_studio.study.runner import _dask_client
+from vm_studio.study.runner import dask_client_for
 
 from .conftest import write_study
 
@@ -107,6 +107,6 @@ def _worker_group_state() -> tuple[bool, bool]:
 
 
 def test_workers_lead_process_groups_of_their_own():
-    with _dask_client(None, None, 2, 10.0, lambda _m: None) as client:
+    with dask_client_for(None, None, 2, 10.0, lambda _m: None) as client:
         states = client.run(_worker_group_state)
     assert len(states) == 2 and all(state == (True, True) for state in states.values()), states

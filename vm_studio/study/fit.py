@@ -390,7 +390,7 @@ def fit_to_data(
     """
     from scipy.optimize import least_squares
 
-    from vm_studio.study.runner import _dashboard_text, _dask_client
+    from vm_studio.study.runner import dashboard_text, dask_client_for
 
     if not isinstance(fit, Fit):
         fit = load_fit(fit)
@@ -412,8 +412,8 @@ def fit_to_data(
     interrupted = False
     diverged = ""
     try:
-        with _dask_client(client, scheduler, workers, connect_timeout_s, log) as dask_client:
-            log(_dashboard_text(dask_client))
+        with dask_client_for(client, scheduler, workers, connect_timeout_s, log) as dask_client:
+            log(dashboard_text(dask_client))
             evaluator = _Evaluator(dask_client, payload, lower, upper, progress, n_starts, should_stop)
             evaluator._m = fit.n_residuals
             if out is not None:

@@ -18,7 +18,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from vm_studio.core.ranges import (
     DT_RANGE_S,
@@ -28,11 +27,12 @@ from vm_studio.core.ranges import (
 )
 from vm_studio.core.signals import MAX_SPEC_BYTES, SCHEMES
 from vm_studio.model import derived, schema, storage
-from vm_studio.model.errors import VMFileError
 from vm_studio.model.fibertypes import FiberTypeDatabase
 from vm_studio.model.muscles import MuscleDatabase
+from vm_studio.study import yamlfile
 from vm_studio.study.parameters import VariedParameter
-from vm_studio.study.studyfile import _kind, _parameter_target, _read_bytes, _Reader
+from vm_studio.study.studyfile import parameter_target
+from vm_studio.study.yamlfile import Reader, kind_of
 
 __all__ = [
     "FIT_FORMAT",
@@ -305,49 +305,19 @@ def load_fit(path: str | Path) -> Fit:
         For any problem, naming the file, the line, the field and what was expected (a problem in a
         database or a recording names that file).
     """
-    p = Path(path)
-    try:
-        data = _read_bytes(p)
-    except VMFileError as exc:
-        expected = (exc.expected or "").replace("study file", "fit file") or None
-        raise VMFileError(exc.message, exc.path, exc.line, exc.field, expected) from None
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise VMFileError(f"not UTF-8 text (byte {exc.start})", p, expected="a UTF-8 YAML file") from None
-    return loads_fit(text, p.resolve(), hashlib.sha256(data).hexdigest())
+    text, resolved, digest = yamlfile.read_text(path, "fit file")
+    return loads_fit(text, resolved, digest)
 
 
 def loads_fit(text: str, path: str | Path | None = None, sha256: str | None = None) -> Fit:
     """Parse the text of a fit file; ``path`` locates the files it names (default: the current folder)."""
     p = None if path is None else Path(path)
     digest = sha256 or hashlib.sha256(text.encode("utf-8")).hexdigest()
-    if len(text.encode("utf-8", errors="replace")) > storage.MAX_FILE_BYTES:
-        raise VMFileError("text is larger than the size limit", p, expected="a fit file of normal size")
-    return _fit_from_mapping(_parse(text, p), p, digest)
+    yamlfile.check_text_size(text, p, "fit file")
+    return _fit_from_mapping(yamlfile.parse_yaml(text, p, FIT_FORMAT, "fit file"), p, digest)
 
 
-def _parse(text: str, path: Path | None) -> Any:
-    try:
-        return yaml.load(text, Loader=storage._Loader)
-    except RecursionError:
-        raise VMFileError("not readable: nested too deeply", path, expected="a fit file") from None
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line = mark.line + 1 if mark is not None else None
-        problem = schema.excerpt(exc.problem or str(exc), 120)
-        if f"format: {FIT_FORMAT}" not in text[:20000]:
-            raise VMFileError(
-                "not a VM Studio fit file (not readable as YAML)", path, line, expected="a fit file"
-            ) from None
-        raise VMFileError(
-            f"not readable as YAML: {problem}", path, line, expected="well-formed YAML (no anchors or tags)"
-        ) from None
-    except (yaml.YAMLError, ValueError, TypeError, OverflowError, KeyError, IndexError, AttributeError):
-        raise VMFileError("not readable as YAML", path, expected="a fit file (well-formed YAML)") from None
-
-
-def _database_path(r: _Reader, d: Mapping, key: str, base: Path, what: str) -> Path | None:
+def _database_path(r: Reader, d: Mapping, key: str, base: Path, what: str) -> Path | None:
     if key not in d:
         return None
     rel = r.text(d, key, key)
@@ -364,27 +334,8 @@ def _database_path(r: _Reader, d: Mapping, key: str, base: Path, what: str) -> P
 
 
 def _fit_from_mapping(data: Any, path: Path | None, digest: str) -> Fit:
-    r = _Reader(path)
-    if data is None:
-        raise VMFileError("the file is empty", path, expected=f"a fit file (format: {FIT_FORMAT})")
-    if not isinstance(data, Mapping):
-        raise VMFileError(
-            "not a fit file (the document is not a mapping)",
-            path,
-            field="the document",
-            expected=f"a fit file (format: {FIT_FORMAT})",
-        )
-    d = data
-    if d.get("format") != FIT_FORMAT:
-        if "format" not in d:
-            raise r.error("not a fit file (no key 'format')", d, None, "format", f"format: {FIT_FORMAT}")
-        raise r.error("not a fit file (another 'format')", d, "format", "format", f"format: {FIT_FORMAT}")
-    version = r.number(d, "version", "version", integer=True)
-    if version != FIT_VERSION:
-        raise r.error(
-            f"version {version} is not supported", d, "version", "version", f"version: {FIT_VERSION}"
-        )
-    r.keys(d, _TOP_KEYS, "")
+    r = Reader(path)
+    d = yamlfile.document(r, data, FIT_FORMAT, FIT_VERSION, "fit file", _TOP_KEYS)
     base = path.parent if path is not None else Path.cwd()
     comments = r.text(d, "comments", "comments", "")
     fiber_path = _database_path(r, d, "fiber_database", base, "fibre-type database")
@@ -443,11 +394,11 @@ def _fit_from_mapping(data: Any, path: Path | None, digest: str) -> Fit:
     )
 
 
-def _experiments(r: _Reader, d: Mapping, base: Path, fiber_db, muscle_db) -> list[Experiment]:
+def _experiments(r: Reader, d: Mapping, base: Path, fiber_db, muscle_db) -> list[Experiment]:
     entries = r.require(d, "experiments", "", "a list of experiments ('- data: ...')")
     if not isinstance(entries, list) or not entries:
         raise r.error(
-            f"experiments must be a non-empty list, got {_kind(entries)}",
+            f"experiments must be a non-empty list, got {kind_of(entries)}",
             d,
             "experiments",
             "experiments",
@@ -553,7 +504,7 @@ def _experiments(r: _Reader, d: Mapping, base: Path, fiber_db, muscle_db) -> lis
             raw = entry["time_window_s"]
             if not isinstance(raw, list) or len(raw) != 2:
                 raise r.error(
-                    f"{where}.time_window_s must be a list [start, end], got {_kind(raw)}",
+                    f"{where}.time_window_s must be a list [start, end], got {kind_of(raw)}",
                     entry,
                     "time_window_s",
                     f"{where}.time_window_s",
@@ -600,11 +551,11 @@ def _unit_of(varied_name: str) -> str:
         return ""
 
 
-def _parameters(r: _Reader, d: Mapping, holder: MuscleDatabase, experiments) -> tuple[FitParameter, ...]:
+def _parameters(r: Reader, d: Mapping, holder: MuscleDatabase, experiments) -> tuple[FitParameter, ...]:
     entries = r.require(d, "parameters", "", "a list of parameters to estimate")
     if not isinstance(entries, list) or not entries:
         raise r.error(
-            f"parameters must be a non-empty list, got {_kind(entries)}",
+            f"parameters must be a non-empty list, got {kind_of(entries)}",
             d,
             "parameters",
             "parameters",
@@ -668,7 +619,7 @@ def _parameters(r: _Reader, d: Mapping, holder: MuscleDatabase, experiments) -> 
             current = float(holder.fiber_db.type_by_name(type_name).values[key])
             tied = ("scaled", type_name, key)
         else:
-            target, kind = _parameter_target(r, entry, where, name, holder, {})
+            target, kind = parameter_target(r, entry, where, name, holder, {})
             if kind != "float" or target[-1] == "n_units":
                 raise r.error(
                     f"{schema.excerpt(name)} is a whole number and cannot be estimated",

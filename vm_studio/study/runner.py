@@ -218,8 +218,11 @@ def _start_local_cluster(n: int):
 
 
 @contextlib.contextmanager
-def _dask_client(client, scheduler: str | None, workers: int | None, timeout_s: float, log):
-    """The client to run on: the caller's, one connected to ``scheduler``, or a LocalCluster's."""
+def dask_client_for(client, scheduler: str | None, workers: int | None, timeout_s: float, log):
+    """The client to run on (a context manager): ``client`` itself (never closed here), one connected
+    to ``scheduler`` (StudyError if unreachable within ``timeout_s``), or that of a LocalCluster of
+    ``workers`` processes (default one per core) started and closed here, with Ctrl-C for this process
+    only (:func:`_start_local_cluster`)."""
     if client is not None:
         yield client
         return
@@ -266,7 +269,7 @@ def _dask_client(client, scheduler: str | None, workers: int | None, timeout_s: 
         distributed_log.setLevel(level)
 
 
-def _dashboard_text(client) -> str:
+def dashboard_text(client) -> str:
     link = getattr(client, "dashboard_link", None)
     if not link:
         return "Dask dashboard: not available"
@@ -362,8 +365,8 @@ def run_study(
         if not missing:
             report()
         else:
-            with _dask_client(client, scheduler, workers, connect_timeout_s, log) as dask_client:
-                log(_dashboard_text(dask_client))
+            with dask_client_for(client, scheduler, workers, connect_timeout_s, log) as dask_client:
+                log(dashboard_text(dask_client))
                 state["start"] = time.perf_counter()  # rates and ETA from here, without the cluster's start
                 report()
                 address = getattr(getattr(dask_client, "scheduler", None), "address", None)

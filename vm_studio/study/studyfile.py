@@ -9,26 +9,23 @@ the study file's folder.
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import math
-import stat
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from vm_studio.core.ranges import DT_RANGE_S
 from vm_studio.core.signals import INTERPOLATIONS, MAX_OUTPUT_ROWS, SCHEMES, SpecError, read_spec
 from vm_studio.model import schema, storage
-from vm_studio.model.errors import VMFileError
 from vm_studio.model.muscles import RECRUITMENT_MODES, MuscleDatabase
+from vm_studio.study import yamlfile
 from vm_studio.study.design import DESIGNS, UNIT_DESIGNS, Design, n_variants
 from vm_studio.study.inputs import SHAPES, SIGNALS, InputSignal
 from vm_studio.study.metrics import METRICS
 from vm_studio.study.parameters import FIBER_TYPE_KEYS, MUSCLE_KEYS, VariedParameter
+from vm_studio.study.yamlfile import Reader, kind_of
 
 __all__ = [
     "MAX_VARIANTS",
@@ -115,172 +112,6 @@ class Study:
         return len(self.variant_rows()[0])
 
 
-# ================================================================================ reading helpers
-def _kind(value: Any) -> str:
-    if value is None:
-        return "nothing"
-    if isinstance(value, bool):
-        return "true/false"
-    if isinstance(value, int | float):
-        return f"the number {schema.excerpt(value)}"
-    if isinstance(value, str):
-        return f"the text {schema.excerpt(value)}"
-    if isinstance(value, list):
-        return "a list"
-    if isinstance(value, Mapping):
-        return "a mapping"
-    return type(value).__name__
-
-
-def _has(container: Any, key: Any) -> bool:
-    if isinstance(container, list):
-        return isinstance(key, int) and 0 <= key < len(container)
-    return key in container
-
-
-class _Reader:
-    """Typed access to the parsed study with errors naming file, line, field and expectation."""
-
-    def __init__(self, path: Path | None) -> None:
-        self.path = path
-
-    def error(self, message: str, container: Any, key: Any, where: str, expected: str) -> VMFileError:
-        lines = getattr(container, "lines", None)
-        known = lines is not None and _has(lines, key)
-        line = lines[key] if known else getattr(container, "line", None)
-        return VMFileError(message, self.path, line, where or None, expected)
-
-    def mapping(self, container: Any, key: Any, where: str, value: Any = ...) -> Mapping:
-        value = container[key] if value is ... else value
-        if not isinstance(value, Mapping):
-            raise self.error(
-                f"{where} must be a mapping, got {_kind(value)}", container, key, where, "a mapping"
-            )
-        return value
-
-    def keys(self, d: Mapping, allowed, where: str) -> None:
-        for k in d:
-            if k not in allowed:
-                at = f"{where}.{k}" if where else str(k)
-                raise self.error(
-                    f"unknown key {schema.excerpt(k)}" + (f" in {where}" if where else ""),
-                    d,
-                    k,
-                    at,
-                    "one of " + ", ".join(allowed),
-                )
-
-    def require(self, d: Mapping, key: str, where: str, expected: str) -> Any:
-        if key not in d:
-            at = f"{where}.{key}" if where else key
-            raise self.error(f"missing key {key!r}", d, None, at, expected)
-        return d[key]
-
-    def number(
-        self, d: Mapping, key: Any, where: str, default: Any = ..., low=None, high=None, integer=False
-    ) -> Any:
-        if not _has(d, key):
-            if default is ...:
-                raise self.error(f"missing key {key!r}", d, None, where, "a number")
-            return default
-        value = d[key]
-        expected = "a whole number" if integer else "a number"
-        if low is not None or high is not None:
-            expected += f" in [{low if low is not None else '-inf'}, {high if high is not None else 'inf'}]"
-        if isinstance(value, str):  # YAML 1.1 reads "5e-3" (no dot) as text
-            with contextlib.suppress(ValueError):
-                value = float(value.strip())
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.error(f"{where} must be a number, got {_kind(value)}", d, key, where, expected)
-        try:
-            number = float(value)
-        except OverflowError:
-            number = math.inf
-        if not math.isfinite(number):
-            raise self.error(f"{where} must be a finite number, got {_kind(value)}", d, key, where, expected)
-        if integer and number != int(number):
-            raise self.error(f"{where} must be a whole number, got {_kind(value)}", d, key, where, expected)
-        if (low is not None and number < low) or (high is not None and number > high):
-            raise self.error(f"{where} is {schema.excerpt(value)}, out of range", d, key, where, expected)
-        return int(number) if integer else number
-
-    def text(self, d: Mapping, key: Any, where: str, default: Any = ...) -> str:
-        if not _has(d, key):
-            if default is ...:
-                raise self.error(f"missing key {key!r}", d, None, where, "text")
-            return default
-        value = d[key]
-        if not isinstance(value, str):
-            raise self.error(f"{where} must be text, got {_kind(value)}", d, key, where, "text")
-        return value
-
-    def choice(self, d: Mapping, key: Any, where: str, choices, default: Any = ...) -> str:
-        value = self.text(d, key, where, default)
-        if value not in choices:
-            raise self.error(
-                f"{where} is {schema.excerpt(value)}", d, key, where, "one of " + ", ".join(choices)
-            )
-        return value
-
-    def flag(self, d: Mapping, key: Any, where: str, default: bool) -> bool:
-        value = d.get(key, default)
-        if not isinstance(value, bool):
-            raise self.error(
-                f"{where} must be true or false, got {_kind(value)}", d, key, where, "true or false"
-            )
-        return value
-
-
-def _read_bytes(path: Path) -> bytes:
-    try:
-        info = path.stat()
-    except FileNotFoundError:
-        raise VMFileError("file not found", path, expected="an existing study file") from None
-    except OSError as exc:
-        raise VMFileError(f"cannot read the file: {exc.strerror or exc}", path) from None
-    if stat.S_ISDIR(info.st_mode):
-        raise VMFileError("this is a folder, not a file", path, expected="a study file (YAML)")
-    if not stat.S_ISREG(info.st_mode):
-        raise VMFileError(
-            "not a regular file (a device, pipe or socket)", path, expected="a study file on disk"
-        )
-    limit = storage.MAX_FILE_BYTES
-    if info.st_size > limit:
-        raise VMFileError(
-            f"file is {info.st_size / 2**20:.1f} MB, larger than the {limit // 2**20} MB limit",
-            path,
-            expected="a study file of normal size (a few kB)",
-        )
-    try:
-        with path.open("rb") as handle:
-            data = handle.read(limit + 1)
-    except OSError as exc:
-        raise VMFileError(f"cannot read the file: {exc.strerror or exc}", path) from None
-    if len(data) > limit:
-        raise VMFileError(f"file is larger than the {limit // 2**20} MB limit", path)
-    return data
-
-
-def _parse(text: str, path: Path | None) -> Any:
-    try:
-        return yaml.load(text, Loader=storage._Loader)
-    except RecursionError:
-        raise VMFileError("not readable: nested too deeply", path, expected="a study file") from None
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line = mark.line + 1 if mark is not None else None
-        problem = schema.excerpt(exc.problem or str(exc), 120)
-        if f"format: {STUDY_FORMAT}" not in text[:20000]:
-            raise VMFileError(
-                "not a VM Studio study file (not readable as YAML)", path, line, expected="a study file"
-            ) from None
-        raise VMFileError(
-            f"not readable as YAML: {problem}", path, line, expected="well-formed YAML (no anchors or tags)"
-        ) from None
-    except (yaml.YAMLError, ValueError, TypeError, OverflowError, KeyError, IndexError, AttributeError):
-        raise VMFileError("not readable as YAML", path, expected="a study file (well-formed YAML)") from None
-
-
 def load_study(path: str | Path) -> Study:
     """Load a study file (and the muscle database it names).
 
@@ -290,23 +121,17 @@ def load_study(path: str | Path) -> Study:
         For any problem, naming the file, the line, the field and what was expected (a problem in the
         muscle database names that file).
     """
-    p = Path(path)
-    data = _read_bytes(p)
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise VMFileError(f"not UTF-8 text (byte {exc.start})", p, expected="a UTF-8 YAML file") from None
-    return loads_study(text, p.resolve(), hashlib.sha256(data).hexdigest())
+    text, resolved, digest = yamlfile.read_text(path, "study file")
+    return loads_study(text, resolved, digest)
 
 
 def loads_study(text: str, path: str | Path | None = None, sha256: str | None = None) -> Study:
     """Parse the text of a study file; ``path`` locates the files it names (default: the current
     folder)."""
     p = None if path is None else Path(path)
-    if len(text.encode("utf-8", errors="replace")) > storage.MAX_FILE_BYTES:
-        raise VMFileError("text is larger than the size limit", p, expected="a study file of normal size")
+    yamlfile.check_text_size(text, p, "study file")
     digest = sha256 or hashlib.sha256(text.encode("utf-8")).hexdigest()
-    return _study_from_mapping(_parse(text, p), p, digest)
+    return _study_from_mapping(yamlfile.parse_yaml(text, p, STUDY_FORMAT, "study file"), p, digest)
 
 
 # ================================================================================ the document
@@ -332,27 +157,8 @@ _TOP_KEYS = (
 
 
 def _study_from_mapping(data: Any, path: Path | None, digest: str) -> Study:
-    r = _Reader(path)
-    if data is None:
-        raise VMFileError("the file is empty", path, expected=f"a study file (format: {STUDY_FORMAT})")
-    if not isinstance(data, Mapping):
-        raise VMFileError(
-            "not a study file (the document is not a mapping)",
-            path,
-            field="the document",
-            expected=f"a study file (format: {STUDY_FORMAT})",
-        )
-    d = data
-    if d.get("format") != STUDY_FORMAT:
-        if "format" not in d:
-            raise r.error("not a study file (no key 'format')", d, None, "format", f"format: {STUDY_FORMAT}")
-        raise r.error("not a study file (another 'format')", d, "format", "format", f"format: {STUDY_FORMAT}")
-    version = r.number(d, "version", "version", integer=True)
-    if version != STUDY_VERSION:
-        raise r.error(
-            f"version {version} is not supported", d, "version", "version", f"version: {STUDY_VERSION}"
-        )
-    r.keys(d, _TOP_KEYS, "")
+    r = Reader(path)
+    d = yamlfile.document(r, data, STUDY_FORMAT, STUDY_VERSION, "study file", _TOP_KEYS)
     base = path.parent if path is not None else Path.cwd()
     comments = r.text(d, "comments", "comments", "")
 
@@ -421,7 +227,7 @@ def _study_from_mapping(data: Any, path: Path | None, digest: str) -> Study:
     )
 
 
-def _muscles(r: _Reader, d: Mapping, names: list[str]) -> tuple[str, ...]:
+def _muscles(r: Reader, d: Mapping, names: list[str]) -> tuple[str, ...]:
     listed = ", ".join(schema.excerpt(n) for n in names[:20]) + (", ..." if len(names) > 20 else "")
     expected = f"muscle names of the database ({listed or 'it has none'})"
     if "muscles" not in d:
@@ -432,26 +238,28 @@ def _muscles(r: _Reader, d: Mapping, names: list[str]) -> tuple[str, ...]:
     items = [value] if isinstance(value, str) else value
     if not isinstance(items, list) or not items:
         raise r.error(
-            f"muscles must be a list of names, got {_kind(value)}", d, "muscles", "muscles", expected
+            f"muscles must be a list of names, got {kind_of(value)}", d, "muscles", "muscles", expected
         )
     seen: list[str] = []
     for i, name in enumerate(items):
         where = f"muscles[{i}]"
         container, key = (items, i) if items is value else (d, "muscles")
         if not isinstance(name, str) or name not in names:
-            raise r.error(f"no muscle {_kind(name)} in the muscle database", container, key, where, expected)
+            raise r.error(
+                f"no muscle {kind_of(name)} in the muscle database", container, key, where, expected
+            )
         if name in seen:
             raise r.error(f"muscle {name!r} is listed twice", container, key, where, "each muscle once")
         seen.append(name)
     return tuple(seen)
 
 
-def _signal(r: _Reader, spec: Mapping, name: str, where: str, base: Path) -> InputSignal:
+def _signal(r: Reader, spec: Mapping, name: str, where: str, base: Path) -> InputSignal:
     """One input signal: a number, a CSV file (relative to the study file) or a shape."""
     value = spec[name]
     expected = "a number, the path of a CSV file 'time_s,value', or a mapping with 'shape'"
     if isinstance(value, bool) or value is None:
-        raise r.error(f"{where} must be a signal, got {_kind(value)}", spec, name, where, expected)
+        raise r.error(f"{where} must be a signal, got {kind_of(value)}", spec, name, where, expected)
     if isinstance(value, int | float):
         return InputSignal("constant", {"value": r.number(spec, name, where)})
     if isinstance(value, str):
@@ -476,10 +284,10 @@ def _signal(r: _Reader, spec: Mapping, name: str, where: str, base: Path) -> Inp
                 "a ramp must end after it starts", value, "end_s", f"{where}.end_s", "end_s > start_s"
             )
         return InputSignal(shape, params)
-    raise r.error(f"{where} must be a signal, got {_kind(value)}", spec, name, where, expected)
+    raise r.error(f"{where} must be a signal, got {kind_of(value)}", spec, name, where, expected)
 
 
-def _inputs(r: _Reader, d: Mapping, base: Path) -> dict[str, InputSignal]:
+def _inputs(r: Reader, d: Mapping, base: Path) -> dict[str, InputSignal]:
     spec = r.mapping(d, "inputs", "inputs", r.require(d, "inputs", "", "a mapping of input signals"))
     r.keys(spec, tuple(SIGNALS), "inputs")
     out: dict[str, InputSignal] = {}
@@ -493,7 +301,7 @@ def _inputs(r: _Reader, d: Mapping, base: Path) -> dict[str, InputSignal]:
     return out
 
 
-def _muscle_inputs(r: _Reader, d: Mapping, base: Path, muscles) -> dict[str, dict[str, InputSignal]]:
+def _muscle_inputs(r: Reader, d: Mapping, base: Path, muscles) -> dict[str, dict[str, InputSignal]]:
     """``muscle_inputs``: per studied muscle, signals that replace the study's ``inputs`` for it."""
     if "muscle_inputs" not in d:
         return {}
@@ -503,7 +311,7 @@ def _muscle_inputs(r: _Reader, d: Mapping, base: Path, muscles) -> dict[str, dic
         where = f"muscle_inputs.{muscle}"
         if muscle not in muscles:
             raise r.error(
-                f"muscle_inputs names {_kind(muscle)}, not a muscle of the study",
+                f"muscle_inputs names {kind_of(muscle)}, not a muscle of the study",
                 spec,
                 muscle,
                 where,
@@ -515,8 +323,8 @@ def _muscle_inputs(r: _Reader, d: Mapping, base: Path, muscles) -> dict[str, dic
     return out
 
 
-def _parameter_target(
-    r: _Reader, entry: Mapping, where: str, name: str, db: MuscleDatabase, inputs
+def parameter_target(
+    r: Reader, entry: Mapping, where: str, name: str, db: MuscleDatabase, inputs
 ) -> tuple[tuple[str, ...], str]:
     """The parsed name and the value kind; errors name what names look like."""
     expected = (
@@ -581,11 +389,11 @@ def _parameter_target(
 _PARAMETER_KEYS = ("name", "values", "lower", "upper", "n", "scale", "relative", "balance")
 
 
-def _parameters(r: _Reader, d: Mapping, db: MuscleDatabase, inputs) -> tuple[VariedParameter, ...]:
+def _parameters(r: Reader, d: Mapping, db: MuscleDatabase, inputs) -> tuple[VariedParameter, ...]:
     entries = r.require(d, "parameters", "", "a list of parameters to vary")
     if not isinstance(entries, list) or not entries:
         raise r.error(
-            f"parameters must be a non-empty list, got {_kind(entries)}",
+            f"parameters must be a non-empty list, got {kind_of(entries)}",
             d,
             "parameters",
             "parameters",
@@ -601,13 +409,13 @@ def _parameters(r: _Reader, d: Mapping, db: MuscleDatabase, inputs) -> tuple[Var
             raise r.error(
                 f"parameter {name!r} is listed twice", entry, "name", f"{where}.name", "each parameter once"
             )
-        target, kind = _parameter_target(r, entry, where, name, db, inputs)
+        target, kind = parameter_target(r, entry, where, name, db, inputs)
         values = None
         if "values" in entry:
             raw = entry["values"]
             if not isinstance(raw, list) or not raw:
                 raise r.error(
-                    f"{where}.values must be a non-empty list, got {_kind(raw)}",
+                    f"{where}.values must be a non-empty list, got {kind_of(raw)}",
                     entry,
                     "values",
                     f"{where}.values",
@@ -693,7 +501,7 @@ _DESIGN_KEYS = {
 }
 
 
-def _design(r: _Reader, d: Mapping, parameters) -> Design:
+def _design(r: Reader, d: Mapping, parameters) -> Design:
     raw = r.require(d, "design", "", "a design (type: grid, list, random, latin_hypercube, sobol, ...)")
     if isinstance(raw, str):
         spec: Mapping = {"type": raw}
@@ -777,11 +585,11 @@ def _design(r: _Reader, d: Mapping, parameters) -> Design:
     return Design(kind, n, seed, levels, second_order, variants)
 
 
-def _list_variants(r: _Reader, spec: Mapping, parameters) -> tuple:
+def _list_variants(r: Reader, spec: Mapping, parameters) -> tuple:
     raw = r.require(spec, "variants", "design", "a list of variants (mappings parameter: value)")
     if not isinstance(raw, list) or not raw:
         raise r.error(
-            f"design.variants must be a non-empty list, got {_kind(raw)}",
+            f"design.variants must be a non-empty list, got {kind_of(raw)}",
             spec,
             "variants",
             "design.variants",
@@ -817,7 +625,7 @@ def _list_variants(r: _Reader, spec: Mapping, parameters) -> tuple:
     return tuple(rows)
 
 
-def _traces(r: _Reader, d: Mapping) -> Traces | None:
+def _traces(r: Reader, d: Mapping) -> Traces | None:
     if "traces" not in d or d["traces"] is False:
         return None
     if d["traces"] is True:
@@ -836,7 +644,7 @@ def _traces(r: _Reader, d: Mapping) -> Traces | None:
     return Traces(decimate, tuple(dict.fromkeys(signals)))
 
 
-def _sensitivity(r: _Reader, d: Mapping, design: Design) -> Sensitivity | None:
+def _sensitivity(r: Reader, d: Mapping, design: Design) -> Sensitivity | None:
     if "sensitivity" not in d:
         return None
     spec = r.mapping(d, "sensitivity", "sensitivity")
