@@ -1,23 +1,21 @@
 """Live curves of the fibre-type editor (spec 1.1).
 
 Static curves - FL, FV at L = 0.8/1.0/1.2, FPE1/FPE2 (with an Lmax control), FSE, Af against f_eff
-at several L_eff - are sampled with numpy (:func:`static_curves`); the isolated-fibre protocol
-(isometric tetanus at fmin..fmax, a twitch-like pulse, sag at constant frequency) is run by the core
-(:func:`vm_studio.core.fiber.simulate_fiber`). Both are computed off the GUI thread, each through a
-:class:`~vm_studio.gui.worker.LatestJobRunner`, and drawn in place. Every plot is a :class:`PlotPanel`
-(CSV/PNG export).
+at several L_eff - and the isolated-fibre protocol (isometric tetanus at fmin..fmax, a twitch-like
+pulse, sag at constant frequency, run by the core) come from :mod:`vm_studio.gui.fiber_curve_data`
+(:func:`static_curves`, :func:`run_protocol`, re-exported here). Both are computed off the GUI thread,
+each through a :class:`~vm_studio.gui.worker.LatestJobRunner`, and drawn in place. Every plot is a
+:class:`PlotPanel` (CSV/PNG export).
 
-The equations are the core's (:mod:`vm_studio.core.curves`); this module only samples and draws them.
+The equations are the core's (:mod:`vm_studio.core.curves`); this module only asks for and draws them.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import Signal
 from PySide6.QtWidgets import (
     QComboBox,
     QDoubleSpinBox,
@@ -28,15 +26,29 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from vm_studio.gui.plot_panel import NEUTRAL, BusyLabel, Curve, PlotPanel, would_be_seen
+from vm_studio.gui.fiber_curve_data import (
+    AF_LENGTHS,
+    FV_LENGTHS,
+    STYLES,
+    ProtocolTrace,
+    StaticCurves,
+    protocol_curves,
+    run_protocol,
+    static_curves,
+    type_label,
+)
+from vm_studio.gui.plot_panel import BusyLabel, PlotPanel, would_be_seen
 from vm_studio.gui.user_text import for_users
-from vm_studio.gui.worker import JobCancelledError, LatestJobRunner, NextPassTimer
-
-#: Lengths (L0) at which FV is drawn, with their line styles.
-FV_LENGTHS = ((0.8, Qt.PenStyle.DashLine), (1.0, Qt.PenStyle.SolidLine), (1.2, Qt.PenStyle.DotLine))
-#: Effective lengths (L0) at which Af is drawn.
-AF_LENGTHS = FV_LENGTHS
-STYLES = (Qt.PenStyle.SolidLine, Qt.PenStyle.DashLine, Qt.PenStyle.DotLine, Qt.PenStyle.DashDotLine)
+from vm_studio.gui.worker import LatestJobRunner, NextPassTimer
+from vm_studio.model.fiber_samples import (
+    af_curve,
+    fl_curve,
+    fpe1_curve,
+    fpe2_curve,
+    fse_curve,
+    fv_curve,
+    protocol_inputs,
+)
 
 PROTOCOLS = {
     "tetanus": "Isometric tetanus, fmin … fmax (solid, dashed, dotted, dash-dot)",
@@ -45,207 +57,6 @@ PROTOCOLS = {
 }
 
 SHORT_TITLES = {"tetanus": "tetanus at fmin … fmax", "twitch": "twitch-like pulse", "sag": "sag at 1 f0.5"}
-
-
-# -- the core's static curves, vectorised --------------------------------------------------------------
-def _curve(name: str) -> Any:
-    """``vm_studio.core.curves.<name>``, or the scalar element vectorised if curves.py is absent."""
-    try:
-        from vm_studio.core import curves
-
-        return getattr(curves, name)
-    except (ImportError, AttributeError):
-        raise
-
-
-def fl_curve(L: np.ndarray, ft: Any) -> np.ndarray:
-    return np.asarray(_curve("fl")(L, ft["omega"], ft["beta"], ft["rho"]), dtype=float)
-
-
-def fv_curve(V: np.ndarray, L: float, ft: Any) -> np.ndarray:
-    return np.asarray(
-        _curve("fv")(
-            V,
-            L,
-            ft["vmax_l0_per_s"],
-            ft["cv0"],
-            ft["cv1"],
-            ft["av0"],
-            ft["av1"],
-            ft["av2"],
-            ft["bv_l0_per_s"],
-        ),
-        dtype=float,
-    ) * np.ones_like(V)
-
-
-def af_curve(f_eff: np.ndarray, l_eff: float, ft: Any) -> np.ndarray:
-    return np.asarray(_curve("af")(f_eff, l_eff, ft["af"], ft["nf0"], ft["nf1"]), dtype=float) * np.ones_like(
-        f_eff
-    )
-
-
-def fpe1_curve(L: np.ndarray, lmax_l0: float, g: dict) -> np.ndarray:
-    return np.asarray(
-        _curve("fpe1")(L, 0.0, lmax_l0, g["c1"], g["k1"], g["lr1"], g["viscosity_f0_s_per_l0"]), dtype=float
-    ) * np.ones_like(L)
-
-
-def fpe2_curve(L: np.ndarray, g: dict) -> np.ndarray:
-    return np.asarray(_curve("fpe2")(L, g["c2"], g["k2"], g["lr2"]), dtype=float) * np.ones_like(L)
-
-
-def fse_curve(LT: np.ndarray, g: dict) -> np.ndarray:
-    return np.asarray(_curve("fse")(LT, g["ct"], g["kt"], g["lrt"]), dtype=float) * np.ones_like(LT)
-
-
-# -- the static plots' curves (worker thread, or the GUI thread for an immediate redraw) ---------------
-#: Sample points of the static curves.
-FL_LENGTHS_L0 = (0.4, 1.8, 281)
-PE_LENGTHS_L0 = (0.5, 1.8, 261)  # FPE2 dives steeply below 0.5 L0 and would hide FPE1
-FSE_LENGTHS_L0T = (0.94, 1.04, 201)
-AF_FREQUENCIES_F05 = (0.0, 3.0, 241)
-
-
-@dataclass
-class StaticCurves:
-    """The curves of the five static plots for one state of the database."""
-
-    fl: list[Curve] = field(default_factory=list)
-    fv: list[Curve] = field(default_factory=list)
-    pe: list[Curve] = field(default_factory=list)
-    fse: list[Curve] = field(default_factory=list)
-    af: list[Curve] = field(default_factory=list)
-
-
-def type_label(db: Any, index: int) -> str:
-    """The name shown for fibre type ``index`` (its column number when unnamed)."""
-    return db.types[index]["name"] or f"type {index + 1}"
-
-
-def static_curves(db: Any, shown: Sequence[int], lmax_l0: float) -> StaticCurves:
-    """FL, FV, FPE1/FPE2, FSE and Af curves of the listed fibre types of ``db`` (pure numpy; reads ``db``
-    only, so a private copy may be handed to a worker thread).
-
-    One legend entry per fibre type (its solid L = 1 curve for FV and Af); every curve keeps its full
-    name for the CSV export. A type whose coefficients cannot be evaluated is left out (validation
-    colours its cells).
-    """
-    out = StaticCurves()
-    L = np.linspace(*FL_LENGTHS_L0)
-    f = np.linspace(*AF_FREQUENCIES_F05)
-    with np.errstate(all="ignore"):
-        for n, i in enumerate(shown):
-            ft = db.types[i]
-            name = type_label(db, i)
-            try:
-                fl = [Curve(L, fl_curve(L, ft), name, n)]
-                fv = []
-                vmax = float(ft["vmax_l0_per_s"])
-                if vmax < 0:
-                    V = np.linspace(vmax, -0.5 * vmax, 241)
-                    for length, style in FV_LENGTHS:
-                        legend = name if length == 1.0 else None
-                        fv.append(Curve(V, fv_curve(V, length, ft), f"{name} L={length:g}", n, style, legend))
-                af = []
-                for length, style in AF_LENGTHS:
-                    legend = name if length == 1.0 else None
-                    af.append(Curve(f, af_curve(f, length, ft), f"{name} L_eff={length:g}", n, style, legend))
-            except (ValueError, ZeroDivisionError, FloatingPointError, OverflowError):
-                continue
-            out.fl += fl
-            out.fv += fv
-            out.af += af
-        g = db.globals
-        try:
-            L_pe = np.linspace(*PE_LENGTHS_L0)
-            LT = np.linspace(*FSE_LENGTHS_L0T)
-            pe = [
-                Curve(L_pe, fpe1_curve(L_pe, lmax_l0, g), f"FPE1 (Lmax={lmax_l0:g})", NEUTRAL),
-                Curve(L_pe, fpe2_curve(L_pe, g), "FPE2", 1, Qt.PenStyle.DashLine),
-            ]
-            fse = [Curve(LT, fse_curve(LT, g), "FSE", NEUTRAL)]
-        except (ValueError, ZeroDivisionError, FloatingPointError, OverflowError):
-            pe, fse = [], []
-        out.pe, out.fse = pe, fse
-    return out
-
-
-# -- protocol runs (worker thread) ---------------------------------------------------------------------
-@dataclass
-class ProtocolTrace:
-    """One curve of a protocol run."""
-
-    name: str
-    color: int
-    style: Qt.PenStyle
-    time_s: np.ndarray
-    force_f0: np.ndarray
-    type_name: str = ""
-
-
-def _force_of(result: Any) -> np.ndarray:
-    for key in ("force_F0", "force_f0", "force"):
-        if key in result:
-            return np.asarray(result[key], dtype=float)
-    raise KeyError(f"simulate_fiber returned no force (keys: {', '.join(result)})")
-
-
-def protocol_inputs(protocol: str, ft: Any, dt_s: float = 1e-3) -> list[tuple[str, np.ndarray, np.ndarray]]:
-    """(label, times_s, f_env_f05) inputs of a protocol for one fibre type (at L = 1, V = 0)."""
-    fmin, fmax = float(ft["fmin_f05"]), float(ft["fmax_f05"])
-    if protocol == "tetanus":
-        t = np.arange(0.0, 1.2 + dt_s / 2, dt_s)
-        levels = np.unique(np.round(np.linspace(fmin, fmax, 4), 6)) if fmax > fmin else np.array([fmax])
-        return [(f"{f:g} f0.5", t, np.where(t < 0.8, f, 0.0)) for f in levels]
-    if protocol == "twitch":
-        t = np.arange(0.0, 0.6 + dt_s / 2, dt_s)
-        return [("pulse", t, np.where(t < 0.025, fmax, 0.0))]
-    if protocol == "sag":
-        t = np.arange(0.0, 1.5 + dt_s / 2, dt_s)
-        return [("1 f0.5", t, np.ones_like(t))]
-    raise ValueError(f"unknown protocol {protocol!r}")
-
-
-def run_protocol(
-    fiber_db: Any,
-    type_indices: Sequence[int],
-    protocol: str,
-    lmax_l0: float,
-    superseded: Callable[[], bool] | None = None,
-) -> list[ProtocolTrace]:
-    """Run ``protocol`` for each listed fibre type of ``fiber_db`` (a private copy) with the core.
-
-    ``superseded`` (from :meth:`LatestJobRunner.submit_cancellable`) is polled between runs; once it
-    returns True the run stops with :class:`JobCancelledError`.
-    """
-    from vm_studio.core.fiber import simulate_fiber
-    from vm_studio.model.compile import compile_fiber
-
-    traces = []
-    for n, index in enumerate(type_indices):
-        ft = fiber_db.types[index]
-        params = compile_fiber(fiber_db, index, lmax_l0)
-        for k, (label, t, f_env) in enumerate(protocol_inputs(protocol, ft)):
-            if superseded is not None and superseded():
-                raise JobCancelledError
-            result = simulate_fiber(params, t, f_env, np.ones_like(t), np.zeros_like(t))
-            name = type_label(fiber_db, index)
-            traces.append(
-                ProtocolTrace(f"{name} {label}", n, STYLES[k % len(STYLES)], t, _force_of(result), name)
-            )
-    return traces
-
-
-def protocol_curves(traces: Sequence[ProtocolTrace]) -> list[Curve]:
-    """The protocol plot's curves: one legend entry per fibre type (its first trace)."""
-    seen: set[int] = set()
-    curves = []
-    for trace in traces:
-        legend = (trace.type_name or trace.name) if trace.color not in seen else None
-        seen.add(trace.color)
-        curves.append(Curve(trace.time_s, trace.force_f0, trace.name, trace.color, trace.style, legend))
-    return curves
 
 
 def _static_job(generation: int, db: Any, shown: list[int], lmax_l0: float) -> tuple[int, StaticCurves]:
@@ -528,3 +339,26 @@ class FiberCurvesPanel(QWidget):
         first = message.strip().splitlines()[0] if message.strip() else "failed"
         self.protocol_plot.set_title(f"Isolated fibre ({for_users(first)})", error=True)
         self.protocol_drawn.emit()
+
+
+__all__ = [
+    "AF_LENGTHS",
+    "FV_LENGTHS",
+    "PROTOCOLS",
+    "SHORT_TITLES",
+    "STYLES",
+    "FiberCurvesPanel",
+    "ProtocolTrace",
+    "StaticCurves",
+    "af_curve",
+    "fl_curve",
+    "fpe1_curve",
+    "fpe2_curve",
+    "fse_curve",
+    "fv_curve",
+    "protocol_curves",
+    "protocol_inputs",
+    "run_protocol",
+    "static_curves",
+    "type_label",
+]

@@ -6,15 +6,16 @@ path Lmax (cm), fascicle Lmax (L0, derived), Ur, then one "x/n" column per fibre
 fibre-type database (recruitment-rank order), holding the type's fraction of the muscle's PCSA and its
 number of motor units (spec 3.3).
 
-The model is a thin adapter (STYLE.md): values, derived quantities, tooltips and parsing come from
-``vm_studio.model``; every edit becomes one domain command pushed on the document's undo stack; domain
-events (muscle database *and* its fibre-type database) become Qt signals.
+The model is a thin adapter (STYLE.md): columns, values, derived quantities, headers, parsing and the
+cells validation issues colour come from :mod:`vm_studio.model.muscle_sheet` (re-exported here); every
+edit becomes one domain command pushed on the document's undo stack; domain events (muscle database
+*and* its fibre-type database) become Qt signals.
 """
 
 from __future__ import annotations
 
 import contextlib
-from dataclasses import dataclass
+from collections.abc import Callable
 from typing import Any
 
 from PySide6.QtCore import QAbstractTableModel, QModelIndex, QObject, QPersistentModelIndex, Qt, Signal
@@ -22,84 +23,28 @@ from PySide6.QtCore import QAbstractTableModel, QModelIndex, QObject, QPersisten
 from vm_studio.gui.theme import CELL_BRUSHES
 from vm_studio.gui.user_text import for_users
 from vm_studio.gui.validation_panel import accepted_issues
-from vm_studio.model import commands, derived, schema
-from vm_studio.model import muscles as muscles_mod
-
-#: Key prefix of fibre-type composition columns (also used by the domain's "changed" events).
-COMPOSITION_PREFIX = "composition:"
-
-#: Muscle-row columns in Virtual Muscle's order (spec 3.1); derived keys are read-only.
-BASE_COLUMNS: tuple[str, ...] = (
-    "name",
-    "mass_g",
-    "l0_cm",
-    "pcsa_cm2",
-    "f0_n",
-    "l0t_cm",
-    "path_lmax_cm",
-    "fascicle_lmax_l0",
-    "ur",
+from vm_studio.model import derived, muscle_sheet
+from vm_studio.model.muscle_sheet import (
+    BASE_COLUMNS,
+    COMPOSITION_PREFIX,
+    DERIVED_KEYS,
+    CellIssue,
+    column_label,  # noqa: F401 (importable from here, as the sheet's other names)
+    composition_edit_text,
+    composition_key,
+    composition_text,
+    format_number,
+    header_text,
+    parse_composition,  # noqa: F401 (importable from here)
+    schema_param,
+    types_in_rank_order,
 )
-DERIVED_KEYS = frozenset({"pcsa_cm2", "f0_n", "fascicle_lmax_l0"})
-
-_FALLBACK_LABELS = {
-    "name": ("Muscle name", ""),
-    "mass_g": ("Mass", "g"),
-    "l0_cm": ("Fascicle L0", "cm"),
-    "pcsa_cm2": ("PCSA", "cm²"),
-    "f0_n": ("F0", "N"),
-    "l0t_cm": ("Tendon L0T", "cm"),
-    "path_lmax_cm": ("Path Lmax", "cm"),
-    "fascicle_lmax_l0": ("Fascicle Lmax", "L0"),
-    "ur": ("Ur", "activation"),
-}
 
 #: Cell colours, derived from the application palette (dark palettes give dark cells).
 DERIVED_BRUSH = CELL_BRUSHES.derived
 DERIVED_TEXT_BRUSH = CELL_BRUSHES.derived_text
 ERROR_BRUSH = CELL_BRUSHES.error
 WARNING_BRUSH = CELL_BRUSHES.warning
-
-
-def format_number(value: Any, digits: int = 6) -> str:
-    """A number at human precision (``digits`` significant figures); text unchanged."""
-    if isinstance(value, bool) or value is None:
-        return "" if value is None else str(value)
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if value != value:  # NaN
-            return "–"
-        return f"{value:.{digits}g}"
-    return str(value)
-
-
-def composition_key(type_name: str) -> str:
-    return f"{COMPOSITION_PREFIX}{type_name}"
-
-
-def composition_text(comp: Any) -> str:
-    """The "x/n" text of a fibre-type composition (spec 3.3; domain formatting)."""
-    if comp is None:
-        return "0/0"
-    return muscles_mod.format_composition_cell(float(comp.fraction), int(comp.n_units))
-
-
-def composition_edit_text(comp: Any) -> str:
-    """The "x/n" text for editing and copying (the domain keeps 12 significant digits)."""
-    return composition_text(comp)
-
-
-def parse_composition(text: str) -> tuple[float, int]:
-    """Parse an "x/n" cell with the domain parser (spec 3.3); raises ValueError with a message."""
-    fraction, n_units = muscles_mod.parse_composition_cell(str(text))
-    return float(fraction), int(n_units)
-
-
-def types_in_rank_order(fiber_db: Any) -> list[str]:
-    """Named fibre types of ``fiber_db`` in recruitment-rank order (ties: database order; spec 3.5)."""
-    names = [str(fiber_db.types[i]["name"]) for i in fiber_db.sorted_by_rank()]
-    return [n for n in names if n.strip()]
 
 
 def push_checked(document: Any, command: Any) -> str | None:
@@ -116,35 +61,20 @@ def push_checked(document: Any, command: Any) -> str | None:
     return None
 
 
-def schema_param(key: str) -> Any:
-    """The schema row of a muscle-sheet column (muscle or derived group), or None."""
-    group = "derived" if key in DERIVED_KEYS else "muscle"
+def push_entry(document: Any, make_command: Callable[[], Any], where: str, refused: Any) -> bool:
+    """Make the command of a cell entry (``make_command`` raises ValueError for a bad entry) and push it
+    with :func:`push_checked`; True when it was applied. A refusal emits ``"<where>: <why>"`` on the
+    ``refused`` signal and changes nothing."""
     try:
-        return schema.param(key, group)
-    except KeyError:
-        return None
-
-
-def column_label(key: str) -> tuple[str, str]:
-    """(label, unit) of a base column, from the schema (fallback labels if it lacks the key)."""
-    param = schema_param(key)
-    fallback = _FALLBACK_LABELS.get(key, (key, ""))
-    if param is None:
-        return fallback
-    return param.symbol or fallback[0], param.unit or fallback[1]
-
-
-def header_text(key: str) -> str:
-    if key.startswith(COMPOSITION_PREFIX):
-        return f"{key[len(COMPOSITION_PREFIX) :]}: fraction/units"
-    label, unit = column_label(key)
-    return f"{label} ({unit})" if unit else label
-
-
-@dataclass(frozen=True)
-class CellIssue:
-    severity: str
-    message: str
+        command = make_command()
+    except ValueError as exc:
+        refused.emit(f"{where}: {exc}")
+        return False
+    problem = push_checked(document, command)
+    if problem is not None:
+        refused.emit(f"{where}: {problem}")
+        return False
+    return True
 
 
 class MuscleTableModel(QAbstractTableModel):
@@ -301,31 +231,7 @@ class MuscleTableModel(QAbstractTableModel):
                 store.changed.connect(self._reapply_issues)
         if store is not None:
             issues = store.open_issues(self._all_issues)
-        cells: dict[tuple[int, str], CellIssue] = {}
-        for issue in issues:
-            loc = getattr(issue, "location", {}) or {}
-            row = loc.get("row")
-            if row is None and loc.get("muscle") is not None and self._db is not None:
-                try:
-                    row = self._db.muscle_index(str(loc["muscle"]))
-                except KeyError:
-                    row = None
-            if row is None:
-                continue
-            if loc.get("type"):
-                keys = [composition_key(str(loc["type"]))]
-            elif loc.get("field") == "composition":
-                keys = [composition_key(t) for t in self._type_names]
-            else:
-                keys = [str(loc.get("field") or "name")]
-            for key in keys:
-                old = cells.get((int(row), key))
-                if old is None:
-                    cells[(int(row), key)] = CellIssue(issue.severity, issue.message)
-                else:
-                    severity = "error" if "error" in (old.severity, issue.severity) else old.severity
-                    cells[(int(row), key)] = CellIssue(severity, old.message + "\n" + issue.message)
-        self._cell_issues = cells
+        self._cell_issues = muscle_sheet.cell_issues(issues, self._db, self._type_names)
         self._emit_all_changed()
 
     def _reapply_issues(self) -> None:
@@ -412,17 +318,7 @@ class MuscleTableModel(QAbstractTableModel):
 
     def raw_value(self, row: int, key: str) -> Any:
         """The full-precision value of a cell (derived ones computed by vm_studio.model.derived)."""
-        m = self._db.muscles[row]
-        fdb = self._db.fiber_db
-        if key == "pcsa_cm2":
-            return derived.pcsa_cm2(m)
-        if key == "f0_n":
-            return derived.f0_n(m, fdb)
-        if key == "fascicle_lmax_l0":
-            return derived.fascicle_lmax_l0(m, fdb)
-        if key.startswith(COMPOSITION_PREFIX):
-            return m.composition.get(key[len(COMPOSITION_PREFIX) :])
-        return getattr(m, key)
+        return muscle_sheet.raw_value(self._db, row, key)
 
     def _safe_raw(self, row: int, key: str) -> Any:
         try:
@@ -498,21 +394,7 @@ class MuscleTableModel(QAbstractTableModel):
     # -- editing -----------------------------------------------------------------------------------------
     def make_set_command(self, row: int, key: str, text: Any) -> Any:
         """Parse ``text`` for cell (row, key) and return the domain command (raises ValueError)."""
-        if key in DERIVED_KEYS:
-            raise ValueError(f"{header_text(key)} is derived and read-only")
-        if key.startswith(COMPOSITION_PREFIX):
-            type_name = key[len(COMPOSITION_PREFIX) :]
-            fraction, n_units = parse_composition(str(text))
-            return commands.SetComposition(self._db, row, type_name, fraction, n_units)
-        value = schema.parse_value(key, text, "muscle")
-        if key == "name":
-            value = str(value).strip()
-            for i, other in enumerate(self._db.muscles):
-                if i != row and other.name == value:
-                    raise ValueError(
-                        f"a muscle named {value!r} exists already (row {i + 1}); names must be unique"
-                    )
-        return commands.SetMuscleValue(self._db, row, key, value)
+        return muscle_sheet.set_command(self._db, row, key, text)
 
     def setData(
         self, index: QModelIndex | QPersistentModelIndex, value: Any, role: int = Qt.ItemDataRole.EditRole
@@ -522,13 +404,7 @@ class MuscleTableModel(QAbstractTableModel):
         row, key = index.row(), self.column_key(index.column())
         if str(value) == self.edit_text(row, key):
             return False
-        try:
-            command = self.make_set_command(row, key, value)
-        except ValueError as exc:
-            self.edit_refused.emit(f"{header_text(key)}, row {row + 1}: {exc}")
-            return False
-        problem = push_checked(self._document, command)
-        if problem is not None:
-            self.edit_refused.emit(f"{header_text(key)}, row {row + 1}: {problem}")
-            return False
-        return True
+        where = f"{header_text(key)}, row {row + 1}"
+        return push_entry(
+            self._document, lambda: self.make_set_command(row, key, value), where, self.edit_refused
+        )

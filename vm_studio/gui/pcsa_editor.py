@@ -10,23 +10,15 @@ is selected).
 Below the table: the firing-frequency envelope of every unit against activation U (Fig. 2) and the
 PCSA-weighted effective activation against U (Fig. 6), recomputed off the GUI thread whenever the muscle
 changes and updated in place (not while the editor is hidden). Thresholds and envelopes come from
-:mod:`vm_studio.model.recruitment`.
+:mod:`vm_studio.model.recruitment` (through :mod:`vm_studio.model.recruitment_figures`); the table is
+:class:`~vm_studio.gui.pcsa_table_model.PcsaTableModel`.
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
-import numpy as np
-from PySide6.QtCore import (
-    QAbstractTableModel,
-    QModelIndex,
-    QObject,
-    QPersistentModelIndex,
-    Qt,
-    Signal,
-)
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QHBoxLayout,
@@ -40,25 +32,12 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from vm_studio.gui.muscle_table_model import (
-    COMPOSITION_PREFIX,
-    DERIVED_BRUSH,
-    ERROR_BRUSH,
-    WARNING_BRUSH,
-    composition_edit_text,
-    composition_text,
-    format_number,
-    parse_composition,
-    push_checked,
-    types_in_rank_order,
-)
+from vm_studio.gui.muscle_table_model import COMPOSITION_PREFIX, push_checked
+from vm_studio.gui.pcsa_table_model import HEADER_ROWS, PcsaTableModel
 from vm_studio.gui.plot_panel import NEUTRAL, Curve, PlotPanel, would_be_seen
-from vm_studio.gui.theme import CELL_BRUSHES
 from vm_studio.gui.worker import LatestJobRunner, NextPassTimer
-from vm_studio.model import commands, recruitment
-
-HEADER_ROWS = 2  # "PCSA/# units", "Apportioning method"
-NATURAL_MODES = ("natural", "natural_no_leff")
+from vm_studio.model import commands
+from vm_studio.model.recruitment_figures import NATURAL_MODES, recruitment_plot_data, unit_thresholds
 
 
 def ask_geometric_g(parent: QWidget | None, initial: float = 0.5) -> float | None:
@@ -84,307 +63,8 @@ def legend_top_left(panel: PlotPanel) -> None:
         panel.legend.anchor(itemPos=(0, 0), parentPos=(0, 0), offset=(10, 10))
 
 
-def unit_thresholds(muscle_db: Any, row: int, mode: str | None = None) -> dict[tuple[str, int], float]:
-    """Recruitment threshold per (type name, unit index) from the domain (spec 4.3 / 4.5)."""
-    muscle = muscle_db.muscles[row]
-    mode = mode or getattr(muscle_db, "recruitment_mode", "natural")
-    result: dict[tuple[str, int], float] = {}
-    for info in recruitment.recruitment_order(muscle, muscle_db.fiber_db, mode):
-        result[(str(info.type_name), int(info.unit_index))] = float(info.threshold)
-    return result
-
-
-def recruitment_plot_data(muscle: Any, fiber_db: Any, mode: str) -> dict[str, Any]:
-    """What the Fig. 2 and Fig. 6 plots show for ``muscle`` in recruitment ``mode`` (reads its arguments
-    only, so private copies may be handed to a worker thread).
-
-    - natural modes: each unit's firing-frequency envelope against U (thresholds Ur x cumulative
-      PCSA) and the PCSA-weighted effective activation;
-    - natural continuous: one lumped unit per type (its envelope from the exclusive type threshold)
-      and the type weights w_t at a held activation (U_eff = U);
-    - FES: no U-driven envelope (every recruited unit fires at the stimulus frequency); the
-      recruited PCSA against the recruitment level, in the FES order.
-    """
-    order_mode = mode if mode in (*NATURAL_MODES, "natural_continuous", "fes") else "natural"
-    order = recruitment.recruitment_order(muscle, fiber_db, order_mode)
-    thresholds = [float(u.threshold) for u in order]
-    u = np.unique(
-        np.concatenate(
-            [
-                np.linspace(0.0, 1.0, 401),
-                np.clip(np.array([*thresholds, 0.001]) - 1e-9, 0, 1),
-                np.clip(np.array([*thresholds, 0.001]), 0, 1),
-            ]
-        )
-    )
-    curves = []
-    curve_types: list[tuple[str, bool]] = []
-    total = np.zeros_like(u)
-    recruited = np.zeros_like(u)
-    for info in order:
-        ft = fiber_db.type_by_name(info.type_name)
-        fmin, fmax = float(ft["fmin_f05"]), float(ft["fmax_f05"])
-        recruited += float(info.pcsa) * (u >= float(info.threshold))
-        if order_mode == "fes":
-            continue
-        f_env = np.asarray(recruitment.frequency_envelope(u, float(info.threshold), fmin, fmax), dtype=float)
-        label = str(info.type_name) if order_mode == "natural_continuous" else ""
-        curves.append((label or f"{info.type_name}{int(info.unit_index) + 1}", f_env))
-        curve_types.append((str(info.type_name), all(t != info.type_name for t, _ in curve_types)))
-        if fmax > 0:
-            total += float(info.pcsa) * f_env / fmax
-    weights: list[tuple[str, np.ndarray]] = []
-    if order_mode == "natural_continuous" and order:
-        w = np.array([recruitment.continuous_weights(float(x), np.array(thresholds)) for x in u])
-        weights = [(f"w {info.type_name}", w[:, k]) for k, info in enumerate(order)]
-    return {
-        "mode": order_mode,
-        "u": u,
-        "curves": curves,
-        "curve_types": curve_types,
-        "effective": total,
-        "recruited": recruited,
-        "weights": weights,
-        "thresholds": thresholds,
-    }
-
-
 def _plot_job(generation: int, muscle: Any, fiber_db: Any, mode: str) -> tuple[int, dict[str, Any]]:
     return generation, recruitment_plot_data(muscle, fiber_db, mode)
-
-
-class PcsaTableModel(QAbstractTableModel):
-    """Unit sizes and thresholds of one muscle (rows: composition, method, units; 2 columns per type)."""
-
-    edit_refused = Signal(str)
-
-    def __init__(self, parent: QObject | None = None) -> None:
-        super().__init__(parent)
-        self._document: Any = None
-        self._row: int | None = None
-        self._types: list[str] = []
-        self._thresholds: dict[tuple[str, int], float] = {}
-        self._n_unit_rows = 0
-        self._issues: dict[str, str] = {}
-
-    # -- wiring -------------------------------------------------------------------------------------------
-    @property
-    def db(self) -> Any:
-        return self._document.db if self._document is not None else None
-
-    @property
-    def muscle_row(self) -> int | None:
-        return self._row
-
-    def set_target(self, document: Any, row: int | None) -> None:
-        same = document is self._document and row == self._row
-        self._document = document
-        db = self.db
-        self._row = row if db is not None and row is not None and 0 <= row < len(db.muscles) else None
-        if not same:
-            self.beginResetModel()
-            self._types, self._thresholds, self._n_unit_rows = [], {}, 0
-            self.endResetModel()
-        self.refresh()
-
-    def refresh(self) -> None:
-        """Re-read types, units and thresholds (after any domain change).
-
-        When the table keeps its shape (same types, same number of unit rows) only ``dataChanged`` is
-        emitted, so the selection (the types chosen for distribution) survives edits.
-        """
-        db = self.db
-        if db is None or self._row is None or self._row >= len(db.muscles):
-            types: list[str] = []
-            thresholds: dict[tuple[str, int], float] = {}
-            n_rows = 0
-            self._row = None
-        else:
-            types = types_in_rank_order(db.fiber_db)
-            muscle = db.muscles[self._row]
-            n_rows = max(
-                [len(c.unit_pcsa) for c in muscle.composition.values()]
-                + [int(c.n_units) for c in muscle.composition.values()]
-                + [0]
-            )
-            try:
-                thresholds = unit_thresholds(db, self._row)
-            except (ValueError, ZeroDivisionError, ArithmeticError, KeyError):
-                thresholds = {}
-        same_shape = types == self._types and n_rows == self._n_unit_rows and self._row is not None
-        if same_shape:
-            self._thresholds = thresholds
-            if self.rowCount() and self.columnCount():
-                self.dataChanged.emit(
-                    self.index(0, 0), self.index(self.rowCount() - 1, self.columnCount() - 1)
-                )
-            return
-        self.beginResetModel()
-        self._types, self._thresholds, self._n_unit_rows = types, thresholds, n_rows
-        self.endResetModel()
-
-    def set_issues(self, issues_by_type: dict[str, str]) -> None:
-        self._issues = dict(issues_by_type)
-        if self.rowCount() and self.columnCount():
-            self.dataChanged.emit(self.index(0, 0), self.index(self.rowCount() - 1, self.columnCount() - 1))
-
-    @property
-    def type_names(self) -> list[str]:
-        return list(self._types)
-
-    def type_of_column(self, column: int) -> str:
-        return self._types[column // 2]
-
-    def composition(self, type_name: str) -> Any:
-        return self.db.muscles[self._row].composition.get(type_name)
-
-    # -- shape --------------------------------------------------------------------------------------------
-    def rowCount(self, parent: QModelIndex | QPersistentModelIndex = QModelIndex()) -> int:  # noqa: B008
-        if parent.isValid() or self._row is None:
-            return 0
-        return HEADER_ROWS + self._n_unit_rows
-
-    def columnCount(self, parent: QModelIndex | QPersistentModelIndex = QModelIndex()) -> int:  # noqa: B008
-        if parent.isValid() or self._row is None:
-            return 0
-        return 2 * len(self._types)
-
-    def headerData(self, section: int, orientation: Qt.Orientation, role: int = Qt.ItemDataRole.DisplayRole):
-        if role not in (Qt.ItemDataRole.DisplayRole, Qt.ItemDataRole.ToolTipRole):
-            return None
-        if orientation == Qt.Orientation.Horizontal:
-            if not 0 <= section < self.columnCount():
-                return None
-            name = self.type_of_column(section)
-            if section % 2 == 0:
-                if role == Qt.ItemDataRole.ToolTipRole:
-                    return f"{name}: unit PCSA as a fraction of the whole-muscle PCSA"
-                return f"{name}: unit PCSA\n(fraction of muscle)"
-            if role == Qt.ItemDataRole.ToolTipRole:
-                return (
-                    f"{name}: recruitment threshold (activation U) - Ur x cumulative PCSA including the "
-                    "unit, in recruitment order (FES mode: the cumulative PCSA itself)"
-                )
-            return f"{name}: threshold\n(activation U)"
-        if section == 0:
-            return "PCSA/# units"
-        if section == 1:
-            return "Apportioning method"
-        return f"Unit #{section - HEADER_ROWS + 1}"
-
-    def flags(self, index: QModelIndex | QPersistentModelIndex) -> Qt.ItemFlag:
-        if not index.isValid():
-            return Qt.ItemFlag.NoItemFlags
-        base = Qt.ItemFlag.ItemIsEnabled | Qt.ItemFlag.ItemIsSelectable
-        if index.column() % 2 == 1 or index.row() == 1:
-            return base
-        if index.row() == 0:
-            return base | Qt.ItemFlag.ItemIsEditable
-        comp = self.composition(self.type_of_column(index.column()))
-        unit = index.row() - HEADER_ROWS
-        if comp is not None and unit < int(comp.n_units):
-            return base | Qt.ItemFlag.ItemIsEditable
-        return base
-
-    # -- values -------------------------------------------------------------------------------------------
-    def unit_pcsa(self, type_name: str, unit_index: int) -> float | None:
-        comp = self.composition(type_name)
-        if comp is None or unit_index >= len(comp.unit_pcsa) or unit_index >= int(comp.n_units):
-            return None
-        return float(comp.unit_pcsa[unit_index])
-
-    def threshold(self, type_name: str, unit_index: int) -> float | None:
-        return self._thresholds.get((type_name, unit_index))
-
-    def _text(self, row: int, column: int, edit: bool) -> str:
-        name = self.type_of_column(column)
-        comp = self.composition(name)
-        if column % 2 == 1:
-            if row < HEADER_ROWS:
-                return ""
-            value = self.threshold(name, row - HEADER_ROWS)
-            return "" if value is None else (repr(value) if edit else format_number(value, 6))
-        if row == 0:
-            return composition_edit_text(comp) if edit else composition_text(comp)
-        if row == 1:
-            if comp is None or int(comp.n_units) == 0:
-                return ""
-            method = str(comp.method)
-            if method == "geometric" and comp.geometric_g is not None:
-                return f"{format_number(float(comp.geometric_g), 4)}-geometric"
-            return method
-        value = self.unit_pcsa(name, row - HEADER_ROWS)
-        if value is None:
-            return ""
-        return repr(value) if edit else format_number(value, 6)
-
-    def data(self, index: QModelIndex | QPersistentModelIndex, role: int = Qt.ItemDataRole.DisplayRole):
-        if not index.isValid() or self._row is None or self._row >= len(self.db.muscles):
-            return None
-        row, column = index.row(), index.column()
-        if role == Qt.ItemDataRole.DisplayRole:
-            return self._text(row, column, edit=False)
-        if role == Qt.ItemDataRole.EditRole:
-            return self._text(row, column, edit=True)
-        if role == Qt.ItemDataRole.ToolTipRole:
-            tip = self._text(row, column, edit=True)
-            issue = self._issues.get(self.type_of_column(column))
-            if issue and column % 2 == 0 and row == 0:
-                tip = f"{tip}\n{issue}"
-            return tip
-        if role == Qt.ItemDataRole.BackgroundRole:
-            CELL_BRUSHES.follow_palette()
-            if column % 2 == 1 or row == 1:
-                return DERIVED_BRUSH
-            issue = self._issues.get(self.type_of_column(column))
-            if issue and row == 0:
-                return ERROR_BRUSH if issue.startswith("error") else WARNING_BRUSH
-            if row >= HEADER_ROWS and self.unit_pcsa(self.type_of_column(column), row - HEADER_ROWS) == 0.0:
-                return WARNING_BRUSH
-            return None
-        if role == Qt.ItemDataRole.ForegroundRole and (column % 2 == 1 or row == 1):
-            return CELL_BRUSHES.follow_palette().derived_text
-        if role == Qt.ItemDataRole.TextAlignmentRole:
-            return int(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
-        return None
-
-    def setData(
-        self, index: QModelIndex | QPersistentModelIndex, value: Any, role: int = Qt.ItemDataRole.EditRole
-    ):
-        if role != Qt.ItemDataRole.EditRole or not index.isValid() or self._row is None:
-            return False
-        if not self.flags(index) & Qt.ItemFlag.ItemIsEditable:
-            return False
-        row, column = index.row(), index.column()
-        if str(value) == self._text(row, column, edit=True):
-            return False
-        name = self.type_of_column(column)
-        try:
-            command = self.make_command(row, name, value)
-        except ValueError as exc:
-            self.edit_refused.emit(f"{name}, {self.headerData(row, Qt.Orientation.Vertical)}: {exc}")
-            return False
-        problem = push_checked(self._document, command)
-        if problem is not None:
-            self.edit_refused.emit(f"{name}, {self.headerData(row, Qt.Orientation.Vertical)}: {problem}")
-            return False
-        return True
-
-    def make_command(self, row: int, type_name: str, text: Any) -> Any:
-        """The domain command for an edit of the PCSA column of ``type_name`` (raises ValueError)."""
-        db, muscle_row = self.db, self._row
-        if row == 0:
-            fraction, n_units = parse_composition(str(text))
-            return commands.SetComposition(db, muscle_row, type_name, fraction, n_units)
-        try:
-            number = float(str(text).strip())
-        except ValueError:
-            raise ValueError(
-                f"a unit PCSA must be a number (fraction of the muscle PCSA), got {text!r}"
-            ) from None
-        if not math.isfinite(number) or number < 0:
-            raise ValueError(f"a unit PCSA must be a finite number >= 0, got {text!r}")
-        return commands.SetUnitPcsa(db, muscle_row, type_name, row - HEADER_ROWS, number)
 
 
 class PcsaEditor(QWidget):
@@ -675,6 +355,8 @@ class PcsaEditor(QWidget):
 
 __all__ = [
     "COMPOSITION_PREFIX",
+    "HEADER_ROWS",
+    "NATURAL_MODES",
     "PcsaEditor",
     "PcsaTableModel",
     "ask_geometric_g",

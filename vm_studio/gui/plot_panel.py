@@ -1,7 +1,7 @@
 """A titled pyqtgraph plot with axis units and export of its data (CSV) and picture (PNG).
 
-Every live plot in VM Studio is a :class:`PlotPanel`, so every plot exports the same way. The PNG is
-rendered at a chosen multiple of the on-screen size (:data:`PNG_SCALES`), so text and lines stay sharp.
+Every live plot in VM Studio is a :class:`PlotPanel`, so every plot exports the same way
+(:mod:`vm_studio.gui.plot_panel_export`: CSV, and PNG at a multiple of the on-screen size).
 
 Live plots are updated in place: :meth:`PlotPanel.set_curves` gives the existing curve items new data
 (``setData``) and keeps the legend entries, creating or removing items only when the number of curves
@@ -10,35 +10,20 @@ changes. Background, axes, text and the neutral curve colour follow the widget's
 
 from __future__ import annotations
 
-import csv
-import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QEvent, QSize, Qt, Signal
-from PySide6.QtGui import QColor, QFontMetrics, QImage, QPalette
-from PySide6.QtWidgets import (
-    QFileDialog,
-    QHBoxLayout,
-    QLabel,
-    QMenu,
-    QMessageBox,
-    QSizePolicy,
-    QToolButton,
-    QVBoxLayout,
-    QWidget,
-)
+from PySide6.QtCore import QEvent, Qt, Signal
+from PySide6.QtGui import QColor, QPalette
+from PySide6.QtWidgets import QHBoxLayout, QVBoxLayout, QWidget
 
-from vm_studio.gui.theme import blend, severity_colour
+from vm_studio.gui.plot_labels import BusyLabel, ElidedLabel
+from vm_studio.gui.plot_panel_export import PNG_SCALES, PlotExport, plot_data_columns, write_plot_csv
+from vm_studio.gui.theme import blend
 
 pg.setConfigOptions(antialias=True, background="w", foreground="k")
-
-#: Resolutions offered for PNG export, as multiples of the on-screen size.
-PNG_SCALES = (1, 2, 3, 4)
 
 #: Colour cycle for curves (colour-blind friendly, Okabe-Ito).
 PALETTE = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#F0E442", "#000000"]
@@ -135,49 +120,6 @@ class CurveItem(pg.PlotDataItem):
     pen_key: tuple | None = None
 
 
-def plot_data_columns(plot_item: pg.PlotItem) -> tuple[list[str], list[np.ndarray]]:
-    """The data of every named curve of ``plot_item`` as CSV columns (x and y per curve).
-
-    Column headers carry the axis labels (with units) and the curve name.
-    """
-    x_label = plot_item.getAxis("bottom").labelText or "x"
-    y_label = plot_item.getAxis("left").labelText or "y"
-    x_units = plot_item.getAxis("bottom").labelUnits
-    y_units = plot_item.getAxis("left").labelUnits
-    if x_units:
-        x_label = f"{x_label} ({x_units})"
-    if y_units:
-        y_label = f"{y_label} ({y_units})"
-    headers: list[str] = []
-    columns: list[np.ndarray] = []
-    for n, item in enumerate(plot_item.listDataItems()):
-        x, y = item.getData()
-        if x is None or y is None:
-            continue
-        name = item.name() or f"curve {n + 1}"
-        headers += [f"{name}: {x_label}", f"{name}: {y_label}"]
-        columns += [np.asarray(x, dtype=float), np.asarray(y, dtype=float)]
-    return headers, columns
-
-
-def write_plot_csv(plot_item: pg.PlotItem, path: str | os.PathLike) -> None:
-    """Write the data of every curve to ``path`` as CSV (atomically: temp file + rename)."""
-    headers, columns = plot_data_columns(plot_item)
-    n_rows = max((len(c) for c in columns), default=0)
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            writer = csv.writer(fh)
-            writer.writerow(headers)
-            for i in range(n_rows):
-                writer.writerow([repr(float(c[i])) if i < len(c) else "" for c in columns])
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def would_be_seen(widget: QWidget) -> bool:
     """True if ``widget`` is visible, or will be once its window is shown.
 
@@ -193,97 +135,6 @@ def would_be_seen(widget: QWidget) -> bool:
     return widget is window or widget.isVisibleTo(window)
 
 
-class ElidedLabel(QLabel):
-    """A one-line label (bold by default) that shortens itself with "…" when its room is narrower than
-    the text.
-
-    The full text is :meth:`full_text` and, while shortened, the tooltip. The label asks for the room
-    of its full text but can shrink to :data:`MIN_WIDTH`, so a title never pushes the buttons beside
-    it off the panel or widens the window.
-    """
-
-    MIN_WIDTH = 40
-
-    def __init__(
-        self,
-        text: str = "",
-        parent: QWidget | None = None,
-        bold: bool = True,
-        mode: Qt.TextElideMode = Qt.TextElideMode.ElideRight,
-    ) -> None:
-        super().__init__(parent)
-        self._mode = mode
-        font = self.font()
-        font.setBold(bold)
-        self.setFont(font)
-        self.setTextFormat(Qt.TextFormat.PlainText)
-        self.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
-        self._full = ""
-        self._tip = ""
-        self._error = False
-        self.set_full_text(text)
-
-    def full_text(self) -> str:
-        return self._full
-
-    def set_full_text(self, text: str, tooltip: str = "", error: bool = False) -> None:
-        """Show ``text`` (shortened to fit); ``tooltip`` is added below the full text in the tooltip."""
-        if (text, tooltip, error) == (self._full, self._tip, self._error) and self.text():
-            return
-        self._full, self._tip = text, tooltip
-        if error != self._error:
-            self._error = error
-            self.setStyleSheet(f"color: {severity_colour('error', self.palette()).name()}" if error else "")
-        self.updateGeometry()
-        self._elide()
-
-    def sizeHint(self) -> QSize:
-        hint = super().sizeHint()
-        return QSize(QFontMetrics(self.font()).horizontalAdvance(self._full) + 4, hint.height())
-
-    def minimumSizeHint(self) -> QSize:
-        return QSize(self.MIN_WIDTH, super().minimumSizeHint().height())
-
-    def resizeEvent(self, event) -> None:
-        super().resizeEvent(event)
-        self._elide()
-
-    def _elide(self) -> None:
-        width = max(self.contentsRect().width(), 0)
-        shown = QFontMetrics(self.font()).elidedText(self._full, self._mode, width)
-        super().setText(shown)
-        tips = [t for t in ((self._full if shown != self._full else ""), self._tip) if t]
-        self.setToolTip("\n".join(tips))
-
-
-class BusyLabel(QLabel):
-    """A one-line status label ("computing…") of fixed size, in the palette's placeholder colour.
-
-    Its size never follows its text, so changing the text repaints the label only: it never asks the
-    window to lay itself out again (which would repaint every plot). Longer text is shortened with "…"
-    (full in the tooltip).
-    """
-
-    def __init__(self, widest: str = "computing…", parent: QWidget | None = None) -> None:
-        super().__init__(parent)
-        self.setForegroundRole(QPalette.ColorRole.PlaceholderText)
-        metrics = QFontMetrics(self.font())
-        self.setFixedSize(metrics.horizontalAdvance(widest) + 8, metrics.height() + 4)
-        self.setAlignment(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
-        self._full = ""
-
-    def full_text(self) -> str:
-        return self._full
-
-    def setText(self, text: str) -> None:
-        if text == self._full:
-            return
-        self._full = text
-        shown = QFontMetrics(self.font()).elidedText(text, Qt.TextElideMode.ElideRight, self.width() - 4)
-        super().setText(shown)
-        self.setToolTip(text if shown != text else "")
-
-
 class QuietLegend(pg.LegendItem):
     """A legend that draws nothing (not even its frame) while it has no entries."""
 
@@ -292,7 +143,7 @@ class QuietLegend(pg.LegendItem):
             super().paint(p, *args)
 
 
-class PlotPanel(QWidget):
+class PlotPanel(PlotExport, QWidget):
     """A plot with a title row and "CSV" / "PNG" export buttons.
 
     Parameters
@@ -332,19 +183,7 @@ class PlotPanel(QWidget):
         self.legend.setParentItem(self.plot_item.vb)
         self.plot_item.legend = self.legend  # named curves join it (pyqtgraph's addLegend does the same)
         self.title_label = ElidedLabel(title)
-        self.csv_button = QToolButton(text="CSV…", toolTip="Export the plotted data as CSV")
-        self.png_button = QToolButton(
-            text="PNG…", toolTip="Save the plot as a PNG picture (at 1× to 4× the screen resolution)"
-        )
-        self.png_menu = QMenu(self.png_button)
-        for scale in PNG_SCALES:
-            action = self.png_menu.addAction(f"{scale}×")
-            action.setData(scale)
-            action.triggered.connect(lambda _checked=False, k=scale: self._ask_export_png(k))
-        self.png_menu.aboutToShow.connect(self._label_png_sizes)
-        self.png_button.setMenu(self.png_menu)
-        self.png_button.setPopupMode(QToolButton.ToolButtonPopupMode.InstantPopup)
-        self.csv_button.clicked.connect(self._ask_export_csv)
+        self._make_export_buttons()
         top = QHBoxLayout()
         top.setContentsMargins(2, 0, 2, 0)
         top.addWidget(self.title_label, 1)
@@ -548,59 +387,21 @@ class PlotPanel(QWidget):
             legend.addItem(item, text)
         return True
 
-    # -- export ----------------------------------------------------------------------------------------
-    def export_csv(self, path: str | os.PathLike) -> None:
-        """Write the plotted data to ``path`` (CSV, one x and y column per curve, units in headers)."""
-        write_plot_csv(self.plot_item, path)
 
-    def png_size(self, scale: float = 1.0) -> tuple[int, int]:
-        """Pixel size of a PNG export at ``scale`` times the on-screen size."""
-        return round(self.plot_widget.width() * scale), round(self.plot_widget.height() * scale)
-
-    def export_png(self, path: str | os.PathLike, scale: float = 1.0) -> None:
-        """Save the plot picture to ``path`` (PNG) at ``scale`` times the on-screen size.
-
-        The plot is rendered again at that resolution (not an enlarged screenshot): fonts and lines
-        are as sharp as on a screen of that pixel density.
-        """
-        if not scale > 0:
-            raise ValueError(f"the PNG scale must be > 0, got {scale!r}")
-        width, height = self.png_size(scale)
-        image = QImage(width, height, QImage.Format.Format_ARGB32)
-        image.setDevicePixelRatio(scale)
-        image.fill(QColor("white"))
-        QWidget.render(self.plot_widget, image)
-        image.setDevicePixelRatio(1.0)
-        if not image.save(str(path), "PNG"):
-            raise OSError(f"could not write the picture {path}")
-
-    def _default_name(self, suffix: str) -> str:
-        safe = "".join(c if c.isalnum() else "_" for c in self.title).strip("_").lower()
-        return f"{safe or 'plot'}{suffix}"
-
-    def _ask_export_csv(self) -> None:
-        path, _ = QFileDialog.getSaveFileName(
-            self, "Export plot data", self._default_name(".csv"), "CSV (*.csv)"
-        )
-        if path:
-            try:
-                self.export_csv(path)
-            except OSError as exc:
-                QMessageBox.critical(self, "Export failed", f"Could not write {path}:\n{exc}")
-
-    def _label_png_sizes(self) -> None:
-        for action in self.png_menu.actions():
-            scale = int(action.data())
-            width, height = self.png_size(scale)
-            screen = " (screen)" if scale == 1 else ""
-            action.setText(f"{scale}×{screen}: {width} × {height} px")
-
-    def _ask_export_png(self, scale: float = 1.0) -> None:
-        path, _ = QFileDialog.getSaveFileName(
-            self, "Save plot picture", self._default_name(".png"), "PNG (*.png)"
-        )
-        if path:
-            try:
-                self.export_png(path, scale)
-            except OSError as exc:
-                QMessageBox.critical(self, "Export failed", str(exc))
+__all__ = [
+    "NEUTRAL",
+    "PALETTE",
+    "PNG_SCALES",
+    "BusyLabel",
+    "Curve",
+    "CurveItem",
+    "ElidedLabel",
+    "LiteralUnitsAxis",
+    "PlotPanel",
+    "QuietLegend",
+    "curve_pen",
+    "literal_axes",
+    "plot_data_columns",
+    "would_be_seen",
+    "write_plot_csv",
+]

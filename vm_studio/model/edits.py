@@ -184,6 +184,17 @@ def move_fiber_types(db: FiberTypeDatabase, indices: Sequence[int], offset: int)
     return _one_step("Move fibre types", steps)
 
 
+def muscles_using_type(db: MuscleDatabase, type_name: str) -> list[str]:
+    """Names of the muscles of ``db``, in row order, whose composition gives fibre type ``type_name``
+    motor units or a share of the PCSA (the users :func:`types_in_use` asks about)."""
+    used = []
+    for muscle in db.muscles:
+        comp = muscle.composition.get(type_name)
+        if comp is not None and (comp.n_units > 0 or comp.fraction > 0):
+            used.append(muscle.name)
+    return used
+
+
 def types_in_use(names: Iterable[str], users: Callable[[str], Sequence[str]]) -> dict[str, list[str]]:
     """The fibre types of ``names`` some muscle uses, with those muscles (``users(name)``)."""
     used = {name: list(users(name)) for name in names}
@@ -279,6 +290,7 @@ __all__ = [
     "move_fiber_types",
     "move_muscles",
     "muscle_copies",
+    "muscles_using_type",
     "new_fiber_type",
     "new_muscle",
     "parse_fiber_entry",
