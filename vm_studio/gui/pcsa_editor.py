@@ -58,9 +58,8 @@ def ask_geometric_g(parent: QWidget | None, initial: float = 0.5) -> float | Non
 
 
 def legend_top_left(panel: PlotPanel) -> None:
-    """Put the plot legend in the top-left corner (where recruitment curves leave room)."""
-    if panel.legend is not None:
-        panel.legend.anchor(itemPos=(0, 0), parentPos=(0, 0), offset=(10, 10))
+    """Prefer the top-left corner for the plot legend (where recruitment curves leave room)."""
+    panel.place_legend("top-left")
 
 
 def _plot_job(generation: int, muscle: Any, fiber_db: Any, mode: str) -> tuple[int, dict[str, Any]]:

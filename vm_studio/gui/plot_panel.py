@@ -15,10 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QEvent, Qt, Signal
+from PySide6.QtCore import QEvent, Qt, QTimer, Signal
 from PySide6.QtGui import QColor, QPalette
 from PySide6.QtWidgets import QHBoxLayout, QVBoxLayout, QWidget
 
+from vm_studio.gui.legend_placement import CORNERS, MARGIN_PX, best_corner, legend_rect, points_inside
 from vm_studio.gui.plot_labels import BusyLabel, ElidedLabel
 from vm_studio.gui.plot_panel_export import PNG_SCALES, PlotExport, plot_data_columns, write_plot_csv
 from vm_studio.gui.theme import blend
@@ -135,6 +136,12 @@ def would_be_seen(widget: QWidget) -> bool:
     return widget is window or widget.isVisibleTo(window)
 
 
+#: The PlotItem layout row under the bottom axis (rows 0-3: title, top axis, view, bottom axis).
+_LEGEND_ROW = 4
+#: A legend under the plot goes back inside only where this many pixels around it are free as well.
+_LEGEND_HYSTERESIS_PX = 6.0
+
+
 class QuietLegend(pg.LegendItem):
     """A legend that draws nothing (not even its frame) while it has no entries."""
 
@@ -182,6 +189,21 @@ class PlotPanel(PlotExport, QWidget):
         self.legend = QuietLegend(offset=(-10, 10), labelTextSize="8pt")
         self.legend.setParentItem(self.plot_item.vb)
         self.plot_item.legend = self.legend  # named curves join it (pyqtgraph's addLegend does the same)
+        self._legend_preferred = "top-right"  # where the legend goes when the curves leave room there
+        self._legend_at = "top-right"  # or "below": under the plot, when every place covers a curve
+        self._legend_columns = 1
+        self._placing = False
+        # the legend's entries when no place inside the view is free: a row of the plot's own layout
+        self._below_legend = QuietLegend(labelTextSize="8pt")
+        self.plot_item.layout.addItem(self._below_legend, _LEGEND_ROW, 1)
+        self.plot_item.layout.setRowMaximumHeight(_LEGEND_ROW, 0)
+        self._below_legend.setVisible(False)
+        # placed once the curves and the layout have settled (every change asks; one placement runs)
+        self._legend_timer = QTimer(self)
+        self._legend_timer.setSingleShot(True)
+        self._legend_timer.setInterval(0)
+        self._legend_timer.timeout.connect(self._place_legend_now)
+        self.plot_item.getViewBox().sigResized.connect(self._place_legend_where_free)
         self.title_label = ElidedLabel(title)
         self._make_export_buttons()
         top = QHBoxLayout()
@@ -237,6 +259,7 @@ class PlotPanel(PlotExport, QWidget):
         self.legend.setBrush(legend_brush)
         self.legend.setPen(colours["frame"])
         self.legend.setLabelTextColor(text)
+        self._below_legend.setLabelTextColor(text)
         for note in self._notes:
             note.setColor(colours["note"])
         for item in self.plot_item.listDataItems():
@@ -255,9 +278,28 @@ class PlotPanel(PlotExport, QWidget):
         return True
 
     def place_legend(self, corner: str) -> None:
-        """Put the legend at ``corner`` ("top-left", "top-center", "top-right", "center-left",
-        "center-right", "bottom-left", "bottom-center", "bottom-right"), where the curves of this
-        plot leave room."""
+        """Prefer ``corner`` ("top-left", "top-center", "top-right", "center-left", "center-right",
+        "bottom-left", "bottom-center", "bottom-right") for the legend. Whenever the curves or the
+        plot's size change, the legend goes to the first of that corner, the other corners and the edge
+        centres where it covers no curve, or, if it covers a curve everywhere, where it covers least
+        (:func:`vm_studio.gui.legend_placement.best_corner`)."""
+        if corner not in CORNERS:
+            raise ValueError(f"unknown legend place {corner!r}; one of {', '.join(CORNERS)}")
+        self._legend_preferred = corner
+        if self._legend_at != "below":
+            self._anchor_legend(corner)
+        self._place_legend_where_free()
+
+    def update_legend_place(self) -> None:
+        """Place the legend again (after its entries were changed directly, not by :meth:`set_curves`
+        or :meth:`add_curve`)."""
+        self._place_legend_where_free()
+
+    def legend_place(self) -> str:
+        """Where the legend is now: one of the places :meth:`place_legend` names, or "below"."""
+        return self._legend_at
+
+    def _anchor_legend(self, corner: str) -> None:
         if self.legend is None:
             return
         vertical, horizontal = corner.split("-")
@@ -265,11 +307,120 @@ class PlotPanel(PlotExport, QWidget):
         y = {"top": 0.0, "center": 0.5, "bottom": 1.0}[vertical]
         offset = ({0.0: 10, 0.5: 0, 1.0: -10}[x], {0.0: 10, 0.5: 0, 1.0: -10}[y])
         self.legend.anchor(itemPos=(x, y), parentPos=(x, y), offset=offset)
+        self._legend_at = corner
+
+    def _place_legend_where_free(self, *_args: object) -> None:
+        """Ask for the legend's placement (:meth:`_place_legend_now`) when the event loop is next idle."""
+        if self.legend is not None and not self._placing:
+            self._legend_timer.start()
+
+    def _place_legend_now(self) -> None:
+        """Move the legend where it covers no point of the visible curves (in pixels of the current
+        view), or, if every place inside covers some, under the plot (a row below the x axis), where
+        it covers nothing."""
+        legend = self.legend
+        if legend is None or self._placing:
+            return
+        if not legend.items:
+            if self._legend_at == "below":
+                self._legend_inside(self._legend_preferred)
+            return
+        vb = self.plot_item.getViewBox()
+        box = vb.boundingRect()
+        width, height = box.width(), box.height()
+        (x0, x1), (y0, y1) = vb.viewRange()
+        if width <= 1 or height <= 1 or not x1 > x0 or not y1 > y0:
+            return
+        self._placing = True
+        try:
+            if self._legend_at == "below":  # the view it would have with the legend back inside
+                height += self.plot_item.layout.rowMaximumHeight(_LEGEND_ROW)
+            legend.layout.activate()
+            size = legend.boundingRect()
+            curves = []
+            for item in self.plot_item.listDataItems():
+                if not item.isVisible():
+                    continue
+                x, y = item.getData()
+                if x is None or y is None or len(x) == 0:
+                    continue
+                px = (np.asarray(x, dtype=float) - x0) * (width / (x1 - x0))
+                py = (y1 - np.asarray(y, dtype=float)) * (height / (y1 - y0))
+                curves.append((px, py))
+            view = (0.0, 0.0, width, height)
+            corner = best_corner(view, (size.width(), size.height()), curves, self._legend_preferred)
+            fits = size.width() <= width - 2 * MARGIN_PX and size.height() <= height - 2 * MARGIN_PX
+            rect = legend_rect(corner, view, (size.width(), size.height()))
+            if self._legend_at == "below":  # back inside only with room to spare (no flip-flop)
+                pad = _LEGEND_HYSTERESIS_PX
+                rect = (rect[0] - pad, rect[1] - pad, rect[2] + pad, rect[3] + pad)
+            if (not fits or points_inside(rect, curves)) and self._room_below(width, height):
+                self._legend_below(width)
+            else:
+                self._legend_inside(corner)
+        finally:
+            self._placing = False
+
+    def _room_below(self, width: float, height: float) -> bool:
+        """Whether the plot, ``height`` pixels high with the legend inside, can give the legend a row
+        under it (laid out for ``width``) and keep its y-axis label whole; a small plot keeps the legend
+        inside, where it covers least."""
+        row = self._fill_below(width)
+        label = self.plot_item.getAxis("left").label
+        needed = label.boundingRect().width() if label.isVisible() else 0.0  # the rotated text's length
+        return height - row >= needed + 4.0
+
+    def _fill_below(self, width: float) -> float:
+        """Give the legend under the plot the entries of the one inside, in as many columns as fit in
+        ``width`` pixels (one row if they fit); returns its height in pixels."""
+        legend, below = self.legend, self._below_legend
+        wanted = [(sample.item, label.text) for sample, label in legend.items] if legend is not None else []
+        if [(sample.item, label.text) for sample, label in below.items] != wanted:
+            below.clear()
+            for item, text in wanted:
+                below.addItem(item, text)
+        columns = max(1, len(wanted))
+        below.setColumnCount(columns)
+        below.layout.activate()
+        while columns > 1 and below.layout.preferredWidth() > width:
+            columns -= 1
+            below.setColumnCount(columns)
+            below.layout.activate()
+        return float(below.layout.preferredHeight())
+
+    def _legend_inside(self, corner: str) -> None:
+        legend = self.legend
+        if legend is None:
+            return
+        if self._legend_at == "below":
+            self.plot_item.layout.setRowMinimumHeight(_LEGEND_ROW, 0)
+            self.plot_item.layout.setRowMaximumHeight(_LEGEND_ROW, 0)
+            legend.setColumnCount(self._legend_columns)
+            legend.setVisible(True)
+            self._legend_at = ""
+        self._below_legend.clear()  # an empty legend takes no room in the plot's layout
+        self._below_legend.setVisible(False)
+        if corner != self._legend_at:
+            self._anchor_legend(corner)
+
+    def _legend_below(self, width: float) -> None:
+        """Show the entries in the row under the plot (a second legend, laid out by the plot) and hide
+        the one inside."""
+        legend = self.legend
+        if legend is None:
+            return
+        height = self._fill_below(width)
+        self.plot_item.layout.setRowMinimumHeight(_LEGEND_ROW, height)
+        self.plot_item.layout.setRowMaximumHeight(_LEGEND_ROW, height)
+        self._below_legend.setVisible(True)
+        legend.setVisible(False)
+        self._legend_at = "below"
 
     def set_legend_columns(self, columns: int) -> None:
         """Lay the legend entries out in ``columns`` columns (short names side by side keep the legend
         low on a small plot)."""
-        if self.legend is not None:
+        self._legend_columns = columns
+        if self.legend is not None and self._legend_at != "below":
             self.legend.setColumnCount(columns)
 
     def set_title(self, text: str, tooltip: str = "", error: bool = False) -> None:
@@ -303,6 +454,7 @@ class PlotPanel(PlotExport, QWidget):
         self.plot_item.clear()
         if self.legend is not None:
             self.legend.clear()
+            self._legend_inside(self._legend_preferred)
 
     def add_curve(self, x, y, name: str, index: int = 0, style: Qt.PenStyle = Qt.PenStyle.SolidLine):
         """Add one named curve with palette colour ``index`` (it joins the legend)."""
@@ -310,6 +462,8 @@ class PlotPanel(PlotExport, QWidget):
         self._set_pen(item, index, style)
         item.setData(np.asarray(x, dtype=float), np.asarray(y, dtype=float), name=name)
         self.plot_item.addItem(item)
+        self.plot_item.getViewBox().prepareForPaint()  # the new auto range, then the legend's place
+        self._place_legend_where_free()
         return item
 
     def curve_items(self) -> list[pg.PlotDataItem]:
@@ -361,6 +515,7 @@ class PlotPanel(PlotExport, QWidget):
             # apply the new auto range now: the axes take their new ticks before the next paint, which
             # is then the only one (deferred to the paint, the range change would ask for a second)
             self.plot_item.getViewBox().prepareForPaint()
+            self._place_legend_where_free()
             self.curves_set.emit()
         return items
 

@@ -302,6 +302,7 @@ class ProtocolLab(QWidget):
                 label = panel.legend.getLabel(item)
                 if label is not None and curve.name != "passive":
                     label.setText(curve.name.split(" ")[0])
+        panel.update_legend_place()
         self.summary_label.set_full_text(result.summary_text(), result.summary_text())
         self.computed.emit(result)
 

@@ -435,6 +435,7 @@ class RunPanel(QWidget):
         item = plot.add_curve(x, y, name, color)
         if plot.legend is not None:
             plot.legend.removeItem(item)
+        plot.update_legend_place()
 
     @staticmethod
     def _draw_units(plot: PlotPanel, t: np.ndarray, values: np.ndarray, labels: list[str]) -> None:
@@ -449,6 +450,7 @@ class RunPanel(QWidget):
             plot.legend.removeItem(item)
             if label == f"{type_name}1":
                 plot.legend.addItem(item, f"{type_name} ({counts[type_name]} units)")
+        plot.update_legend_place()
 
     # -- export ----------------------------------------------------------------------------------------
     def export_traces(self, path: str | Path | None = None) -> bool:
