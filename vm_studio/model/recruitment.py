@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, TypedDict
 import numpy as np
 
 from vm_studio.core.elements import RECRUITMENT_FLOOR
+from vm_studio.core.recruitment import frequency_envelope as core_frequency_envelope
 
 if TYPE_CHECKING:
     from vm_studio.model.fibertypes import FiberTypeDatabase
@@ -175,15 +176,11 @@ def frequency_envelope(
     threshold, fmin, fmax : float or array
         Broadcast against U (e.g. U[:, None] with per-unit thresholds[None, :]).
     """
-    U = np.asarray(U, dtype=float)
     theta = np.asarray(threshold, dtype=float)
-    on_at = np.maximum(theta, RECRUITMENT_FLOOR)
-    used_theta = on_at if clamp_threshold else theta
-    with np.errstate(divide="ignore", invalid="ignore"):
-        f = np.asarray(fmin, dtype=float) + (
-            np.asarray(fmax, dtype=float) - np.asarray(fmin, dtype=float)
-        ) * ((U - used_theta) / (1.0 - used_theta))
-    return np.where(on_at <= U, f, 0.0)
+    if clamp_threshold:
+        theta = np.maximum(theta, RECRUITMENT_FLOOR)
+    with np.errstate(divide="ignore", invalid="ignore"):  # theta = 1: refused by validation
+        return core_frequency_envelope(U, theta, fmin, fmax)
 
 
 def unit_envelopes(
