@@ -194,9 +194,9 @@ class PlotPanel(PlotExport, QWidget):
         self._legend_columns = 1
         self._placing = False
         # the legend's entries when no place inside the view is free: a row of the plot's own layout
+        # (in the layout only while shown: an empty legend still has a minimum height)
         self._below_legend = QuietLegend(labelTextSize="8pt")
-        self.plot_item.layout.addItem(self._below_legend, _LEGEND_ROW, 1)
-        self.plot_item.layout.setRowMaximumHeight(_LEGEND_ROW, 0)
+        self._below_legend.setParentItem(self.plot_item)
         self._below_legend.setVisible(False)
         # placed once the curves and the layout have settled (every change asks; one placement runs)
         self._legend_timer = QTimer(self)
@@ -393,6 +393,7 @@ class PlotPanel(PlotExport, QWidget):
         if legend is None:
             return
         if self._legend_at == "below":
+            self.plot_item.layout.removeItem(self._below_legend)
             self.plot_item.layout.setRowMinimumHeight(_LEGEND_ROW, 0)
             self.plot_item.layout.setRowMaximumHeight(_LEGEND_ROW, 0)
             legend.setColumnCount(self._legend_columns)
@@ -410,6 +411,8 @@ class PlotPanel(PlotExport, QWidget):
         if legend is None:
             return
         height = self._fill_below(width)
+        if self._legend_at != "below":
+            self.plot_item.layout.addItem(self._below_legend, _LEGEND_ROW, 1)
         self.plot_item.layout.setRowMinimumHeight(_LEGEND_ROW, height)
         self.plot_item.layout.setRowMaximumHeight(_LEGEND_ROW, height)
         self._below_legend.setVisible(True)
