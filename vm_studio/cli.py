@@ -141,7 +141,8 @@ def _add_simulate(subparsers) -> None:
     p = subparsers.add_parser(
         "simulate",
         help="simulate one muscle of a muscle database",
-        description="Simulate one musculotendon block (spec 5) with the fixed-step integrator and write "
+        description="Simulate one musculotendon block (muscle, tendon and moving mass) with the fixed-step "
+        "integrator and write "
         "time_s, activation, path_length_m, force_N, force_F0, fascicle_length_L0, "
         "fascicle_velocity_L0_per_s, one row per step (row 0 = initial state).",
         epilog="SPEC is a number or a CSV file with the header 'time_s,value' (linear interpolation, "

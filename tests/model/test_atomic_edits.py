@@ -281,7 +281,14 @@ def test_omega_rescale_refuses_a_negative_base_instead_of_a_complex_omega(unusua
     with pytest.raises(ScalingError) as e:
         scaling.scale_sarcomere_length(unusual, 2.7)
     message = str(e.value)
-    for part in ("fibre type 'SS'", "spec 2.1", "1 − ω·q > 0", "ω = 7.5", "ρ = 40", "1 − ω·q = -6.0897"):
+    for part in (
+        "fibre type 'SS'",
+        "ω rescale needs",
+        "1 − ω·q > 0",
+        "ω = 7.5",
+        "ρ = 40",
+        "1 − ω·q = -6.0897",
+    ):
         assert part in message, message
     assert isinstance(e.value, ValueError)
     for corrected in (False, True):

@@ -23,7 +23,7 @@ def test_schema_table():
     for bad in ("abc", "nan", "inf", True, None):
         with pytest.raises(ValueError):
             schema.parse_value("omega", bad)
-    assert "spec 1.1.4" in schema.PARAMS["omega"].tooltip()
+    assert "spec" not in schema.PARAMS["omega"].tooltip() and schema.PARAMS["omega"].spec.startswith("1.1.4")
 
 
 def test_fiber_type_operations_emit_events(human_db):

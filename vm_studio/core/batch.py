@@ -403,7 +403,7 @@ class MuscleBatch:
         if not self._ready:
             raise RuntimeError(
                 "call reset(path_length_m) before step(): the initial CE length comes from "
-                "the initial path length (spec 5.6)"
+                "the initial path length"
             )
         dt = self.dt if dt is None else _step_dt(dt)
         p = self.packed

@@ -60,7 +60,7 @@ def closed_form_length_l0(
     """
     length_l0 = _closed_form(path_m, l0_m, l0t_m, lmax_l0, g)
     if not length_l0 > 0.0:
-        raise ValueError(f"path length {path_m!r} m gives a non-positive initial fascicle length (spec 5.6)")
+        raise ValueError(f"path length {path_m!r} m gives a non-positive initial fascicle length")
     return length_l0
 
 

@@ -68,7 +68,7 @@ def recruitment_plan(
     if not (len(fractions) == len(unit_pcsa) == n_types):
         raise ValueError("ranks, fractions and unit_pcsa must have one entry per fibre type")
     if mode in ("natural", "natural_no_leff", "natural_continuous") and not (0.0 < ur < 1.0):
-        raise ValueError(f"Ur must be in (0, 1), got {ur!r} (spec 4.4: Ur = 1 divides by zero)")
+        raise ValueError(f"Ur must be in (0, 1), got {ur!r} (Ur = 1 divides by zero)")
     order = _type_order(list(ranks))
     plan: list[RecruitedUnit] = []
     if mode in ("natural", "natural_no_leff"):

@@ -147,8 +147,8 @@ _SETTABLE = (
     ("f0_n", "maximal tetanic isometric force F0 (N)"),
     ("l0_m", "optimal fascicle length L0 (m)"),
     ("l0t_m", "tendon + aponeurosis length at F0, L0T (m)"),
-    ("moving_mass_kg", "moving mass of the muscle-mass dynamics, half the muscle mass (kg), spec 5.3"),
-    ("fascicle_lmax_l0", "fascicle length at the maximal path length, Lmax (L0), spec 3.2"),
+    ("moving_mass_kg", "moving mass of the muscle-mass dynamics, half the muscle mass (kg)"),
+    ("fascicle_lmax_l0", "fascicle length at the maximal path length, Lmax (L0)"),
 )
 
 

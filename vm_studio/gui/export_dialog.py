@@ -40,7 +40,6 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from vm_studio.gui.user_text import for_users
 from vm_studio.gui.worker import LatestJobRunner
 
 PYTHON_PACKAGE = "package"
@@ -71,7 +70,7 @@ class ExportOutcome:
             lines += ["", "Written:"] + [f"  {p}" for p in self.paths]
         if self.warnings:
             lines += ["", "Warnings:"] + [f"  {w}" for w in self.warnings]
-        return for_users("\n".join(lines))
+        return "\n".join(lines)
 
 
 def _refusal(what: str, exc: Exception) -> ExportOutcome:

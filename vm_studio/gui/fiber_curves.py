@@ -38,7 +38,6 @@ from vm_studio.gui.fiber_curve_data import (
     type_label,
 )
 from vm_studio.gui.plot_panel import BusyLabel, PlotPanel, would_be_seen
-from vm_studio.gui.user_text import for_users
 from vm_studio.gui.worker import LatestJobRunner, NextPassTimer
 from vm_studio.model.fiber_samples import (
     af_curve,
@@ -337,7 +336,7 @@ class FiberCurvesPanel(QWidget):
         self.protocol_error = message
         self.protocol_plot.set_curves([])
         first = message.strip().splitlines()[0] if message.strip() else "failed"
-        self.protocol_plot.set_title(f"Isolated fibre ({for_users(first)})", error=True)
+        self.protocol_plot.set_title(f"Isolated fibre ({first})", error=True)
         self.protocol_drawn.emit()
 
 

@@ -58,7 +58,6 @@ from vm_studio.gui.scaling_dialogs import (
     sarcomere_length_request,
     v_half_request,
 )
-from vm_studio.gui.user_text import for_users
 from vm_studio.gui.validation_panel import ValidationPanel
 from vm_studio.model import commands, edits
 
@@ -321,7 +320,6 @@ class FiberEditor(FiberEditActions, QWidget):
     # ------------------------------------------------------------------------------------------------
     def refuse(self, message: str, title: str = "Value not accepted") -> None:
         """Tell the user an entry was refused (the old value stays)."""
-        message = for_users(message)
         self.last_error = message
         self.status_message.emit(message)
         if self.show_message_boxes:
@@ -332,7 +330,7 @@ class FiberEditor(FiberEditActions, QWidget):
             box.open()
 
     def _status(self, message: str) -> None:
-        self.status_message.emit(for_users(message))
+        self.status_message.emit(message)
 
     # ------------------------------------------------------------------------------------------------
     # cell edits

@@ -19,7 +19,6 @@ from PySide6.QtWidgets import QFileDialog, QMenu, QMessageBox
 
 from vm_studio.gui.fiber_editor_widgets import ImportTypesDialog, fiber_types_from_mime, fiber_types_to_mime
 from vm_studio.gui.scaling_dialogs import ScalingOption, import_rescale_request
-from vm_studio.gui.user_text import for_users
 from vm_studio.model import clipboard, edits, storage
 from vm_studio.model.fibertypes import FiberType
 
@@ -284,11 +283,7 @@ class FiberEditActions:
     def show_issues(self: Any) -> None:
         """Run the validation and show its issues in a message box (and a count in the status bar)."""
         issues = self.validate()
-        text = (
-            "No problems found."
-            if not issues
-            else "\n".join(f"{i.severity}: {for_users(i.message)}" for i in issues)
-        )
+        text = "No problems found." if not issues else "\n".join(f"{i.severity}: {i.message}" for i in issues)
         box = QMessageBox(
             QMessageBox.Icon.Information,
             "Fibre-type database check",

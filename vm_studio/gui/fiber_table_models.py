@@ -19,7 +19,6 @@ from PySide6.QtCore import QAbstractTableModel, QModelIndex, QPersistentModelInd
 from PySide6.QtGui import QFont
 
 from vm_studio.gui.theme import CELL_BRUSHES
-from vm_studio.gui.user_text import for_users
 from vm_studio.model import schema
 
 #: Global parameters shown beside the first-level sheet (the rest are on the coefficient sheet).
@@ -107,7 +106,7 @@ def param_tooltip(key: str, value: Any = None, extra: Sequence[str] = ()) -> str
     except KeyError:
         return key
     lines = [f"<b>{getattr(p, 'symbol', key)}</b>" + (f" [{unit_text(key)}]" if unit_text(key) else "")]
-    description = for_users(getattr(p, "description", ""))
+    description = getattr(p, "description", "")
     if description:
         lines.append(description)
     valid = p.valid_text()  # the schema's one wording of the valid range
@@ -117,7 +116,7 @@ def param_tooltip(key: str, value: Any = None, extra: Sequence[str] = ()) -> str
     if value is not None and value != "":
         lines.append(f"value: <code>{format_full(value)}</code>")
     for message in extra:
-        lines.append(f"<span style='color:#a00000'>⚠ {for_users(message)}</span>")
+        lines.append(f"<span style='color:#a00000'>⚠ {message}</span>")
     return "<br>".join(lines)
 
 

@@ -51,7 +51,6 @@ from PySide6.QtWidgets import (
 from vm_studio.gui.fit_dialog_inputs import PARAMETER_HEADERS, RECORDING_HEADERS, VALUE_COLUMNS, FitInputs
 from vm_studio.gui.fit_results_view import FitResultsView, number, read_only_table
 from vm_studio.gui.theme import severity_colour
-from vm_studio.gui.user_text import for_users
 from vm_studio.gui.worker import LatestJobRunner
 from vm_studio.model import commands
 from vm_studio.study import fit_setup
@@ -256,7 +255,7 @@ class FitDialog(FitInputs, QDialog):
                 max_evaluations=self.evaluations_spin.value(),
             )
         except (ValueError, KeyError) as exc:
-            self.say(f"Cannot fit: {for_users(str(exc).strip(chr(39)))}", error=True)
+            self.say(f"Cannot fit: {str(exc).strip(chr(39))}", error=True)
             return False
         from vm_studio.study.fit_output import now
 
@@ -315,7 +314,7 @@ class FitDialog(FitInputs, QDialog):
         self._set_running(False)
         if outcome.result is None:
             self.results.clear("No result.")
-            self.say(f"The fit stopped without a result: {for_users(outcome.error)}", error=True)
+            self.say(f"The fit stopped without a result: {outcome.error}", error=True)
         else:
             self.result = outcome.result
             self.results.show_result(self.fit, self.result)
@@ -346,10 +345,10 @@ class FitDialog(FitInputs, QDialog):
                 row, muscle = fit_setup.fitted_muscle(db, self.fit, self.result.estimate)
                 command = commands.ReplaceMuscle(db, row, muscle, text)
         except (ValueError, KeyError) as exc:
-            self.say(f"Not applied: {for_users(str(exc))}", error=True)
+            self.say(f"Not applied: {exc!s}", error=True)
             return False
         if not self.document.push(command):
-            self.say(f"Not applied: {for_users(self.document.last_refusal or 'refused')}", error=True)
+            self.say(f"Not applied: {self.document.last_refusal or 'refused'}", error=True)
             return False
         values = ", ".join(
             f"{p.name} = {number(v, 6)}"
@@ -376,7 +375,7 @@ class FitDialog(FitInputs, QDialog):
     def _on_report_written(self, outcome: fit_setup.FitOutcome) -> None:
         self.report_button.setEnabled(True)
         if outcome.error:
-            self.say(f"Report not written: {for_users(outcome.error)}", error=True)
+            self.say(f"Report not written: {outcome.error}", error=True)
         else:
             self.say("Wrote " + "; ".join(outcome.result))
 

@@ -19,7 +19,6 @@ from PySide6.QtGui import QFont
 from PySide6.QtWidgets import QTableWidgetItem
 
 from vm_studio.gui.fit_results_view import number
-from vm_studio.gui.user_text import for_users
 from vm_studio.study import fit_setup
 
 PARAMETER_HEADERS = ("Fit", "Parameter", "Unit", "Start", "Lower", "Upper")
@@ -60,7 +59,7 @@ class FitInputs:
             tick.setCheckState(Qt.CheckState.Unchecked)
             table.setItem(row, 0, tick)
             label = f"{c.label} (tied)" if c.tied or c.balance else c.label
-            tip = "\n".join(t for t in (c.name, for_users(c.description), for_users(c.note)) if t)
+            tip = "\n".join(t for t in (c.name, c.description, c.note) if t)
             for column, text in ((1, label), (2, c.unit or "–")):
                 item = QTableWidgetItem(text)
                 item.setFlags(Qt.ItemFlag.ItemIsEnabled | Qt.ItemFlag.ItemIsSelectable)
@@ -140,7 +139,7 @@ class FitInputs:
             problem = (
                 str(exc) if text and "could not convert" not in str(exc) else f"{text!r} is not a number"
             )
-            self.say(f"Not accepted, the old value is kept: {for_users(problem)}", error=True)
+            self.say(f"Not accepted, the old value is kept: {problem}", error=True)
         else:
             self._values[row] = values
             self.say("")

@@ -41,7 +41,6 @@ from vm_studio.gui.main_window_files import (
 from vm_studio.gui.main_window_menus import TOOLBAR_LABEL_CHARS, MainWindowMenus, elide
 from vm_studio.gui.muscle_editor import MuscleEditor
 from vm_studio.gui.plot_labels import ElidedLabel
-from vm_studio.gui.user_text import for_users
 from vm_studio.model import edits
 from vm_studio.model.fibertypes import FiberTypeDatabase
 
@@ -195,10 +194,9 @@ class MainWindow(MainWindowMenus, MainWindowFiles, QMainWindow):
                 self.path_label.set_full_text(text, text)
 
     def show_status(self, message: str) -> None:
-        self.statusBar().showMessage(for_users(message), 10000)
+        self.statusBar().showMessage(message, 10000)
 
     def _error(self, title: str, message: str) -> None:
-        message = for_users(message)
         self.last_error = message
         self.show_status(message.splitlines()[0] if message else title)
         box = QMessageBox(QMessageBox.Icon.Critical, title, message, QMessageBox.StandardButton.Ok, self)

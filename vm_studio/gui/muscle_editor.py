@@ -46,7 +46,6 @@ from vm_studio.gui.pcsa_editor import PcsaEditor
 from vm_studio.gui.plot_panel import ElidedLabel
 from vm_studio.gui.run_panel import RunPanel
 from vm_studio.gui.unit_count_figure import UnitCountFigure
-from vm_studio.gui.user_text import for_users
 from vm_studio.gui.validation_panel import ValidationPanel
 from vm_studio.model import commands
 
@@ -287,13 +286,12 @@ class MuscleEditor(MuscleEditActions, MuscleExportActions, QWidget):
 
     # == messages ===========================================================================================
     def _on_refused(self, message: str) -> None:
-        message = for_users(message)
         self.message_label.setText(f"Refused: {message}")
         self.status_message.emit(f"Refused: {message}")
 
     def _say(self, message: str) -> None:
         self.message_label.setText("")
-        self.status_message.emit(for_users(message))
+        self.status_message.emit(message)
 
     def _refuse(self, message: str) -> None:
         self._on_refused(message)
@@ -376,7 +374,7 @@ class MuscleEditor(MuscleEditActions, MuscleExportActions, QWidget):
             loc = getattr(issue, "location", {}) or {}
             same = loc.get("row") == row if loc.get("row") is not None else loc.get("muscle") == name
             if same and loc.get("type"):
-                result[str(loc["type"])] = f"{issue.severity}: {for_users(issue.message)}"
+                result[str(loc["type"])] = f"{issue.severity}: {issue.message}"
         return result
 
     def apply_fix(self, issue: Any, fix: Any) -> bool:

@@ -21,7 +21,6 @@ from typing import Any
 from PySide6.QtCore import QAbstractTableModel, QModelIndex, QObject, QPersistentModelIndex, Qt, Signal
 
 from vm_studio.gui.theme import CELL_BRUSHES
-from vm_studio.gui.user_text import for_users
 from vm_studio.gui.validation_panel import accepted_issues
 from vm_studio.model import derived, muscle_sheet
 from vm_studio.model.muscle_sheet import (
@@ -299,7 +298,7 @@ class MuscleTableModel(QAbstractTableModel):
         param = schema_param(key)
         text = header_text(key)
         if param is not None:
-            text = for_users(param.tooltip())
+            text = param.tooltip()
         if key in DERIVED_KEYS:
             text += "\nDerived (read-only), recomputed on every edit."
         return text
@@ -389,7 +388,7 @@ class MuscleTableModel(QAbstractTableModel):
         issue = self.cell_issue(row, key)
         if issue is not None:
             parts.append(f"{issue.severity}: {issue.message}")
-        return for_users("\n".join(parts))
+        return "\n".join(parts)
 
     # -- editing -----------------------------------------------------------------------------------------
     def make_set_command(self, row: int, key: str, text: Any) -> Any:

@@ -30,7 +30,6 @@ from PySide6.QtWidgets import (
 
 from vm_studio.gui.plot_exports import add_svg_button
 from vm_studio.gui.plot_panel import ElidedLabel, PlotPanel
-from vm_studio.gui.user_text import for_users
 from vm_studio.gui.worker import LatestJobRunner
 from vm_studio.model import protocols as pr
 
@@ -270,7 +269,7 @@ class ProtocolLab(QWidget):
 
         problems = validation.fiber_errors_for(self.db, [self.db.types[i]["name"] for i in shown])
         if problems:  # what runs is what `vm-studio fiber-test` accepts
-            listed = "; ".join(for_users(str(getattr(p, "message", p))) for p in problems[:3])
+            listed = "; ".join(str(getattr(p, "message", p)) for p in problems[:3])
             self._failed(f"fix the errors first: {listed}")
             return False
         self.runner.submit(
@@ -308,7 +307,7 @@ class ProtocolLab(QWidget):
 
     def _failed(self, message: str) -> None:
         first = message.strip().splitlines()[0] if message.strip() else "failed"
-        self.last_error = for_users(first)
+        self.last_error = first
         self.plots[self.current_experiment()].clear()
         self.plots[self.current_experiment()].set_title(f"Not run: {self.last_error}", error=True)
         self.summary_label.set_full_text("")

@@ -36,7 +36,6 @@ from PySide6.QtWidgets import (
 from vm_studio.gui.plot_exports import add_svg_button
 from vm_studio.gui.plot_panel import ElidedLabel, PlotPanel
 from vm_studio.gui.trace_editor import TraceEditor
-from vm_studio.gui.user_text import for_users
 from vm_studio.gui.worker import LatestJobRunner
 from vm_studio.model import run_traces as rt
 
@@ -333,13 +332,13 @@ class RunPanel(QWidget):
 
         errors = validation.muscle_errors_for(self._document.db, self._row)
         if errors:
-            listed = "; ".join(for_users(str(getattr(e, "message", e))) for e in errors[:3])
+            listed = "; ".join(str(getattr(e, "message", e)) for e in errors[:3])
             more = f" (and {len(errors) - 3} more)" if len(errors) > 3 else ""
             return self._refuse(f"{muscle.name} cannot be run until its errors are fixed: {listed}{more}")
         try:
             params = compile_muscle(self._document.db, self._row)
         except Exception as exc:  # a compile refusal is shown, never raised into Qt
-            return self._refuse(f"{muscle.name} cannot be run: {for_users(str(exc))}")
+            return self._refuse(f"{muscle.name} cannot be run: {exc!s}")
         request = self.request()
         try:
             request.signals(request.times(), params.path_length_range_m)
@@ -373,7 +372,7 @@ class RunPanel(QWidget):
     def _on_failed(self, message: str) -> None:
         self._set_running(False)
         first = message.strip().splitlines()[0] if message.strip() else "the run failed"
-        self._refuse(f"The run failed: {for_users(first)}")
+        self._refuse(f"The run failed: {first}")
 
     def _on_finished(self, outcome: rt.RunOutcome) -> None:
         self._set_running(False)
@@ -470,7 +469,6 @@ class RunPanel(QWidget):
 
     # -- messages --------------------------------------------------------------------------------------
     def _refuse(self, message: str) -> bool:
-        message = for_users(message)
         self.last_message = message
         self.message_label.setStyleSheet("color: #b00020")
         self.message_label.setText(message)

@@ -32,7 +32,6 @@ from PySide6.QtWidgets import (
 )
 
 from vm_studio.gui.theme import severity_colour
-from vm_studio.gui.user_text import for_users
 from vm_studio.model import commands
 
 #: Severity shown for an accepted warning.
@@ -227,12 +226,12 @@ class ValidationPanel(QWidget):
             is_accepted = issue in accepted
             severity = f"{issue.severity} ({ACCEPTED})" if is_accepted else issue.severity
             item = QTreeWidgetItem(
-                [severity, location_text(getattr(issue, "location", {}) or {}), for_users(issue.message), ""]
+                [severity, location_text(getattr(issue, "location", {}) or {}), issue.message, ""]
             )
             item.setData(0, Qt.ItemDataRole.UserRole, n)
             colour = severity_colour(ACCEPTED if is_accepted else issue.severity, self.palette())
             item.setForeground(0, QBrush(colour))
-            item.setToolTip(2, for_users(issue.message))
+            item.setToolTip(2, issue.message)
             self.tree.addTopLevelItem(item)
             self.tree.setItemWidget(item, 3, self._fix_buttons(issue, is_accepted))
         errors = sum(1 for i in open_issues if i.severity == "error")

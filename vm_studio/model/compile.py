@@ -88,9 +88,9 @@ def compile_muscle(
     for key in ("mass_g", "l0_cm", "l0t_cm", "path_lmax_cm"):
         value = float(getattr(muscle, key))
         if not (math.isfinite(value) and value > 0.0):
-            raise ValueError(f"{label}: {key} must be > 0 to simulate (spec 3.4 item 5), got {value!r}")
+            raise ValueError(f"{label}: {key} must be > 0 to simulate, got {value!r}")
     if mode in ("natural", "natural_no_leff", "natural_continuous") and not (0.0 < float(muscle.ur) < 1.0):
-        raise ValueError(f"{label}: Ur must be in (0, 1) (spec 4.4), got {muscle.ur!r}")
+        raise ValueError(f"{label}: Ur must be in (0, 1), got {muscle.ur!r}")
     try:
         plan = recruitment_order(muscle, fiber_db, mode)
     except KeyError as exc:
@@ -114,9 +114,7 @@ def compile_muscle(
         types["rank"].append(float(ft.values["rank"]))
     lmax = derived.fascicle_lmax_l0(muscle, fiber_db)
     if not (math.isfinite(lmax) and lmax > 0.0):
-        raise ValueError(
-            f"{label}: fascicle Lmax must be > 0 (spec 3.2), got {lmax!r}; check Lpath, L0T and L0"
-        )
+        raise ValueError(f"{label}: fascicle Lmax must be > 0, got {lmax!r}; check Lpath, L0T and L0")
     return BlockParameters(
         name=muscle.name,
         f0_n=derived.f0_n(muscle, fiber_db),

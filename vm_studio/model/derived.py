@@ -92,17 +92,14 @@ def formula_text(key: str, muscle: Muscle, fiber_db: FiberTypeDatabase) -> str:
     if key == "pcsa_cm2":
         return (
             f"PCSA = mass / (density · L0) = {muscle.mass_g:g} g / "
-            f"({MUSCLE_DENSITY_G_PER_CM3:g} g/cm³ · {muscle.l0_cm:g} cm) = {value:.6g} cm² (spec 3.2)"
+            f"({MUSCLE_DENSITY_G_PER_CM3:g} g/cm³ · {muscle.l0_cm:g} cm) = {value:.6g} cm²"
         )
     if key == "f0_n":
         st = float(fiber_db.globals["specific_tension_n_per_cm2"])
-        return (
-            f"F0 = PCSA · specific tension = {pcsa_cm2(muscle):.6g} cm² · {st:g} N/cm² = {value:.6g} N "
-            "(spec 3.2)"
-        )
+        return f"F0 = PCSA · specific tension = {pcsa_cm2(muscle):.6g} cm² · {st:g} N/cm² = {value:.6g} N"
     lt = tendon_length_at_lmax_l0t(fiber_db.globals)
     return (
         f"Fascicle Lmax = (Lpath − L0T·LT*) / L0 = ({muscle.path_lmax_cm:g} cm − {muscle.l0t_cm:g} cm · "
         f"{lt:.6f}) / {muscle.l0_cm:g} cm = {value:.6g} L0, where LT* is the tendon length (L0T) carrying "
-        f"the passive force at Lmax, {passive_force_at_lmax_f0(fiber_db.globals):.6f} F0 (spec 3.2)"
+        f"the passive force at Lmax, {passive_force_at_lmax_f0(fiber_db.globals):.6f} F0"
     )

@@ -157,7 +157,7 @@ def fl_scaling_terms(
     swap is kept by default because it produced the published human ω 1.12/0.75 (decisions 4, spec 7.4);
     ``corrected_derivative=True`` uses the mathematically correct pairing.
     """
-    rule = "ω rescale (spec 2.1)"
+    rule = "ω rescale"
     omega = _real(omega, "ω", rule)
     beta = _real(beta, "β", rule)
     rho = _real(rho, "ρ", rule)
@@ -242,7 +242,7 @@ def scale_sarcomere_length(
         For a new length that is not a finite number > 0, an old one < 0, or a type whose FL
         coefficients are outside the ω rule's domain (:func:`fl_scaling_terms`).
     """
-    rule = "sarcomere-length scaling (spec 2.1)"
+    rule = "sarcomere-length scaling"
     old_um = float(db.globals["sarcomere_length_um"])
     new_um = _real(new_um, "the optimal sarcomere length", rule)
     if not new_um > 0:
@@ -311,7 +311,7 @@ def scale_v_half(
         spec 2.2 needs both negative), a ratio that is not finite (old V0.5 close to 0), or scaled
         values that are not finite.
     """
-    rule = f"V0.5 scaling of fibre type {_fiber_type(db, index).name!r} (spec 2.2)"
+    rule = f"V0.5 scaling of fibre type {_fiber_type(db, index).name!r}"
     ft = _fiber_type(db, index)
     old_v = float(ft["v_half_l0_per_s"])
     new_v = -abs(_real(new_v, "V0.5", rule))
@@ -350,7 +350,7 @@ def scale_f_half(
         both positive), a ratio that is not finite (old f0.5 close to 0), or scaled values that are
         not finite.
     """
-    rule = f"f0.5 scaling of fibre type {_fiber_type(db, index).name!r} (spec 2.3)"
+    rule = f"f0.5 scaling of fibre type {_fiber_type(db, index).name!r}"
     ft = _fiber_type(db, index)
     old_f = float(ft["f_half_pps"])
     new_f = abs(_real(new_f, "f0.5", rule))
@@ -382,7 +382,7 @@ def set_v_half_from_f_half(
         For a bad index or ``pulses_per_l0`` that is not a finite number ≠ 0, and as
         :func:`scale_v_half`.
     """
-    rule = "V0.5 = −f0.5/pulses (spec 2.4)"
+    rule = "V0.5 = −f0.5/pulses"
     ft = _fiber_type(db, index)
     pulses = _real(pulses_per_l0, "pulses per L0", rule)
     if pulses == 0.0:

@@ -143,7 +143,8 @@ class Param:
         )
 
     def tooltip(self) -> str:
-        """Tooltip text: description, unit, bounds and spec section."""
+        """Tooltip text: description, unit, valid range and physiological range (the spec section
+        stays in :attr:`spec`, for the developers' docs)."""
         parts = [f"{self.symbol}: {self.description}"]
         if self.unit:
             parts.append(f"unit: {self.unit}")
@@ -152,7 +153,6 @@ class Param:
             parts.append(f"valid: {valid}")
         if self.typical is not None:
             parts.append(f"physiological: {self.typical_text()}")
-        parts.append(f"spec {self.spec}")
         return "\n".join(parts)
 
 
@@ -658,7 +658,7 @@ _TABLE: list[Param] = [
         "general",
         "Sarcomere length at L0; changing it offers to rescale FL and FPE2",
         "1.3, 2.1",
-        reason="a length (the scaling of spec 2.1 divides by it)",
+        reason="a length (the sarcomere-length scaling divides by it)",
         typical=(1.5, 4.0),
     ),
     Param(
@@ -840,7 +840,7 @@ _TABLE: list[Param] = [
         "",
         "Muscle mass",
         "3.1, 3.2",
-        reason="sets the moving mass (half the muscle mass, spec 5.3) and the PCSA",
+        reason="sets the moving mass (half the muscle mass) and the PCSA",
     ),
     Param(
         "l0_cm",
@@ -893,7 +893,7 @@ _TABLE: list[Param] = [
         "Activation at which all units are recruited",
         "3.1, 4.3, 7.14",
         upper_open=True,
-        reason="Ur = 1 divides by zero in the frequency envelope (spec 4.4); "
+        reason="Ur = 1 divides by zero in the frequency envelope; "
         "below 0.01 all units recruit within 1 % activation",
         typical=(0.3, 0.95),
     ),

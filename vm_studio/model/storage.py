@@ -579,7 +579,7 @@ def fiber_type_from_mapping(
         ):
             notes.append(
                 f"fibre type {ft.name!r}: stored V0.5 {stored_v!r} L0/s replaced by Vmax/(cV0+cV1+2) = "
-                f"{recomputed!r} L0/s (spec 2.5)"
+                f"{recomputed!r} L0/s"
             )
     return ft, notes
 
@@ -694,7 +694,7 @@ def _composition_from_mapping(
             d,
             "n_units",
             _join(field, "n_units"),
-            "n_units >= 1 when fraction > 0 (spec 3.3)",
+            "n_units >= 1 when fraction > 0",
         )
     method = r.choice(d, "method", field, METHODS, default_method)
     g = r.number(d, "geometric_g", field, None)

@@ -140,7 +140,7 @@ def validate_fiber_db(db: FiberTypeDatabase) -> list[Issue]:
                 Issue(
                     "error",
                     {**loc, "field": "cv0"},
-                    f"{what}: cV0 + cV1 = −2 leaves V0.5 undefined (spec 2.5)",
+                    f"{what}: cV0 + cV1 = −2 leaves V0.5 undefined",
                 )
             )
         elif not math.isclose(float(ft["v_half_l0_per_s"]), recomputed, rel_tol=V_HALF_RTOL):

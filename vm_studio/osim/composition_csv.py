@@ -147,6 +147,6 @@ def read_composition_csv(path: str | Path, fiber_db: FiberTypeDatabase) -> dict[
                 p,
                 entry.lines[0],
                 "fraction",
-                f"fractions of one muscle adding up to 1 (within [{lo:g}, {hi:g}], spec 3.4)",
+                f"fractions of one muscle adding up to 1 (within [{lo:g}, {hi:g}])",
             )
     return out

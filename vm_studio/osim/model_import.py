@@ -175,7 +175,7 @@ def _database_comments(info: OpenSimModelInfo, fiber_db: FiberTypeDatabase, opti
             else ", given with --tendon-ratio)."
         ),
         f"- mass_g = (max_isometric_force / {st:g} N/cm^2) x l0_cm x 1.06 g/cm^3, so PCSA = F / specific "
-        "tension and F0 = max_isometric_force (spec 3.2).",
+        "tension and F0 = max_isometric_force.",
         "- path_lmax_cm = maximal musculotendon length over the model's coordinate ranges, computed with "
         "OpenSim (Muscle.getLength after realizing Position).",
         f"- ur = {options.ur:g}; composition from the CSV or 50/50 of the two highest-rank fibre types, "

@@ -233,20 +233,20 @@ def fiber_candidates(fiber_db: FiberTypeDatabase, type_name: str) -> list[Candid
             float(values["v_half_l0_per_s"]),
             "Scaled (tied)",
             tied=("scaled", type_name, "v_half_l0_per_s"),
-            note="moves Vmax, bV, ch0 and ch3 with it (spec 2.2)",
+            note="moves Vmax, bV, ch0 and ch3 with it",
         ),
         _candidate(
             f"scaled.{type_name}.f_half_pps",
             float(values["f_half_pps"]),
             "Scaled (tied)",
             tied=("scaled", type_name, "f_half_pps"),
-            note="moves Tf1..Tf4 with it (spec 2.3)",
+            note="moves Tf1..Tf4 with it",
         ),
     ]
     for key in FIBER_TYPE_KEYS:
         if key in _NOT_IN_FIBER_PROTOCOL or schema.param(key).kind != "float":
             continue
-        note = "V0.5 follows it (spec 2.5)" if key in ("vmax_l0_per_s", "cv0", "cv1") else ""
+        note = "V0.5 follows it" if key in ("vmax_l0_per_s", "cv0", "cv1") else ""
         group = f"{type_name}: {schema.param(key).element or schema.param(key).group}"
         out.append(_candidate(f"fiber_type.{type_name}.{key}", float(values[key]), group, note=note))
     for p in schema.GLOBALS:
@@ -266,7 +266,7 @@ def muscle_candidates(muscle_db: MuscleDatabase, muscle_name: str) -> list[Candi
             derived.pcsa_cm2(muscle),
             "Muscle",
             tied=("pcsa",),
-            note="sets the mass to PCSA × 1.06 g/cm³ × L0 (spec 3.2)",
+            note="sets the mass to PCSA × 1.06 g/cm³ × L0",
         )
     ]
     out += [_candidate(f"muscle.{key}", float(getattr(muscle, key)), "Muscle") for key in MUSCLE_KEYS]
@@ -280,7 +280,7 @@ def muscle_candidates(muscle_db: MuscleDatabase, muscle_name: str) -> list[Candi
                     float(muscle.composition[t].fraction),
                     "Composition",
                     balance=rest,
-                    note=f"{rest} takes 1 minus the other fractions; units re-apportioned (spec 4.1)",
+                    note=f"{rest} takes 1 minus the other fractions; units re-apportioned",
                 )
             )
     return out
