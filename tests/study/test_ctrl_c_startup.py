@@ -102,11 +102,31 @@ def test_ctrl_c_during_the_cluster_start_up_stops_the_sweep(tmp_path):
     assert not [pid for pid in seen if _alive(pid)]
 
 
-def _worker_group_state() -> tuple[bool, bool]:
-    return os.getpgid(0) == os.getpid(), os.getpgid(0) != os.getpgid(os.getppid())
+def _worker_group_state() -> tuple[bool, bool, bool]:
+    import logging
+
+    from vm_studio.study.worker_setup import ClosingClusterHeartbeats
+
+    quiet = any(
+        isinstance(f, ClosingClusterHeartbeats) for f in logging.getLogger("distributed.worker").filters
+    )
+    return os.getpgid(0) == os.getpid(), os.getpgid(0) != os.getpgid(os.getppid()), quiet
+
+
+def test_closing_cluster_heartbeats_are_not_logged():
+    import logging
+
+    from vm_studio.study.worker_setup import HEARTBEAT_FAILURE, ClosingClusterHeartbeats
+
+    def record(msg: str) -> logging.LogRecord:
+        return logging.LogRecord("distributed.worker", logging.ERROR, __file__, 1, msg, None, None)
+
+    drop = ClosingClusterHeartbeats()
+    assert not drop.filter(record(HEARTBEAT_FAILURE + "."))
+    assert drop.filter(record("Compute Failed"))
 
 
 def test_workers_lead_process_groups_of_their_own():
     with dask_client_for(None, None, 2, 10.0, lambda _m: None) as client:
         states = client.run(_worker_group_state)
-    assert len(states) == 2 and all(state == (True, True) for state in states.values()), states
+    assert len(states) == 2 and all(state == (True, True, True) for state in states.values()), states
