@@ -48,6 +48,7 @@ from vm_studio.study.fitfile import (
     Experiment,
     Fit,
     FitParameter,
+    force_scales,
     read_recording,
 )
 from vm_studio.study.parameters import FIBER_TYPE_KEYS, MUSCLE_KEYS, VariedParameter
@@ -411,13 +412,7 @@ def build_fit(
     n = sum(int(e.used.sum()) for e in experiments)
     if n <= len(parameters):
         raise ValueError(f"the recordings give {n} samples for {len(parameters)} parameters; load more data")
-    scale = {}
-    for e in experiments:
-        if e.kind == "muscle":
-            assert muscle_copy is not None
-            scale[e.name] = derived.f0_n(muscle_copy.muscle(e.target), fiber_copy)
-        else:
-            scale[e.name] = 1.0
+    scale = force_scales(experiments, fiber_copy, muscle_copy)
     digest = hashlib.sha256(
         "\n".join([kind, target, *(e.data_sha256 for e in experiments), *names]).encode()
     ).hexdigest()

@@ -173,6 +173,21 @@ class Fit:
         return int(sum(int(e.used.sum()) for e in self.experiments))
 
 
+def force_scales(
+    experiments, fiber_db: FiberTypeDatabase, muscle_db: MuscleDatabase | None
+) -> dict[str, float]:
+    """Experiment name -> the force that is 1 in the residuals: F0 (N) of the muscle of a whole-muscle
+    experiment, 1 for an isolated-fibre one (its force is in F0 already)."""
+    scale = {}
+    for e in experiments:
+        if e.kind == "muscle":
+            assert muscle_db is not None
+            scale[e.name] = derived.f0_n(muscle_db.muscle(e.target), fiber_db)
+        else:
+            scale[e.name] = 1.0
+    return scale
+
+
 # ================================================================================ recordings
 def read_recording(path: Path, kind: str, where: str) -> tuple[dict[str, np.ndarray], str]:
     """Read a recording CSV of an experiment of ``kind``; returns (columns in model units, sha256).
@@ -370,13 +385,7 @@ def _fit_from_mapping(data: Any, path: Path | None, digest: str) -> Fit:
             "experiments",
             "more samples (inside the time windows, weight > 0) than parameters",
         )
-    scale = {}
-    for e in experiments:
-        if e.kind == "muscle":
-            assert muscle_db is not None
-            scale[e.name] = derived.f0_n(muscle_db.muscle(e.target), fiber_db)
-        else:
-            scale[e.name] = 1.0
+    scale = force_scales(experiments, fiber_db, muscle_db)
     return Fit(
         path=path,
         sha256=digest,
