@@ -10,8 +10,7 @@ Limits (max over the trace): |dF| <= 0.1 % F0, |dL| <= 0.1 % L0, |dV| <= 0.03 L0
 ill-conditioned (``info["sensitivity_f0"]``: the reference force moves by more than 0.1 % F0 when the
 initial state is perturbed by 1e-6) is held to 0.5 % F0 and is exempt from the length/velocity limits.
 
-``GAPS`` are the (case, step) the default does not meet yet, with the errors measured (strict xfail: the
-test fails as soon as one of them passes, so the list cannot go stale).
+``GAPS`` would list a (case, step) the default does not meet, with the errors measured (strict xfail).
 """
 
 from __future__ import annotations
@@ -28,29 +27,10 @@ from vm_studio.core import BlockParameters, MuscleBlock
 DATA = Path(__file__).resolve().parent / "data"
 CASES = sorted(DATA.glob("*.npz"))
 LIMIT_F0, LIMIT_L0, LIMIT_V, LIMIT_ILL_F0 = 1e-3, 1e-3, 0.03, 5e-3
-#: (case, step as a fraction of the stored one) -> what the default gives there: the cases the default
-#: does not meet yet. All are full-activation or impact transients through slack-tendon phases, where
-#: the error builds over many steps none of which the error indicator asks to refine (or, at the
-#: impact after a free flight, within 2 ms of it).
-GAPS = {
-    ("m0000-slack_builtin-1ms", 0.5): "0.010 % F0, 0.026 % L0, 0.040 L0/s (1 ms: within the limits)",
-    ("m0001-fast_length_changes-1ms", 1.0): "0.233 % F0, 0.014 % L0, 0.175 L0/s; shortening at ~2.4 L0/s, "
-    "tendon slack, into a path kink: a steady 6e-4 L0/s velocity bias of the flight becomes 1.4e-4 L0",
-    ("m0001-fast_length_changes-1ms", 0.5): "0.120 % F0, 0.099 L0/s",
-    ("m0001-fast_length_changes-1ms", 0.25): "0.078 % F0, 0.066 L0/s",
-    ("m0001-fast_length_changes-1ms", 0.1): "0.057 % F0, 0.030 L0/s",
-    ("m0001-passive_stretch-1ms", 1.0): "0.041 % F0, 0.009 % L0, 0.111 L0/s at a tendon impact after a "
-    "free flight",
-    ("m0001-passive_stretch-1ms", 0.5): "0.110 % F0, 0.321 L0/s at the impact",
-    ("m0001-passive_stretch-1ms", 0.25): "0.427 % F0, 1.14 L0/s at the impact",
-    ("m0001-passive_stretch-1ms", 0.1): "0.116 % F0, 0.399 L0/s at the impact",
-    ("m0004-fast_length_changes-1ms", 1.0): "0.326 % F0, 0.018 % L0, 0.090 L0/s (feline SS/S/F, 11 units)",
-    ("m0004-fast_length_changes-1ms", 0.5): "0.446 % F0, 0.067 L0/s",
-    ("m0004-steps_and_bursts-1ms", 1.0): "0.347 % F0, 0.013 % L0, 0.064 L0/s (6 Hz bursts, same muscle)",
-    ("m0004-steps_and_bursts-1ms", 0.5): "0.150 % F0, 0.023 L0/s",
-    ("m0005-fast_length_changes-1ms", 1.0): "0.609 % F0, 0.021 % L0, 0.129 L0/s",
-    ("m0005-fast_length_changes-1ms", 0.5): "0.632 % F0, 0.137 L0/s",
-}
+#: (case, step as a fraction of the stored one) -> what the default gives there, for a case the default
+#: does not meet (strict xfail: the test fails as soon as one of them passes, so the list cannot go
+#: stale). Empty: the default meets the limits on every stored case at every step.
+GAPS: dict[tuple[str, float], str] = {}
 
 
 def _load(path: Path) -> dict:

@@ -15,7 +15,6 @@ import pytest
 
 from vm_studio.core import MuscleBatch
 from vm_studio.core import kernel as K  # noqa: N812
-from vm_studio.core.elements import yield_target
 from vm_studio.model.compile import compile_muscle
 from vm_studio.model.storage import load_muscle_db
 from vm_studio.reference.fixtures import mixed_muscle
@@ -82,8 +81,14 @@ def test_phased_units_equal_a_per_unit_reference_bit_for_bit():
                     esag = math.exp(-dt / tp[K.T_TS]) if on_s else 1.0
                 else:
                     eh, esag = ts0[ti, K.Y_EHALF], ts0[ti, K.Y_ESAG]
-                yt = yield_target(v_n, tp[K.T_CY], tp[K.T_VY]) if on_y else 1.0
+                # the yield target at V_n is held from the previous step's end (Y_TARGET); Af uses Y decayed
+                # towards it, and the unit's yield column then gets the type's state, decayed towards the
+                # mean of the targets at V_n and V_new
+                yt = K._yield_target(v_n, tp[K.T_CY], tp[K.T_VY]) if on_y else 1.0
+                assert ts0[ti, K.Y_TARGET] == yt
                 y_end = yt + (ts0[ti, K.Y_YIELD] - yt) * (eh * eh)
+                yt_mean = 0.5 * (yt + K._yield_target(batch.mstate[m, K.S_V], tp[K.T_CY], tp[K.T_VY]))
+                y_state = yt_mean + (ts0[ti, K.Y_YIELD] - yt_mean) * (eh * eh) if on_y else ts0[ti, K.Y_YIELD]
                 af_n = us0[ku, K.X_AF]
                 fint, feff, leff, sag, f_end = K._advance_unit_exp(
                     dt, 1.0 / dt, mode, u0, act[m], s0, stim[m], p.upar[ku, K.U_THRESHOLD],
@@ -95,7 +100,7 @@ def test_phased_units_equal_a_per_unit_reference_bit_for_bit():
                 if not use_leff:
                     leff = l_n + v_n * dt
                 af = K._af_value(feff, leff, y_end, sag, tp[K.T_AF], tp[K.T_NF0], tp[K.T_NF1])
-                ref = np.array([fint, feff, leff, sag, af, f_end, y_end, af_n])
+                ref = np.array([fint, feff, leff, sag, af, f_end, y_state, af_n])
                 got = np.ascontiguousarray(batch.ustate[ku, : K.N_USTATE])
                 assert np.array_equal(ref.view(np.int64), got.view(np.int64)), (k, m, ku, ref - got)
                 compared += 1

@@ -103,6 +103,7 @@ from .layout import S_GL as S_GL
 from .layout import S_GP as S_GP
 from .layout import S_GV as S_GV
 from .layout import S_L as S_L
+from .layout import S_NMECH as S_NMECH
 from .layout import S_NSUB as S_NSUB
 from .layout import S_P1 as S_P1
 from .layout import S_P1L as S_P1L
@@ -206,6 +207,7 @@ from .mechanics import _mech_substeps_resolved as _mech_substeps_resolved
 from .mechanics import _solve_stage as _solve_stage
 from .mechanics import mechanics_residual as mechanics_residual
 from .ros2 import _ros2_step as _ros2_step
+from .ros2 import _yield_target as _yield_target
 from .ros2 import jump_inputs as jump_inputs
 from .ros2 import prime_batch as prime_batch
 from .sdirk2 import _sdirk2_steps as _sdirk2_steps

@@ -4,6 +4,8 @@ sub-steps).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -16,9 +18,12 @@ from ..elements import (
 )
 from .constants import (
     AUTO_MAX_SUBSTEPS,
+    AUTO_SLACK_F0,
     AUTO_TOL_F0,
     AUTO_TOL_L0,
+    AUTO_TOL_STEP_S,
     AUTO_TOL_V,
+    AUTO_TOL_V_SLACK,
     AUTO_TRIGGER,
     IMPLAUSIBLE_FACTOR,
     IMPLAUSIBLE_G_F0,
@@ -35,9 +40,11 @@ from .layout import (
     N_USTATE,
     S_ERR_L,
     S_ERR_V,
+    S_FCE_F0,
     S_FORCE_F0,
     S_G,
     S_L,
+    S_NMECH,
     S_NSUB,
     S_PPREV,
     S_SAVE,
@@ -102,13 +109,39 @@ def _restore_muscle(
 
 
 @jit_inline
+def _tol_scale(dt: float) -> float:
+    """The factor on the local tolerances of a step dt: dt / AUTO_TOL_STEP_S below AUTO_TOL_STEP_S (an
+    error per unit step, so that smaller steps are no less accurate over a trace), 1 above."""
+    if dt < AUTO_TOL_STEP_S:
+        return dt / AUTO_TOL_STEP_S
+    return 1.0
+
+
+@jit_inline
+def _tol_v(m: int, mstate: NDArray[np.float64]) -> float:
+    """The velocity tolerance of muscle m's step: AUTO_TOL_V, or AUTO_TOL_V_SLACK when the tendon force at
+    the start or the end of the single step is below AUTO_SLACK_F0. With the tendon slack, nothing pulls a
+    velocity error back: a free flight carries it into a length error and a shifted tendon impact."""
+    f = mstate[m, S_FORCE_F0]
+    f_start = mstate[m, S_SAVE + S_FORCE_F0]
+    if f < AUTO_SLACK_F0 or f_start < AUTO_SLACK_F0:
+        return AUTO_TOL_V_SLACK
+    return AUTO_TOL_V
+
+
+@jit_inline
 def _step_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np.float64]) -> float:
     """Error indicator of the step just taken by muscle m, in units of the local tolerances (above
     AUTO_TRIGGER, or NaN, the step is redone by :func:`_refine_muscle`). From the ROS2 embedded
     estimates S_ERR_L (L0) and S_ERR_V (L0/s), the force error that the length error makes through
     the tendon (its stiffness at the new state) and, for the motor units (advanced with L extrapolated
     by the start velocity), the length that extrapolation missed, |L_new - L_n - V_n dt|, taken
-    through the tendon too."""
+    through the tendon too; over AUTO_TOL_F0, AUTO_TOL_L0 and :func:`_tol_v`, each times
+    :func:`_tol_scale`."""
+    if (mstate[m, S_FCE_F0] > 0.0) != (mstate[m, S_SAVE + S_FCE_F0] > 0.0):
+        # the CE force's clip at 0 (spec 1.2) engaged or released inside the step: a kink in the forces
+        # that the embedded estimate does not see (a 1 ms step across it missed V by 2e-3 L0/s)
+        return math.inf
     l0 = mpar[m, M_L0]
     l0t = mpar[m, M_L0T]
     lt = (mstate[m, S_PPREV] - mstate[m, S_L] * l0) / l0t
@@ -117,12 +150,12 @@ def _step_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np
     e_l = mstate[m, S_ERR_L]
     e: float = (e_l + miss) * k_t / AUTO_TOL_F0
     e_len = (e_l + miss) / AUTO_TOL_L0
-    e_vel = mstate[m, S_ERR_V] / AUTO_TOL_V
+    e_vel = mstate[m, S_ERR_V] / _tol_v(m, mstate)
     if e_len > e:
         e = e_len
     if e_vel > e:
         e = e_vel
-    return e
+    return e / _tol_scale(dt)
 
 
 @jit_inline
@@ -162,19 +195,30 @@ def _refine_muscle(
     ustate: NDArray[np.float64],
     tstate: NDArray[np.float64],
 ) -> None:
-    """Redo muscle m's step dt (its state at the step start in the save columns) in 2, 4, 8, ...
-    equal sub-steps of the same scheme, inputs linear over the step, until two successive results
-    differ by at most the local tolerances in force (AUTO_TOL_F0), length (AUTO_TOL_L0) and velocity
-    (AUTO_TOL_V), or AUTO_MAX_SUBSTEPS is reached; the last result stands. The single step's result is
-    in mstate on entry. X_AFPREV (Af one step back, for the mid-step extrapolation) is set to Af a
-    sub-step back at the start, and to Af at the step start after the last sub-step."""
+    """Redo muscle m's step dt (its state at the step start in the save columns) in 2 n, 4 n, 8 n, ...
+    equal sub-steps of the same scheme (n = the mechanics sub-steps the single step took, S_NMECH), inputs
+    linear over the step, until two successive results differ by at most the local tolerances in force
+    (AUTO_TOL_F0), length (AUTO_TOL_L0) and velocity (:func:`_tol_v`), each times :func:`_tol_scale`, or
+    AUTO_MAX_SUBSTEPS is reached; the last result stands. The single step's result is in mstate on
+    entry. X_AFPREV (Af one step back, for the mid-step extrapolation) is set to Af a sub-step back at
+    the start, and to Af at the step start after the last sub-step."""
     f_prev = mstate[m, S_FORCE_F0]
     l_prev = mstate[m, S_L]
     v_prev = mstate[m, S_V]
+    scale = _tol_scale(dt)
+    tol_f = AUTO_TOL_F0 * scale
+    tol_l = AUTO_TOL_L0 * scale
+    tol_v = _tol_v(m, mstate) * scale
     u0 = mstate[m, S_SAVE + S_UPREV]
     p0 = mstate[m, S_SAVE + S_PPREV]
     s0 = mstate[m, S_SAVE + S_STIMPREV]
-    n_sub = 2
+    # the first try is finer than the single step's mechanics: had that step n_mech mechanics sub-steps,
+    # n_mech refined sub-steps would repeat its mechanics and agree with it whatever its error
+    n_sub = 2 * int(mstate[m, S_NMECH])
+    if n_sub < 2:
+        n_sub = 2
+    if n_sub > AUTO_MAX_SUBSTEPS:
+        n_sub = AUTO_MAX_SUBSTEPS
     while True:
         _restore_muscle(m, tstart, ustart, mstate, ustate, tstate)
         inv_n = 1.0 / n_sub
@@ -196,9 +240,9 @@ def _refine_muscle(
                 0, h, sub_in[0:1], sub_in[1:2], sub_in[2:3], False, schemes, m, m + 1,
                 mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
             )  # fmt: skip
-        d_f = abs(mstate[m, S_FORCE_F0] - f_prev) / AUTO_TOL_F0
-        d_l = abs(mstate[m, S_L] - l_prev) / AUTO_TOL_L0
-        d_v = abs(mstate[m, S_V] - v_prev) / AUTO_TOL_V
+        d_f = abs(mstate[m, S_FORCE_F0] - f_prev) / tol_f
+        d_l = abs(mstate[m, S_L] - l_prev) / tol_l
+        d_v = abs(mstate[m, S_V] - v_prev) / tol_v
         if (d_f <= 1.0 and d_l <= 1.0 and d_v <= 1.0) or n_sub >= AUTO_MAX_SUBSTEPS:
             break
         f_prev = mstate[m, S_FORCE_F0]

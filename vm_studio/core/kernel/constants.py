@@ -33,13 +33,22 @@ MECH_OMEGA_H = 0.2
 ROS2_OMEGA_H = 0.25
 MECH_ZETA_MAX = 1.0
 MECH_MAX_SUBSTEPS = 64
-#: Scheme "auto": local tolerances of one step (force in F0, fascicle length in L0, velocity in L0/s)
-#: and the most sub-steps a step is split into (:func:`_refine_muscle`).
+#: Scheme "auto": local tolerances of a 1 ms step (force in F0, fascicle length in L0, velocity in L0/s),
+#: the indicator above which a step is refined (in units of these tolerances) and the most sub-steps a
+#: step is split into (:func:`_refine_muscle`).
 AUTO_TOL_F0 = 5e-5
 AUTO_TOL_L0 = 2e-5
 AUTO_TOL_V = 5e-4
-AUTO_MAX_SUBSTEPS = 64
 AUTO_TRIGGER = 6.0
+AUTO_MAX_SUBSTEPS = 64
+#: The velocity tolerance while the tendon is slack (force below AUTO_SLACK_F0 at either end of the step):
+#: a free flight turns a velocity error into a length error and a shifted impact (the stored passive-stretch
+#: case, impact 0.24 s after the release: 0.11 L0/s off at 1 ms with AUTO_TOL_V; with 3e-5, 0.02 L0/s).
+AUTO_TOL_V_SLACK = 3e-5
+AUTO_SLACK_F0 = 1e-3
+#: The tolerances are per AUTO_TOL_STEP_S of simulated time: a step dt below it gets tolerances times
+#: dt / AUTO_TOL_STEP_S, so that the errors summed over a trace do not grow as the step shrinks.
+AUTO_TOL_STEP_S = 1e-3
 #: Rosenbrock schemes: a step is redone in sub-steps when its velocity change exceeds IMPLAUSIBLE_FACTOR
 #: times what the net forces at its two ends allow, plus IMPLAUSIBLE_G_F0 (F0) for the CE force inside
 #: the step (:func:`_implausible`).

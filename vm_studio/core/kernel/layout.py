@@ -83,6 +83,7 @@ TABLE = (
         ("ERR_L", "", "ROS2 embedded error estimate of the last step in L (L0; sum over its sub-steps)"),
         ("ERR_V", "", "ROS2 embedded error estimate of the last step in V (L0/s)"),
         ("NSUB", "", "sub-steps of the last step (auto: 1 = not refined; else: 0, or redone as implausible)"),
+        ("NMECH", "", "mechanics sub-steps of the last Rosenbrock call (1 = one step)"),
         ("SAVE", "", "copy of the saved columns at the start of the step (error control)"),
     )),
     ("ustate", "X", "unit state (ustate[u, :], Fortran-ordered: a column is contiguous over the units)", (
@@ -265,8 +266,9 @@ N_MSTATE_SAVED = 15  # columns 0..N_MSTATE_SAVED-1: the state a refined step res
 S_ERR_L = 15  # ROS2 embedded error estimate of the last step in L (L0; sum over its sub-steps)
 S_ERR_V = 16  # ROS2 embedded error estimate of the last step in V (L0/s)
 S_NSUB = 17  # sub-steps of the last step (auto: 1 = not refined; else: 0, or redone as implausible)
-S_SAVE = 18  # copy of the saved columns at the start of the step (error control)
-N_MSTATE = 33
+S_NMECH = 18  # mechanics sub-steps of the last Rosenbrock call (1 = one step)
+S_SAVE = 19  # copy of the saved columns at the start of the step (error control)
+N_MSTATE = 34
 
 # unit state (ustate[u, :], Fortran-ordered: a column is contiguous over the units)
 X_FINT = 0  # f_int

@@ -11,13 +11,16 @@ from numpy.typing import NDArray
 
 from .._jit import (
     jit,
+    jit_inline,
 )
 from ..elements import (
     fse_slope,
-    yield_target,
 )
 from ..ranges import (
     FASCICLE_LENGTH_MIN_L0,
+)
+from ..vmath import (
+    vexp,
 )
 from .common import (
     _continuous_activations,
@@ -63,6 +66,7 @@ from .layout import (
     S_GP,
     S_GV,
     S_L,
+    S_NMECH,
     S_P1,
     S_P1L,
     S_P1LL,
@@ -151,6 +155,12 @@ from .units_exp import (
 # two unit phases take the arrays once per step (docs/numerics.md, "Speed layout of the ros2 step").
 
 
+@jit_inline
+def _yield_target(v_l0_per_s: float, cy: float, vy: float) -> float:
+    """The yield target 1 - cY (1 - exp(-|V|/VY)) (spec 1.1 item 9) with the libm-free exp (vmath)."""
+    return 1.0 - cy * (1.0 - vexp(-abs(v_l0_per_s) / vy))
+
+
 @jit
 def _ros2_step(
     n: int,
@@ -213,11 +223,7 @@ def _ros2_step(
                     tstate[ti, Y_EHALF] = math.exp(-0.5 * dt / tpar[ti, T_TY]) if on_y else 1.0
                     on_s = tpar[ti, T_SAG_ON] != 0.0
                     tstate[ti, Y_ESAG] = math.exp(-dt / tpar[ti, T_TS]) if on_s else 1.0
-                if tpar[ti, T_YIELD_ON] != 0.0:
-                    tstate[ti, Y_TARGET] = yield_target(v_n, tpar[ti, T_CY], tpar[ti, T_VY])
-                else:
-                    tstate[ti, Y_TARGET] = 1.0
-                tstate[ti, Y_ANEW] = 0.0
+                tstate[ti, Y_ANEW] = 0.0  # Y_TARGET: the yield target at V_n (set at the previous step's end)
             if mode == MODE_CONTINUOUS:
                 mstate[m, S_UEFF] = _ueff_rk4(mstate[m, S_UEFF], u0, u1, dt)
             l_n = mstate[m, S_L]
@@ -289,6 +295,8 @@ def _ros2_step(
             s1_pps = s0
             for ti in range(t_lo, t_hi):
                 tstate[ti, Y_ANEW] = tstate[ti, Y_A]
+                on_y = tpar[ti, T_YIELD_ON] != 0.0
+                tstate[ti, Y_TARGET] = _yield_target(v_n, tpar[ti, T_CY], tpar[ti, T_VY]) if on_y else 1.0
             n_mech = 0
         else:
             u1 = act[n, m]
@@ -316,11 +324,6 @@ def _ros2_step(
         # the tendon-mass mode is underdamped and unresolved, see above), path and A_t linear over the step;
         # the exact Jacobian and G at a sub-step start are those of the last full evaluation (cached), the
         # second stage is at the END of the sub-step
-        if not prime:
-            for ti in range(t_lo, t_hi):
-                eh = tstate[ti, Y_EHALF]
-                y_t = tstate[ti, Y_TARGET]
-                tstate[ti, Y_YIELD] = y_t + (tstate[ti, Y_YIELD] - y_t) * (eh * eh)
         eta = mpar[m, M_ETA]
         lmax = mpar[m, M_LMAX]
         c1 = mpar[m, M_C1]
@@ -330,6 +333,8 @@ def _ros2_step(
         k2 = mpar[m, M_K2]
         lr2 = mpar[m, M_LR2]
         n_sub = n_mech if n_mech > 1 else 1
+        if not prime:
+            mstate[m, S_NMECH] = n_sub
         h = dt / n_sub
         gh = (GAMMA_ROS2_RESOLVED if resolved else GAMMA_ROS2) * h
         l_new = l_n
@@ -451,6 +456,19 @@ def _ros2_step(
             continue
         mstate[m, S_L] = l_new
         mstate[m, S_V] = v_new
+        # yield (spec 1.1 item 9): the exact decay over the step towards the mean of the targets at V_n and
+        # V_new (second order in dt; with the target of V_n alone, a first-order lag of Y, and so of Af,
+        # behind a changing velocity); the target at V_new is the next step's Y_TARGET; the units' copies
+        # (reported, and overwritten by the next step's prediction before its Af) get the state
+        for ti in range(t_lo, t_hi):
+            if tpar[ti, T_YIELD_ON] != 0.0:
+                target_new = _yield_target(v_new, tpar[ti, T_CY], tpar[ti, T_VY])
+                eh = tstate[ti, Y_EHALF]
+                y_t = 0.5 * (tstate[ti, Y_TARGET] + target_new)
+                tstate[ti, Y_YIELD] = y_t + (tstate[ti, Y_YIELD] - y_t) * (eh * eh)
+                tstate[ti, Y_TARGET] = target_new
+        for ku in range(ustart[m], ustart[m + 1]):
+            ustate[ku, X_YIELD] = tstate[utype[ku], Y_YIELD]  # the state (Af above used the V_n decay)
         mstate[m, S_UPREV] = u1
         mstate[m, S_PPREV] = p1_m
         mstate[m, S_STIMPREV] = s1_pps

@@ -236,9 +236,6 @@ def _step_muscle_implicit(
             tstate[ti, Y_ANEW] += upar[ku, U_PCSA] * af_value
     if mode == MODE_CONTINUOUS:
         _continuous_activations(m, ueff, upar, utype, ustart, ustate, tstate)
-    for ti in range(t_lo, t_hi):
-        eh = tstate[ti, Y_EHALF]
-        tstate[ti, Y_YIELD] = tstate[ti, Y_TARGET] + (tstate[ti, Y_YIELD] - tstate[ti, Y_TARGET]) * (eh * eh)
     # SDIRK2 mechanics (spec 5.3) in n_mech sub-steps with the path at the end of the step
     k = mpar[m, M_K]
     # stiffness: the previous step's end state, or the tendon at the predicted end of this step if stiffer
@@ -255,6 +252,15 @@ def _step_muscle_implicit(
     _g, _gl, _gv, f_se, f_ce = mechanics_residual(
         m, l_new, v_new, p1_m, 0.0, 1.0, mpar, tpar, tstate, t_lo, t_hi
     )
+    # yield: the exact decay towards the mean of the targets at V_n and V_new (second order in dt, as in
+    # the "ros2" family); the units' Af above used the target at V_n
+    for ti in range(t_lo, t_hi):
+        if tpar[ti, T_YIELD_ON] != 0.0:
+            eh = tstate[ti, Y_EHALF]
+            y_t = 0.5 * (tstate[ti, Y_TARGET] + yield_target(v_new, tpar[ti, T_CY], tpar[ti, T_VY]))
+            tstate[ti, Y_YIELD] = y_t + (tstate[ti, Y_YIELD] - y_t) * (eh * eh)
+    for ku in range(ustart[m], ustart[m + 1]):
+        ustate[ku, X_YIELD] = tstate[utype[ku], Y_YIELD]
     mstate[m, S_GL] = _gl  # the stiffness of the end state decides the next step's mechanics sub-steps
     mstate[m, S_GV] = _gv
     mstate[m, S_L] = l_new
