@@ -39,6 +39,9 @@ __all__ = [
 
 #: Relative step of the finite differences (of max(|x|, 1 % of the bounds' width)).
 FD_RELATIVE_STEP = 1e-6
+#: Forward and backward differences that differ by more than this fraction: one side crossed a
+#: refinement decision of the error-controlled scheme (see jacobian_x).
+FD_SIDES_RTOL = 0.1
 #: The column-normalised Jacobian's singular values below this fraction of the largest mark
 #: directions the data do not determine (condition number of JᵀJ above 1 / this²).
 IDENTIFIABILITY_RTOL = 1e-4
@@ -212,8 +215,9 @@ class _Evaluator:
         return r
 
     def jacobian_x(self, x: np.ndarray) -> np.ndarray:
-        """Forward-difference Jacobian d r / d x at ``x`` (backward at the upper bound or where the
-        forward point fails), its columns evaluated in parallel."""
+        """Finite-difference Jacobian d r / d x at ``x``: central differences where both sides are in the
+        bounds and agree, else the smaller one-sided difference (forward; backward at the upper bound or
+        where the forward point fails), its columns evaluated in parallel."""
         key = x.tobytes()
         if key in self.jacobians:
             return self.jacobians[key]
@@ -245,6 +249,22 @@ class _Evaluator:
                 forward[j] = -forward[j]
                 results[j] = res
         J = np.column_stack([(r - r0) / forward[j] for j, (r, _) in enumerate(results)])
+        # the other side too: the default scheme's error control makes the force jump by about its
+        # tolerances where a refinement decision flips between x and x + h, which is far more than h
+        # moves it; a column whose two sides disagree keeps the smaller (flip-free) one, the others
+        # become central differences
+        other = [j for j in range(p) if self.lower[j] <= x[j] - forward[j] <= self.upper[j]]
+        others = self.run([x - forward[j] * np.eye(p)[j] for j in other], trial=False) if other else []
+        for j, (r2, _) in zip(other, others, strict=True):
+            if r2 is None:
+                continue
+            d2 = (r0 - r2) / forward[j]
+            d1 = J[:, j]
+            n1, n2 = float(np.linalg.norm(d1)), float(np.linalg.norm(d2))
+            if float(np.linalg.norm(d1 - d2)) <= FD_SIDES_RTOL * max(n1, n2):
+                J[:, j] = 0.5 * (d1 + d2)
+            elif n2 < n1:
+                J[:, j] = d2
         if len(self.jacobians) > 64:
             self.jacobians.clear()
         self.jacobians[key] = J

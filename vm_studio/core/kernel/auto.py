@@ -17,6 +17,7 @@ from ..elements import (
     fse_slope,
 )
 from .constants import (
+    AUTO_CLIP_MIN_V,
     AUTO_MAX_SUBSTEPS,
     AUTO_SLACK_F0,
     AUTO_TOL_F0,
@@ -130,6 +131,20 @@ def _tol_v(m: int, mstate: NDArray[np.float64]) -> float:
 
 
 @jit_inline
+def _free_clip_switch(m: int, mstate: NDArray[np.float64]) -> bool:
+    """True if the CE force's clip at 0 (F_CE = max(0, ...), spec 1.2) engaged or released inside muscle m's
+    step while the tendon was slack (force below AUTO_SLACK_F0 at either end) and the fascicle moving
+    (|V| above AUTO_CLIP_MIN_V at either end): a kink in the forces on a free fascicle that the embedded
+    estimate does not see (a 1 ms step across it missed V by 2e-3 L0/s, which the free flight after it
+    kept). At rest, or against a taut tendon, the clip's switch changes nothing that matters."""
+    if (mstate[m, S_FCE_F0] > 0.0) == (mstate[m, S_SAVE + S_FCE_F0] > 0.0):
+        return False
+    if mstate[m, S_FORCE_F0] >= AUTO_SLACK_F0 and mstate[m, S_SAVE + S_FORCE_F0] >= AUTO_SLACK_F0:
+        return False
+    return abs(mstate[m, S_V]) > AUTO_CLIP_MIN_V or abs(mstate[m, S_SAVE + S_V]) > AUTO_CLIP_MIN_V  # type: ignore[no-any-return]  # an element of a float64 array is typed Any
+
+
+@jit_inline
 def _step_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np.float64]) -> float:
     """Error indicator of the step just taken by muscle m, in units of the local tolerances (above
     AUTO_TRIGGER, or NaN, the step is redone by :func:`_refine_muscle`). From the ROS2 embedded
@@ -138,9 +153,7 @@ def _step_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np
     by the start velocity), the length that extrapolation missed, |L_new - L_n - V_n dt|, taken
     through the tendon too; over AUTO_TOL_F0, AUTO_TOL_L0 and :func:`_tol_v`, each times
     :func:`_tol_scale`."""
-    if (mstate[m, S_FCE_F0] > 0.0) != (mstate[m, S_SAVE + S_FCE_F0] > 0.0):
-        # the CE force's clip at 0 (spec 1.2) engaged or released inside the step: a kink in the forces
-        # that the embedded estimate does not see (a 1 ms step across it missed V by 2e-3 L0/s)
+    if _free_clip_switch(m, mstate):
         return math.inf
     l0 = mpar[m, M_L0]
     l0t = mpar[m, M_L0T]
