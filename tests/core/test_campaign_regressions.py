@@ -1,7 +1,9 @@
 """The default scheme ("auto", error-controlled) against stored Radau references of hard cases.
 
 Each ``tests/core/data/*.npz`` holds one case of the accuracy campaign (``benchmarks/accuracy_campaign.py
---export-worst``; the two ``slack_reengage_*`` cases by ``benchmarks/make_slack_cases.py``):
+--export-worst``; the two ``slack_reengage_*`` cases by ``benchmarks/make_slack_cases.py``;
+``m0012-passive_stretch-1ms`` from the campaign's cache with a Radau reference at rtol 1e-9, the mode
+set to natural for Radau: its activation is 0 throughout, so every mode is the same passive muscle):
 the input samples on the user's grid (linear in between, the core's convention), the compiled
 ``BlockParameters`` and the reference traces, so that no Radau integration runs here.
 
