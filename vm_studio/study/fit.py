@@ -253,6 +253,7 @@ class _Evaluator:
         # tolerances where a refinement decision flips between x and x + h, which is far more than h
         # moves it; a column whose two sides disagree keeps the smaller (flip-free) one, the others
         # become central differences
+        self.report()  # a cancel takes effect before the second round
         other = [j for j in range(p) if self.lower[j] <= x[j] - forward[j] <= self.upper[j]]
         others = self.run([x - forward[j] * np.eye(p)[j] for j in other], trial=False) if other else []
         for j, (r2, _) in zip(other, others, strict=True):
