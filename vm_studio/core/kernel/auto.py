@@ -119,15 +119,17 @@ def _tol_scale(dt: float) -> float:
 
 
 @jit_inline
+def _slack(m: int, mstate: NDArray[np.float64]) -> bool:
+    """True if muscle m's tendon force was below AUTO_SLACK_F0 at the start or the end of its step."""
+    return mstate[m, S_FORCE_F0] < AUTO_SLACK_F0 or mstate[m, S_SAVE + S_FORCE_F0] < AUTO_SLACK_F0  # type: ignore[no-any-return]  # an element of a float64 array is typed Any
+
+
+@jit_inline
 def _tol_v(m: int, mstate: NDArray[np.float64]) -> float:
     """The velocity tolerance of muscle m's step: AUTO_TOL_V, or AUTO_TOL_V_SLACK when the tendon force at
     the start or the end of the single step is below AUTO_SLACK_F0. With the tendon slack, nothing pulls a
     velocity error back: a free flight carries it into a length error and a shifted tendon impact."""
-    f = mstate[m, S_FORCE_F0]
-    f_start = mstate[m, S_SAVE + S_FORCE_F0]
-    if f < AUTO_SLACK_F0 or f_start < AUTO_SLACK_F0:
-        return AUTO_TOL_V_SLACK
-    return AUTO_TOL_V
+    return AUTO_TOL_V_SLACK if _slack(m, mstate) else AUTO_TOL_V
 
 
 @jit_inline
@@ -139,7 +141,7 @@ def _free_clip_switch(m: int, mstate: NDArray[np.float64]) -> bool:
     kept). At rest, or against a taut tendon, the clip's switch changes nothing that matters."""
     if (mstate[m, S_FCE_F0] > 0.0) == (mstate[m, S_SAVE + S_FCE_F0] > 0.0):
         return False
-    if mstate[m, S_FORCE_F0] >= AUTO_SLACK_F0 and mstate[m, S_SAVE + S_FORCE_F0] >= AUTO_SLACK_F0:
+    if not _slack(m, mstate):
         return False
     return abs(mstate[m, S_V]) > AUTO_CLIP_MIN_V or abs(mstate[m, S_SAVE + S_V]) > AUTO_CLIP_MIN_V  # type: ignore[no-any-return]  # an element of a float64 array is typed Any
 
