@@ -9,7 +9,6 @@ from numpy.typing import NDArray
 
 from .._jit import (
     jit,
-    jit_inline,
 )
 from ..elements import (
     af_power,
@@ -86,7 +85,9 @@ from .units_rk4 import (
 )
 
 
-@jit_inline
+# Not inlined: one call per muscle step, and inlining it lengthened the cold compile
+# (docs/numerics.md, "Compile time").
+@jit
 def _sdirk2_steps(
     m: int,
     n: int,

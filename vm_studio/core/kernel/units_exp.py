@@ -100,7 +100,8 @@ def _tf_branch(
     return (tf3 + tf4 * af_value) / _stopped(l_l0)
 
 
-@jit_inline
+# Not inlined: called only from _advance_unit_exp (see there).
+@jit
 def _cascade_piece(
     ta: float,
     tb: float,
@@ -221,7 +222,8 @@ def _leff_inv_tau(af_mid: float, tl: float) -> float:
     return 1.0 / (tl * om)
 
 
-@jit_inline
+# Not inlined: called only from _advance_unit_exp (see there).
+@jit
 def _envelope_ends(
     mode: float,
     u0: float,
@@ -372,7 +374,10 @@ def _af_vectorised(upar: NDArray[np.float64], ustate: NDArray[np.float64], ku_lo
         ustate[ku, X_AF] = af_value if ustate[ku, X_IN_STEP] != 0.0 else af_old
 
 
-@jit_inline
+# Compiled as its own function, not inlined: it is the slow path (a unit whose step the fast path
+# refuses), its work dwarfs one call, and inlining it with its cascade pieces made the kernel's cold
+# compile ~55 s longer (docs/numerics.md, "Compile time").
+@jit
 def _advance_unit_exp(
     h: float,
     inv_h: float,
