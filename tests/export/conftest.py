@@ -1,4 +1,5 @@
-"""Fixtures of the export tests: example databases and a fresh interpreter without vm_studio.
+"""Fixtures of the export tests: example databases, a fresh interpreter without vm_studio, and one
+folder of persistent FMU core copies for the whole session.
 
 ``fresh_python`` is a virtual environment made WITHOUT system site packages (so neither the editable
 vm_studio install nor numba is visible), with only the ``numpy`` package (and ``numpy.libs``) linked into
@@ -107,3 +108,20 @@ def example_databases():
 def arm_db(example_databases):
     """A private copy of human_arm.yaml's muscle database (tests may edit it)."""
     return example_databases["human_arm.yaml"].copy()
+
+
+@pytest.fixture(scope="session", autouse=True)
+def fmu_core_cache(tmp_path_factory):
+    """``VM_STUDIO_CACHE_DIR`` for the session (inherited by the child interpreters that run FMUs): the
+    FMUs' persistent core copies and their numba caches go there, never to the user's cache folder.
+    Shared by the xdist workers of one run, so the FMUs' core is compiled about once per run."""
+    base = tmp_path_factory.getbasetemp()
+    folder = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "vm-studio-cache"
+    folder.mkdir(exist_ok=True)
+    previous = os.environ.get("VM_STUDIO_CACHE_DIR")
+    os.environ["VM_STUDIO_CACHE_DIR"] = str(folder)
+    yield folder
+    if previous is None:
+        os.environ.pop("VM_STUDIO_CACHE_DIR", None)
+    else:
+        os.environ["VM_STUDIO_CACHE_DIR"] = previous

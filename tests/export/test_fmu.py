@@ -8,9 +8,9 @@ point t_k are the values at t_k, held over the step, so the FMU's output at t_k+
 by the same samples.
 
 Every FMU runs in a child interpreter (``fmpy.simulate_fmu`` there; pytest's process never loads an FMU,
-see ``_run_fmu``). Speed: the children run the FMU's core in plain Python (``VM_STUDIO_NO_NUMBA=1``;
-numba would compile the core copy of every freshly extracted FMU, ~5-10 s each); one test runs an FMU
-with numba in a fresh interpreter where ``vm_studio`` cannot be imported.
+see ``_run_fmu``), with numba: the FMUs import their core from its persistent copy in the session's
+cache folder (conftest ``fmu_core_cache``), compiled once. One test runs an FMU twice in a fresh
+interpreter where ``vm_studio`` cannot be imported, and checks that the second run compiles nothing.
 """
 
 from __future__ import annotations
@@ -100,7 +100,7 @@ _WORKER = textwrap.dedent(
 )
 
 
-def _run_fmu(fmu: Path, t, inputs: dict[str, np.ndarray], h: float, start_values=None, numba=False):
+def _run_fmu(fmu: Path, t, inputs: dict[str, np.ndarray], h: float, start_values=None):
     """fmpy.simulate_fmu in a child interpreter (the FMU's Python runs there, not in pytest's process:
     in-process pythonfmu FMUs next to numba-compiled code sometimes aborted the interpreter at exit)."""
     work = Path(tempfile.mkdtemp(prefix="fmu_run_"))
@@ -117,8 +117,6 @@ def _run_fmu(fmu: Path, t, inputs: dict[str, np.ndarray], h: float, start_values
     }
     (work / "job.json").write_text(json.dumps(job))
     env = {k: v for k, v in os.environ.items() if k != "VM_STUDIO_NO_NUMBA"}
-    if not numba:
-        env["VM_STUDIO_NO_NUMBA"] = "1"  # plain Python in the FMU: no numba compile of its core copy
     done = subprocess.run(
         [sys.executable, "-c", _WORKER, str(work / "job.json")],
         capture_output=True,
@@ -245,35 +243,63 @@ def test_settable_parameter_changes_the_block(fmus, arm_db):
 
 
 def test_fmu_runs_without_vm_studio_with_numba(fmus, arm_db, tmp_path):
-    """A fresh interpreter in which ``import vm_studio`` fails runs the FMU (numba on, if installed)."""
-    params = compile_muscle(arm_db, "biceps_long")
+    """A fresh interpreter in which ``import vm_studio`` fails runs an FMU with numba. Each run unpacks
+    its FMU into a new temporary folder (fmpy.simulate_fmu); the core is imported from its persistent
+    copy in the cache folder, so the second run, of another muscle's FMU with the same core, loads
+    every compiled function from numba's cache and compiles none."""
     t, inputs, _ = _signals(1e-3, duration=0.5)
-    inputs["path_length_m"] = _path_signal(params, t)
-    np.save(tmp_path / "inputs.npy", np.column_stack([t, inputs["activation"], inputs["path_length_m"]]))
     script = textwrap.dedent(
         f"""
         import json, sys
+        fmu = sys.argv[1]
         sys.modules["vm_studio"] = None          # any 'import vm_studio' now raises ImportError
         import numpy as np, fmpy
         data = np.load({str(tmp_path / "inputs.npy")!r})
         sig = np.zeros(len(data), dtype=[("time", float), ("activation", float), ("path_length_m", float)])
         sig["time"], sig["activation"], sig["path_length_m"] = data[:, 0], data[:, 1], data[:, 2]
-        r = fmpy.simulate_fmu({str(fmus["biceps_long"])!r}, stop_time=float(data[-1, 0]), step_size=1e-3,
+        r = fmpy.simulate_fmu(fmu, stop_time=float(data[-1, 0]), step_size=1e-3,
                               output_interval=1e-3, input=sig, output={OUTPUTS!r})
         np.save({str(tmp_path / "out.npy")!r}, np.column_stack([r[n] for n in {OUTPUTS!r}]))
-        print(json.dumps([m for m in sys.modules if m.startswith("vm_studio")]))
+        core = next(m for name, m in sys.modules.items() if name.endswith("._vm_core"))
+        hits = misses = 0
+        for name, module in list(sys.modules.items()):
+            if name.startswith(core.__name__ + "."):
+                for value in vars(module).values():
+                    stats = getattr(value, "stats", None)
+                    if stats is not None and hasattr(stats, "cache_hits"):
+                        hits += sum(stats.cache_hits.values())
+                        misses += sum(stats.cache_misses.values())
+        print(json.dumps({{"vm_studio": [m for m in sys.modules if m.startswith("vm_studio")],
+                          "core": core.__file__, "hits": hits, "misses": misses}}))
         """
     )
     env = {k: v for k, v in os.environ.items() if k != "VM_STUDIO_NO_NUMBA"}
     env["PYTHONPATH"] = ""
-    done = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300
-    )
-    assert done.returncode == 0, done.stderr
-    assert json.loads(done.stdout.strip().splitlines()[-1]) == ["vm_studio"]  # only the blocked entry
-    out = np.load(tmp_path / "out.npy")
-    result = {name: out[:, i] for i, name in enumerate(OUTPUTS)}
-    assert _max_rel(result, _reference(params, t, inputs)) <= RTOL
+    env["VM_STUDIO_CACHE_DIR"] = str(tmp_path / "cache")
+    runs = []
+    for muscle in ("biceps_long", "triceps_long"):
+        params = compile_muscle(arm_db, muscle)
+        inputs["path_length_m"] = _path_signal(params, t)
+        np.save(tmp_path / "inputs.npy", np.column_stack([t, inputs["activation"], inputs["path_length_m"]]))
+        done = subprocess.run(
+            [sys.executable, "-c", script, str(fmus[muscle])],
+            capture_output=True,
+            text=True,
+            env=env,
+            cwd=tmp_path,
+            timeout=300,
+        )
+        assert done.returncode == 0, done.stderr
+        runs.append(json.loads(done.stdout.strip().splitlines()[-1]))
+        assert runs[-1]["vm_studio"] == ["vm_studio"]  # only the blocked entry
+        out = np.load(tmp_path / "out.npy")
+        result = {name: out[:, i] for i, name in enumerate(OUTPUTS)}
+        assert _max_rel(result, _reference(params, t, inputs)) <= RTOL
+    for run in runs:
+        assert Path(run["core"]).is_relative_to(tmp_path / "cache" / "fmu-core"), run
+    assert runs[0]["core"] == runs[1]["core"]
+    assert runs[0]["misses"] > 0, runs[0]  # the first run compiled
+    assert runs[1]["hits"] > 0 and runs[1]["misses"] == 0, runs[1]  # the second loaded it all
 
 
 def test_fmu_contents_are_self_contained(fmus):

@@ -89,8 +89,7 @@ def _run(fmu: Path, t, activation, path_m, h: float, start_values=None) -> tuple
         "start_values": start_values or {},
     }  # fmt: skip
     (work / "job.json").write_text(json.dumps(job))
-    env = {k: v for k, v in os.environ.items() if k != "VM_STUDIO_NO_NUMBA"}
-    env["VM_STUDIO_NO_NUMBA"] = "1"
+    env = {k: v for k, v in os.environ.items() if k != "VM_STUDIO_NO_NUMBA"}  # numba on (conftest's cache)
     done = subprocess.run([sys.executable, "-c", _WORKER, str(work / "job.json")], capture_output=True,
                           text=True, env=env, timeout=300)  # fmt: skip
     assert done.returncode == 0, done.stderr

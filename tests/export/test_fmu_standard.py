@@ -70,11 +70,10 @@ def params(arm_db):
 
 def _child(script: str, job: dict) -> dict:
     """Run ``script`` (reads the JSON job from argv[1], prints one ``RESULT {json}`` line) in a child
-    interpreter with the FMU's core in plain Python."""
+    interpreter (numba on; the core compiled once per session, conftest ``fmu_core_cache``)."""
     work = Path(tempfile.mkdtemp(prefix="fmu_standard_"))
     (work / "job.json").write_text(json.dumps(job))
-    env = {k: v for k, v in os.environ.items() if k != "VM_STUDIO_NO_NUMBA"}
-    env["VM_STUDIO_NO_NUMBA"] = "1"
+    env = {k: v for k, v in os.environ.items() if k != "VM_STUDIO_NO_NUMBA"}  # numba on (conftest's cache)
     done = subprocess.run(
         [sys.executable, "-c", textwrap.dedent(script), str(work / "job.json")],
         capture_output=True,

@@ -25,6 +25,9 @@ Semantics (documented in docs/using-muscles.md):
   time. Serialised states are JSON (the arrays' bytes in base64), refused with a message if they do not
   fit this FMU.
 - Read-only facts of the muscle (PCSA, Ur, numbers of units and types) are local constants.
+- With numba, the core is imported from a persistent copy outside the unpacked FMU
+  (:func:`persistent_core`), so that numba's cache survives hosts that unpack the FMU afresh for each
+  run; without numba, or where that copy cannot be made, from the FMU's own resources.
 - Muscle parameters with a unit are settable before initialisation (causality parameter, variability
   fixed); the block is built from the exported ``PARAMETERS`` with those values substituted, so with
   the defaults the FMU runs exactly the exported block's arithmetic.
@@ -67,11 +70,16 @@ import atexit
 import base64
 import ctypes
 import glob
+import hashlib
 import importlib
+import importlib.util
 import json
 import math
 import os
+import pkgutil
+import shutil
 import sys
+import tempfile
 import threading
 from typing import TYPE_CHECKING, Any, NoReturn
 
@@ -156,6 +164,127 @@ def _release_wrapper_at_exit(resources: str | None) -> bool:
         atexit.register(release)
         return True
     return False
+
+
+#: Environment variable naming the folder of the persistent core copies (see :func:`persistent_core`).
+CACHE_ENV = "VM_STUDIO_CACHE_DIR"
+CORE_FOLDER = "_vm_core"
+
+
+def _numba_wanted() -> bool:
+    """Whether the core copy will compile with numba here (the core's own rule, ``_vm_core._jit``)."""
+    if os.environ.get("VM_STUDIO_NO_NUMBA"):
+        return False
+    if os.environ.get("NUMBA_DISABLE_JIT", "0").strip() not in ("", "0"):
+        return False
+    return importlib.util.find_spec("numba") is not None
+
+
+def _cache_root() -> str:
+    """``$VM_STUDIO_CACHE_DIR``, else the user's cache folder (``%LOCALAPPDATA%`` on Windows,
+    ``$XDG_CACHE_HOME`` or ``~/.cache`` elsewhere) + ``vm-studio``."""
+    chosen = os.environ.get(CACHE_ENV)
+    if chosen:
+        return chosen
+    if sys.platform.startswith("win"):
+        base = os.environ.get("LOCALAPPDATA") or os.path.join(os.path.expanduser("~"), "AppData", "Local")
+    else:
+        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "vm-studio")
+
+
+def _tree_digest(folder: str) -> str:
+    """SHA-256 of every file under ``folder`` (relative path and bytes) except ``__pycache__``."""
+    digest = hashlib.sha256()
+    for root, dirs, files in os.walk(folder):
+        dirs[:] = sorted(d for d in dirs if d != "__pycache__")
+        for name in sorted(files):
+            path = os.path.join(root, name)
+            digest.update(os.path.relpath(path, folder).replace(os.sep, "/").encode("utf-8") + b"\0")
+            with open(path, "rb") as handle:
+                digest.update(handle.read())
+            digest.update(b"\0")
+    return digest.hexdigest()
+
+
+def persistent_core(core_dir: str) -> str | None:
+    """A copy of the FMU's core folder ``core_dir`` that outlives the FMU's extraction, or None.
+
+    Hosts unpack an FMU into a new temporary folder for each run (FMPy's ``simulate_fmu`` does), and
+    numba's on-disk cache is keyed by the source file's path: run from the unpacked folder, the core
+    would be compiled again on every run. With numba in use, the core is therefore copied once to
+    ``<cache root>/fmu-core/<content hash>/_vm_core`` (see :func:`_cache_root`) and imported from
+    there, so numba's cache beside it serves every later run of any FMU with the same core.
+
+    Guarantees: the returned folder's files are byte for byte those of ``core_dir`` (checked on every
+    call; a copy that differs is replaced); the copy appears by one rename, so concurrent FMU
+    instances see either no copy or a whole one; any failure (a read-only home, a full disk) returns
+    None and the FMU runs its own copy, as without numba."""
+    if not _numba_wanted():
+        return None
+    try:
+        digest = _tree_digest(core_dir)
+        parent = os.path.join(_cache_root(), "fmu-core")
+        final = os.path.join(parent, digest[:32])
+        target = os.path.join(final, CORE_FOLDER)
+        if os.path.isdir(target) and _tree_digest(target) == digest:
+            return target
+        os.makedirs(parent, exist_ok=True)
+        staging = tempfile.mkdtemp(prefix=digest[:32] + ".new-", dir=parent)
+        try:
+            shutil.copytree(
+                core_dir, os.path.join(staging, CORE_FOLDER), ignore=shutil.ignore_patterns("__pycache__")
+            )
+            if os.path.lexists(final) and not (os.path.isdir(target) and _tree_digest(target) == digest):
+                # a copy that does not match (not one another instance has just made): moved aside
+                os.rename(
+                    final, os.path.join(tempfile.mkdtemp(prefix=digest[:32] + ".old-", dir=parent), "old")
+                )
+            if not os.path.lexists(final):
+                os.rename(staging, final)
+        except OSError:
+            pass  # another instance made the copy first (or the folder is in use): checked below
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
+            for old in glob.glob(os.path.join(parent, digest[:32] + ".old-*")):
+                shutil.rmtree(old, ignore_errors=True)
+        if os.path.isdir(target) and _tree_digest(target) == digest:
+            return target
+    except OSError:
+        pass
+    return None
+
+
+def _import_core(package: str, core_dir: str) -> None:
+    """Import the persistent copy ``core_dir`` as ``<package>._vm_core``, the name the block module
+    imports.
+
+    numba's cache records the module a compiled function came from by its name and imports that name
+    when it loads the function, so the copy is imported once under a name of its own that every FMU
+    with this core shares (``_vm_core_<content hash>``), each of its modules included, and
+    ``<package>._vm_core[.*]`` are entries for the same module objects."""
+    shared = "_vm_core_" + os.path.basename(os.path.dirname(core_dir))
+    if shared not in sys.modules:
+        spec = importlib.util.spec_from_file_location(
+            shared, os.path.join(core_dir, "__init__.py"), submodule_search_locations=[core_dir]
+        )
+        if spec is None or spec.loader is None:
+            raise ImportError(f"cannot import the core copy in {core_dir}")
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[shared] = module
+        try:
+            spec.loader.exec_module(module)
+            for info in pkgutil.walk_packages(module.__path__, shared + "."):
+                importlib.import_module(info.name)
+        except BaseException:
+            for name in [n for n in sys.modules if n == shared or n.startswith(shared + ".")]:
+                del sys.modules[name]
+            raise
+    alias = f"{package}.{CORE_FOLDER}"
+    for name, module in list(sys.modules.items()):
+        if name == shared or name.startswith(shared + "."):
+            sys.modules[alias + name[len(shared) :]] = module
+    setattr(sys.modules[package], CORE_FOLDER, sys.modules[shared])
 
 
 class VMMuscleSlave(Fmi2Slave):  # type: ignore[misc]  # pythonfmu is untyped
@@ -296,11 +425,18 @@ class VMMuscleSlave(Fmi2Slave):  # type: ignore[misc]  # pythonfmu is untyped
 
     # ------------------------------------------------------------------ block
     def _block_class(self) -> tuple[ModuleType, Any]:
-        """The exported block module and class, imported from the package in this FMU's resources."""
+        """The exported block module and class, imported from the package in this FMU's resources (its
+        core from :func:`persistent_core`'s copy when there is one)."""
         folder = self.resources or os.path.dirname(os.path.abspath(__file__))
         if folder not in sys.path:
             sys.path.insert(0, folder)
-        module = importlib.import_module(f"{CONFIG['package']}.{CONFIG['module']}")
+        package = CONFIG["package"]
+        importlib.import_module(package)
+        if f"{package}.{CORE_FOLDER}" not in sys.modules:
+            core = persistent_core(os.path.join(folder, package, CORE_FOLDER))
+            if core is not None:
+                _import_core(package, core)
+        module = importlib.import_module(f"{package}.{CONFIG['module']}")
         return module, getattr(module, CONFIG["block_class"])
 
     def _make_block(self) -> Any:
