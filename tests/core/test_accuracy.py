@@ -3,15 +3,21 @@
 Mixed 60/40 human muscle (spec 8.1 row 1, S 5 units + F 2 units, Ur 0.8) under a sinusoidal
 activation (0.1..0.9, 1 Hz: recruitment, de-recruitment, rise/fall switches, sag) and a sinusoidal
 path (30 +- 1 cm, 1.5 Hz: lengthening and shortening). The reference is checked against a second
-method first: the fixed-step scheme at 0.025 ms must converge to it.
+method first: the fixed-step scheme at 0.025 ms must converge to it. The reference is stored test data
+(``stored_reference``, shared with test_ros2.py).
 """
+
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from vm_studio.core import MuscleBlock
 from vm_studio.reference.fixtures import mixed_muscle
-from vm_studio.reference.radau import reference_simulate
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from stored_reference import stored_reference
 
 DURATION_S = 1.0
 
@@ -28,10 +34,18 @@ def _grid(dt):
     return np.round(np.arange(0.0, DURATION_S + 0.5 * dt, dt), 12)
 
 
+def mixed_muscle_reference():
+    """(params, stored Radau reference at rtol 1e-10) of the mixed muscle on the sinusoids above."""
+    params = mixed_muscle()
+    ref = stored_reference(
+        "mixed_muscle-sines-1s", params, _grid(1e-3), activation, path_m, rtol=1e-10, atol=1e-12
+    )
+    return params, ref
+
+
 @pytest.fixture(scope="module")
 def reference():
-    params = mixed_muscle()
-    return params, reference_simulate(params, _grid(1e-3), activation, path_m, rtol=1e-10, atol=1e-12)
+    return mixed_muscle_reference()
 
 
 def _error_f0(params, ref, dt, scheme="auto"):

@@ -7,8 +7,12 @@ reference gets the same piecewise-linear path the fixed-step kernel sees (linear
 samples, cut at every sample): with a very short tendon (pectoralis_major_clavicular, L0T 0.3 cm) the
 force follows the path at ~1300 F0 per L0, so the 1 ms linear interpolation of a smooth path alone
 is worth ~0.15 % F0 there - an input-sampling error, not an integration error.
+
+The references are stored test data (``stored_reference``; regenerate with
+``python benchmarks/make_test_references.py``).
 """
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +21,9 @@ import pytest
 from vm_studio.core import MuscleBlock
 from vm_studio.model.compile import compile_muscle
 from vm_studio.model.storage import load_muscle_db
-from vm_studio.reference.radau import reference_simulate
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from stored_reference import stored_reference
 
 DATABASES = Path(__file__).resolve().parents[2] / "databases"
 DURATION_S = 0.15
@@ -34,6 +40,7 @@ def _muscles():
 
 
 MUSCLES = _muscles()
+assert len({name for _db, name in MUSCLES}) == len(MUSCLES)  # a muscle's name keys its stored reference
 
 
 def activation(t):
@@ -84,9 +91,9 @@ _REFERENCES = {}
 
 
 def _reference(db, name, params, t, samples, path):
-    """The Radau reference of a muscle, computed once for all schemes."""
+    """The stored Radau reference of a muscle, read once for all schemes."""
     if name not in _REFERENCES:
-        _REFERENCES[name] = reference_simulate(
-            params, t, activation, path, knots_s=t[1:-1], rtol=1e-8, atol=1e-10
+        _REFERENCES[name] = stored_reference(
+            f"all_muscles-{name}", params, t, activation, path, knots_s=t[1:-1], rtol=1e-8, atol=1e-10
         )
     return _REFERENCES[name]

@@ -13,15 +13,13 @@ import pytest
 
 from vm_studio.core import MuscleBatch, MuscleBlock, kernel
 from vm_studio.reference.fixtures import mixed_muscle
-from vm_studio.reference.radau import reference_simulate
 
-from .test_accuracy import _grid, activation, path_m
+from .test_accuracy import _grid, activation, mixed_muscle_reference, path_m
 
 
 @pytest.fixture(scope="module")
 def reference():
-    params = mixed_muscle()
-    return params, reference_simulate(params, _grid(1e-3), activation, path_m, rtol=1e-10, atol=1e-12)
+    return mixed_muscle_reference()
 
 
 def _error_f0(params, ref, dt):

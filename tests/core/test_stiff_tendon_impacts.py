@@ -10,9 +10,10 @@ error on the slack-tendon steps (damping rate K eta = 289/s, 0.29 per 1 ms step)
 mechanics Jacobian, both modes (kernel._mech_substeps_resolved); the error-controlled default is within
 the 0.5 % F0 of an ill-conditioned case at 1 and 0.5 ms (1 ms sdirk2 2.8 %). Which error the impact
 gets (0.1-0.4 % F0) depends on velocity errors of ~1e-5 L0/s at the release, below any tolerance of
-the error control.
+the error control. The reference is stored test data (``stored_reference``).
 """
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +21,9 @@ import numpy as np
 from vm_studio.core import MuscleBlock
 from vm_studio.model.compile import compile_muscle
 from vm_studio.model.storage import load_muscle_db
-from vm_studio.reference.radau import reference_simulate
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from stored_reference import stored_reference
 
 DATABASES = Path(__file__).resolve().parents[2] / "databases"
 
@@ -29,7 +32,8 @@ def test_passive_stretch_with_free_flight_and_tendon_impact_within_0_5_percent_f
     params = compile_muscle(load_muscle_db(DATABASES / "human_arm.yaml"), "pectoralis_major_clavicular")
     t = np.round(np.arange(0.0, 0.52 + 0.5e-3, 1e-3), 12)
     samples = 0.98 * params.l0t_m + params.l0_m + 0.2 * params.l0_m * np.sin(4 * np.pi * t)
-    ref = reference_simulate(
+    ref = stored_reference(
+        "pectoralis_major_clavicular-passive_stretch",
         params,
         t,
         lambda tt: 0.0,
