@@ -242,11 +242,12 @@ def test_settable_parameter_changes_the_block(fmus, arm_db):
     assert np.max(result["force_n"]) > 1.5 * np.max(original.force_n)  # twice F0: about twice the force
 
 
-def test_fmu_runs_without_vm_studio_with_numba(fmus, arm_db, tmp_path):
+def test_fmu_runs_without_vm_studio_with_numba(fmus, arm_db, tmp_path, fmu_core_cache):
     """A fresh interpreter in which ``import vm_studio`` fails runs an FMU with numba. Each run unpacks
     its FMU into a new temporary folder (fmpy.simulate_fmu); the core is imported from its persistent
-    copy in the cache folder, so the second run, of another muscle's FMU with the same core, loads
-    every compiled function from numba's cache and compiles none."""
+    copy in the cache folder (the session's, conftest ``fmu_core_cache``), so the second run, of another
+    muscle's FMU with the same core, loads every compiled function from numba's cache and compiles
+    none."""
     t, inputs, _ = _signals(1e-3, duration=0.5)
     script = textwrap.dedent(
         f"""
@@ -275,7 +276,6 @@ def test_fmu_runs_without_vm_studio_with_numba(fmus, arm_db, tmp_path):
     )
     env = {k: v for k, v in os.environ.items() if k != "VM_STUDIO_NO_NUMBA"}
     env["PYTHONPATH"] = ""
-    env["VM_STUDIO_CACHE_DIR"] = str(tmp_path / "cache")
     runs = []
     for muscle in ("biceps_long", "triceps_long"):
         params = compile_muscle(arm_db, muscle)
@@ -296,10 +296,9 @@ def test_fmu_runs_without_vm_studio_with_numba(fmus, arm_db, tmp_path):
         result = {name: out[:, i] for i, name in enumerate(OUTPUTS)}
         assert _max_rel(result, _reference(params, t, inputs)) <= RTOL
     for run in runs:
-        assert Path(run["core"]).is_relative_to(tmp_path / "cache" / "fmu-core"), run
+        assert Path(run["core"]).is_relative_to(fmu_core_cache / "fmu-core"), run
     assert runs[0]["core"] == runs[1]["core"]
-    assert runs[0]["misses"] > 0, runs[0]  # the first run compiled
-    assert runs[1]["hits"] > 0 and runs[1]["misses"] == 0, runs[1]  # the second loaded it all
+    assert runs[1]["hits"] > 0 and runs[1]["misses"] == 0, runs[1]  # the second run compiled nothing
 
 
 def test_fmu_contents_are_self_contained(fmus):
