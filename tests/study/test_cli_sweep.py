@@ -64,7 +64,7 @@ def test_sweep_starts_and_stops_its_local_cluster(tmp_path, sweep_cli, capsys):
     ("args", "piece"),
     [
         (["--scheduler", "tcp://127.0.0.1:9"], "cannot reach the Dask scheduler at tcp://127.0.0.1:9"),
-        (["--workers", "0"], "expected a whole number >= 1"),
+        (["--workers", "0"], "expected a positive whole number"),
     ],
 )
 def test_sweep_errors_are_one_line(tmp_path, sweep_cli, capsys, args, piece):

@@ -550,18 +550,7 @@ class MuscleBatch:
                 f"interpolation must be one of {', '.join(INTERPOLATIONS)}, got {interpolation!r}"
             )
         hold = interpolation == "hold"
-        times = np.ascontiguousarray(np.asarray(times_s, dtype=np.float64).reshape(-1))
-        if times.shape[0] < 1 or not np.all(np.isfinite(times)):
-            raise ValueError("times_s must be a non-empty array of finite times in s")
-        intervals = np.diff(times)
-        if np.any(intervals <= 0.0):
-            raise ValueError("times_s must be strictly increasing")
-        if np.any(intervals < MIN_STEP_S):
-            k = int(np.flatnonzero(intervals < MIN_STEP_S)[0])
-            raise SimulationError(
-                f"times_s: the interval {intervals[k]!r} s from t = {times[k]:.9g} s is shorter than the "
-                f"shortest step, MIN_STEP_S = {MIN_STEP_S:g} s"
-            )
+        times = _checked_times(times_s)
         act = self._input_matrix("activation", activation, times)
         path = self._input_matrix("path_length_m", path_length_m, times)
         stim = self._input_matrix("stimulus_pps", 0.0 if stimulus_pps is None else stimulus_pps, times)
@@ -649,6 +638,24 @@ class MuscleBatch:
             fascicle_velocity_l0_per_s=out_v,
             units=units,
         )
+
+
+def _checked_times(times_s: ArrayLike) -> NDArray[np.float64]:
+    """``times_s`` as a contiguous float array: non-empty, finite, strictly increasing, and no interval
+    shorter than MIN_STEP_S (``ValueError`` / ``SimulationError`` otherwise)."""
+    times = np.ascontiguousarray(np.asarray(times_s, dtype=np.float64).reshape(-1))
+    if times.shape[0] < 1 or not np.all(np.isfinite(times)):
+        raise ValueError("times_s must be a non-empty array of finite times in s")
+    intervals = np.diff(times)
+    if np.any(intervals <= 0.0):
+        raise ValueError("times_s must be strictly increasing")
+    if np.any(intervals < MIN_STEP_S):
+        k = int(np.flatnonzero(intervals < MIN_STEP_S)[0])
+        raise SimulationError(
+            f"times_s: the interval {intervals[k]!r} s from t = {times[k]:.9g} s is shorter than the "
+            f"shortest step, MIN_STEP_S = {MIN_STEP_S:g} s"
+        )
+    return times
 
 
 def _step_grid(

@@ -138,7 +138,17 @@ class BlockParameters:
     comments: str = ""
 
     def __post_init__(self) -> None:
+        """Validate and normalise every field (raises ``ValueError`` naming the muscle and the field)."""
         self.name = str(self.name)
+        self._check_scalars()
+        self.globals = {key: float(self.globals[key]) for key in GLOBAL_KEYS}
+        _check_globals(f"muscle {self.name!r}", self.globals)
+        self.type_names = tuple(str(n) for n in self.type_names)
+        self.types = self._checked_types()
+        self.units = self._checked_units()
+
+    def _check_scalars(self) -> None:
+        """The scalar fields within SCALAR_RANGES (as floats), pcsa/ur finite, the modes known."""
         for key, (low, high, unit) in SCALAR_RANGES.items():
             value = _finite(f"muscle {self.name!r}: {key}", getattr(self, key))
             if value <= 0.0:
@@ -161,9 +171,9 @@ class BlockParameters:
                 f"muscle {self.name!r}: initial_length_method must be one of {INITIAL_LENGTH_METHODS}, "
                 f"got {self.initial_length_method!r}"
             )
-        self.globals = {key: float(self.globals[key]) for key in GLOBAL_KEYS}
-        _check_globals(f"muscle {self.name!r}", self.globals)
-        self.type_names = tuple(str(n) for n in self.type_names)
+
+    def _checked_types(self) -> dict[str, NDArray[np.float64]]:
+        """The fibre-type arrays: every TYPE_ARRAY_KEYS entry, one finite value per type, within bounds."""
         n_types = len(self.type_names)
         if n_types == 0:
             raise ValueError(f"muscle {self.name!r} has no fibre types")
@@ -179,10 +189,15 @@ class BlockParameters:
             if not np.all(np.isfinite(arr)):
                 raise ValueError(f"muscle {self.name!r}: {key} has non-finite values {arr.tolist()}")
             types[key] = arr
-        self.types = types
-        _check_type_coefficients(f"muscle {self.name!r}", lambda k: self.types[k])
-        if self.recruitment_mode == "fes" and not np.all(self.types["f_half_pps"] > 0.0):
+        _check_type_coefficients(f"muscle {self.name!r}", lambda k: types[k])
+        if self.recruitment_mode == "fes" and not np.all(types["f_half_pps"] > 0.0):
             raise ValueError(f"muscle {self.name!r}: f_half_pps must be > 0 for FES recruitment")
+        return types
+
+    def _checked_units(self) -> dict[str, NDArray[Any]]:
+        """The unit arrays: every UNIT_ARRAY_KEYS entry, one value per unit, type indices in range,
+        fractions finite and >= 0, thresholds finite (and < 1 unless FES)."""
+        n_types = len(self.type_names)
         units: dict[str, NDArray[Any]] = {}
         for key in UNIT_ARRAY_KEYS:
             if key not in self.units:
@@ -207,7 +222,7 @@ class BlockParameters:
             raise ValueError(
                 f"muscle {self.name!r}: thresholds must be < 1 (Ur < 1), got {thresholds.max()!r}"
             )
-        self.units = units
+        return units
 
     # ------------------------------------------------------------------ derived
     @property

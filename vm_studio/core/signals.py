@@ -136,7 +136,11 @@ def read_spec(spec: str, what: str) -> _Spec:
         if not math.isfinite(value):
             raise SpecError(f"{what}: expected a finite number, got {spec!r}")
         return value
-    path = Path(spec)
+    return _read_spec_csv(Path(spec), spec, what)
+
+
+def _spec_rows(path: Path, spec: str, what: str) -> list[list[str]]:
+    """The non-blank rows of the SPEC file ``path`` (a regular file within MAX_SPEC_BYTES)."""
     if not path.is_file():  # False for folders, FIFOs and devices as well
         raise SpecError(f"{what}: {excerpt(spec)} is neither a number nor an existing regular CSV file")
     try:
@@ -149,11 +153,16 @@ def read_spec(spec: str, what: str) -> _Spec:
         )
     try:
         with path.open(newline="") as handle:
-            rows = [row for row in csv.reader(handle) if row and any(cell.strip() for cell in row)]
+            return [row for row in csv.reader(handle) if row and any(cell.strip() for cell in row)]
     except (OSError, UnicodeDecodeError) as exc:
         raise SpecError(f"{what}: cannot read {path}: {exc}") from None
     except csv.Error as exc:  # e.g. a field longer than the csv module's limit
         raise SpecError(f"{what}: {path} is not a readable CSV file ({exc})") from None
+
+
+def _read_spec_csv(path: Path, spec: str, what: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(times_s, values) of a SPEC CSV file with the header ``time_s,value`` (see :func:`read_spec`)."""
+    rows = _spec_rows(path, spec, what)
     if not rows or [c.strip() for c in rows[0]][:2] != ["time_s", "value"]:
         raise SpecError(f"{what}: {path} must start with the header line 'time_s,value'")
     times, values = [], []

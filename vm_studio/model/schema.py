@@ -13,6 +13,7 @@ are the built-in defaults of a new database.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -172,6 +173,24 @@ def excerpt(value: Any, limit: int = MAX_EXCERPT) -> str:
     """``repr`` of ``value`` cut to ``limit`` characters (with an ellipsis), for error messages."""
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def kind_of(value: Any) -> str:
+    """What a value read from a file is, for error messages: "nothing (an empty value)", "the boolean
+    true", "the number 3", "the text 'x'", "a list", "a mapping"."""
+    if value is None:
+        return "nothing (an empty value)"
+    if isinstance(value, bool):
+        return f"the boolean {str(value).lower()}"
+    if isinstance(value, int | float):
+        return f"the number {excerpt(value)}"
+    if isinstance(value, str):
+        return f"the text {excerpt(value)}"
+    if isinstance(value, list | tuple):
+        return "a list"
+    if isinstance(value, Mapping):
+        return "a mapping"
+    return f"{type(value).__name__} {excerpt(value)}"
 
 
 _F, _C, _G, _M, _D = "first_level", "coefficient", "global", "muscle", "derived"

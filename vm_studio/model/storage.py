@@ -45,6 +45,7 @@ from vm_studio.model.muscles import (
     MuscleDatabase,
     TypeComposition,
 )
+from vm_studio.model.schema import kind_of
 
 FIBER_FORMAT = "vm-studio-fiber-types"
 MUSCLE_FORMAT = "vm-studio-muscles"
@@ -339,7 +340,7 @@ class _Reader:
     def mapping(self, value: Any, field: str, container: Any = None, key: Any = None) -> Mapping[Any, Any]:
         if not isinstance(value, Mapping):
             raise self.error(
-                f"{field} must be a mapping (key: value lines), got {_kind(value)}",
+                f"{field} must be a mapping (key: value lines), got {kind_of(value)}",
                 container,
                 key,
                 field,
@@ -386,7 +387,7 @@ class _Reader:
         value = d[key]
         where = _join(field, key)
         if isinstance(value, bool) or not isinstance(value, int | float | str):
-            raise self.error(f"{where} must be a number, got {_kind(value)}", d, key, where, "a number")
+            raise self.error(f"{where} must be a number, got {kind_of(value)}", d, key, where, "a number")
         if isinstance(value, str):  # YAML 1.1 reads "5e-3" (no dot) as text; accept numeric text
             try:
                 value = float(value.strip())
@@ -435,7 +436,7 @@ class _Reader:
         if not isinstance(value, str):
             where = _join(field, key)
             raise self.error(
-                f"{where} must be text, got {_kind(value)}",
+                f"{where} must be text, got {kind_of(value)}",
                 d,
                 key,
                 where,
@@ -523,20 +524,6 @@ def _join(field: str, key: Any) -> str:
     return f"{field}.{key}" if field else str(key)
 
 
-def _kind(value: Any) -> str:
-    if value is None:
-        return "nothing (empty value)"
-    if isinstance(value, bool):
-        return f"the boolean {value}"
-    if isinstance(value, Mapping):
-        return "a mapping"
-    if isinstance(value, list):
-        return "a list"
-    if isinstance(value, str):
-        return f"the text {schema.excerpt(value)}"
-    return f"{type(value).__name__} {schema.excerpt(value)}"
-
-
 # ----------------------------------------------------------------------------- fibre types
 _TYPE_KEYS = (*schema.FIRST_LEVEL.keys, "coefficients")
 
@@ -603,7 +590,7 @@ def fiber_db_from_mapping(
     types_in = r.require(d, "fiber_types", "")
     if not isinstance(types_in, list):
         raise r.error(
-            f"fiber_types must be a list, got {_kind(types_in)}",
+            f"fiber_types must be a list, got {kind_of(types_in)}",
             d,
             "fiber_types",
             "fiber_types",
@@ -713,7 +700,7 @@ def _composition_from_mapping(
         ufield = _join(field, "unit_pcsa")
         if not isinstance(raw, list):
             raise r.error(
-                f"{ufield} must be a list of numbers, got {_kind(raw)}",
+                f"{ufield} must be a list of numbers, got {kind_of(raw)}",
                 d,
                 "unit_pcsa",
                 ufield,
@@ -736,7 +723,8 @@ def _composition_from_mapping(
                 or not 0 <= v <= MAX_LOADED_FRACTION
             ):
                 raise r.error(
-                    f"{ufield}[{j}] must be a finite number in [0, {MAX_LOADED_FRACTION:g}], got {_kind(v)}",
+                    f"{ufield}[{j}] must be a finite number in [0, {MAX_LOADED_FRACTION:g}], "
+                    f"got {kind_of(v)}",
                     raw,
                     j,
                     f"{ufield}[{j}]",
@@ -866,7 +854,7 @@ def muscle_db_from_mapping(
         muscles_in = []
     if not isinstance(muscles_in, list):
         raise r.error(
-            f"muscles must be a list, got {_kind(muscles_in)}",
+            f"muscles must be a list, got {kind_of(muscles_in)}",
             d,
             "muscles",
             "muscles",
@@ -1134,7 +1122,7 @@ def loads_clipboard(text: str, fiber_db: FiberTypeDatabase | None = None) -> Cli
     kind = r.choice(d, "kind", "", ("fiber_types", "muscles"))
     items = r.require(d, "items", "")
     if not isinstance(items, list):
-        raise r.error(f"items must be a list, got {_kind(items)}", d, "items", "items", "a list")
+        raise r.error(f"items must be a list, got {kind_of(items)}", d, "items", "items", "a list")
     sl = r.number(d, "sarcomere_length_um", "", None)
     if kind == "fiber_types":
         parsed: list[Any] = [

@@ -18,7 +18,8 @@ import argparse
 import sys
 import time
 
-from vm_studio.study.cli_study import _positive_int, add_cluster_arguments
+from vm_studio.export.block_cli import positive_int
+from vm_studio.study.cli_study import add_cluster_arguments
 
 __all__ = ["add_parser", "run"]
 
@@ -47,7 +48,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     add_cluster_arguments(parser)
     parser.add_argument(
         "--starts",
-        type=_positive_int,
+        type=positive_int,
         metavar="N",
         help="starts: the file's start values, then N-1 points of a Latin hypercube (default: the file's)",
     )

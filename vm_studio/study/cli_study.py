@@ -19,6 +19,8 @@ import argparse
 import sys
 import time
 
+from vm_studio.export.block_cli import positive_float, positive_int
+
 __all__ = ["add_parser", "run"]
 
 _DESCRIPTION = """\
@@ -32,26 +34,6 @@ Dask cluster with one single-threaded worker process per core is started and sto
 PLAIN_PROGRESS_INTERVAL_S = 5.0
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text[:40]!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {value}")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text[:40]!r}") from None
-    if not value > 0.0:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text[:40]!r}")
-    return value
-
-
 def add_cluster_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of every subcommand that runs on Dask: --scheduler, --workers, --connect-timeout."""
     parser.add_argument(
@@ -59,13 +41,13 @@ def add_cluster_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--workers",
-        type=_positive_int,
+        type=positive_int,
         metavar="N",
         help="worker processes of the local cluster (default: one per core)",
     )
     parser.add_argument(
         "--connect-timeout",
-        type=_positive_float,
+        type=positive_float,
         default=10.0,
         metavar="S",
         help="how long to try to reach --scheduler (default 10 s)",

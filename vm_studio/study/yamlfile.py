@@ -21,25 +21,9 @@ import yaml
 
 from vm_studio.model import schema, storage
 from vm_studio.model.errors import VMFileError
+from vm_studio.model.schema import kind_of  # re-exported: one wording for values in messages
 
 __all__ = ["Reader", "decode", "document", "kind_of", "parse_yaml", "read_file_bytes", "read_text"]
-
-
-def kind_of(value: Any) -> str:
-    """What ``value`` is, in a message: "the number 3", "a list", "nothing"..."""
-    if value is None:
-        return "nothing"
-    if isinstance(value, bool):
-        return "true/false"
-    if isinstance(value, int | float):
-        return f"the number {schema.excerpt(value)}"
-    if isinstance(value, str):
-        return f"the text {schema.excerpt(value)}"
-    if isinstance(value, list):
-        return "a list"
-    if isinstance(value, Mapping):
-        return "a mapping"
-    return type(value).__name__
 
 
 def _has(container: Any, key: Any) -> bool:

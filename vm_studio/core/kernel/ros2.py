@@ -162,7 +162,7 @@ def _yield_target(v_l0_per_s: float, cy: float, vy: float) -> float:
 
 
 @jit
-def _ros2_step(
+def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, measured (docstring)
     n: int,
     dt: float,
     act: NDArray[np.float64],
