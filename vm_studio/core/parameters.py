@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import ranges
+from .kernel import layout as _layout
 
 __all__ = [
     "GLOBAL_KEYS",
@@ -36,21 +37,12 @@ RECRUITMENT_MODES = ("natural", "natural_no_leff", "natural_continuous", "fes")
 #: Initial CE length: exact passive equilibrium (default, decisions item 9) or VM's closed form (5.6).
 INITIAL_LENGTH_METHODS = ("equilibrium", "closed_form")
 
-#: Global (per database) coefficients, spec 1.1 / 1.3, names as in docs/dev-contracts.md.
-GLOBAL_KEYS = ("viscosity_f0_s_per_l0", "c1", "k1", "lr1", "c2", "k2", "lr2", "ct", "kt", "lrt")
 
-#: Per-fibre-type arrays (one entry per fibre type used by the muscle, in recruitment-rank order).
-#: Time constants are in s (database ms / 1000); TL is in s L0^2 (spec 7.2).
-TYPE_ARRAY_KEYS = (
-    "omega", "beta", "rho",
-    "vmax_l0_per_s", "cv0", "cv1", "av0", "av1", "av2", "bv_l0_per_s",
-    "af", "nf0", "nf1",
-    "tl_s",
-    "as1", "as2", "ts_s",
-    "cy", "vy_l0_per_s", "ty_s",
-    "tf1_s", "tf2_s", "tf3_s", "tf4_s",
-    "fmin_f05", "fmax_f05", "f_half_pps", "fraction", "rank",
-)  # fmt: skip
+#: Per-fibre-type arrays (one entry per fibre type used by the muscle, in recruitment-rank order): the
+#: sources of the kernel's tpar columns (kernel/layout.py TABLE, the one declaration of a coefficient in
+#: the core), then the type's PCSA fraction and recruitment rank. Time constants are in s (database
+#: ms / 1000); TL is in s L0^2 (spec 7.2).
+TYPE_ARRAY_KEYS = (*(src for src in _layout.sources("tpar").values() if src != "="), "fraction", "rank")
 
 #: Per-unit arrays, in recruitment order.
 UNIT_ARRAY_KEYS = ("unit_type_index", "unit_pcsa_fraction", "unit_threshold")
@@ -67,6 +59,12 @@ SCALAR_RANGES = {
     "moving_mass_kg": (1e-9, 100.0, "kg"),
     "fascicle_lmax_l0": (0.05, 10.0, "L0"),
 }
+
+#: Global (per database) coefficients, spec 1.1 / 1.3: the sources of the kernel's mpar columns that are
+#: not BlockParameters fields (kernel/layout.py TABLE): viscosity, FPE1, FPE2 and FSE coefficients.
+GLOBAL_KEYS = tuple(
+    src for src in _layout.sources("mpar").values() if src != "=" and src not in SCALAR_RANGES
+)
 
 _FIBER_SCALAR_KEYS = TYPE_ARRAY_KEYS[:-2]  # a fibre type without fraction and rank
 
