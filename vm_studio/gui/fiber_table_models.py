@@ -20,6 +20,7 @@ from PySide6.QtGui import QFont
 
 from vm_studio.gui.theme import CELL_BRUSHES
 from vm_studio.model import schema
+from vm_studio.model.validation import Issue
 
 #: Global parameters shown beside the first-level sheet (the rest are on the coefficient sheet).
 FIRST_LEVEL_GLOBALS = ("sarcomere_length_um", "specific_tension_n_per_cm2", "viscosity_f0_s_per_l0")
@@ -94,7 +95,7 @@ def param_label(key: str) -> str:
         p = param(key)
     except KeyError:
         return key
-    symbol = getattr(p, "symbol", "") or key
+    symbol = p.symbol or key
     unit = unit_text(key)
     return f"{symbol} ({unit})" if unit else symbol
 
@@ -105,8 +106,8 @@ def param_tooltip(key: str, value: Any = None, extra: Sequence[str] = ()) -> str
         p = param(key)
     except KeyError:
         return key
-    lines = [f"<b>{getattr(p, 'symbol', key)}</b>" + (f" [{unit_text(key)}]" if unit_text(key) else "")]
-    description = getattr(p, "description", "")
+    lines = [f"<b>{p.symbol or key}</b>" + (f" [{unit_text(key)}]" if unit_text(key) else "")]
+    description = p.description
     if description:
         lines.append(description)
     valid = p.valid_text()  # the schema's one wording of the valid range
@@ -120,11 +121,11 @@ def param_tooltip(key: str, value: Any = None, extra: Sequence[str] = ()) -> str
     return "<br>".join(lines)
 
 
-def issue_index(issues: Sequence[Any]) -> dict[tuple[str | None, str | None], list[Any]]:
+def issue_index(issues: Sequence[Issue]) -> dict[tuple[str | None, str | None], list[Issue]]:
     """Validation issues keyed by (fibre-type name or None for globals, field key or None)."""
-    found: dict[tuple[str | None, str | None], list[Any]] = {}
+    found: dict[tuple[str | None, str | None], list[Issue]] = {}
     for issue in issues:
-        location = getattr(issue, "location", {}) or {}
+        location = issue.location or {}
         found.setdefault((location.get("type"), location.get("field")), []).append(issue)
     return found
 
@@ -167,9 +168,7 @@ def first_level_global_rows() -> list[SheetRow]:
 
 
 def coefficient_global_rows() -> list[SheetRow]:
-    params = [
-        p for p in schema.GLOBALS if getattr(p, "kind", "float") != "str" and p.key not in FIRST_LEVEL_GLOBALS
-    ]
+    params = [p for p in schema.GLOBALS if p.kind != "str" and p.key not in FIRST_LEVEL_GLOBALS]
     return grouped_rows(params)
 
 
@@ -182,7 +181,7 @@ class _SheetModel(QAbstractTableModel):
         self.rows = rows
         self.db: Any = None
         self.edit_handler: EditHandler | None = None
-        self._issues: dict[tuple[str | None, str | None], list[Any]] = {}
+        self._issues: dict[tuple[str | None, str | None], list[Issue]] = {}
         if db is not None:
             self.set_database(db)
 
@@ -201,7 +200,7 @@ class _SheetModel(QAbstractTableModel):
             self.db.events.disconnect(self._on_event)
             self.db = None
 
-    def set_issues(self, issues: Sequence[Any]) -> None:
+    def set_issues(self, issues: Sequence[Issue]) -> None:
         """Colour the cells named by validation issues."""
         self._issues = issue_index(issues)
         if self.rowCount() and self.columnCount():
@@ -230,7 +229,7 @@ class _SheetModel(QAbstractTableModel):
     def cell_type(self, column: int) -> tuple[int | None, str | None]:  # pragma: no cover - abstract
         raise NotImplementedError
 
-    def _issues_at(self, row: int, column: int) -> list[Any]:
+    def _issues_at(self, row: int, column: int) -> list[Issue]:
         key = self.rows[row].key
         _, type_name = self.cell_type(column)
         return self._issues.get((type_name, key), [])
@@ -250,13 +249,13 @@ class _SheetModel(QAbstractTableModel):
             return None
         key = sheet_row.key
         value = self.value(row, column)
-        kind = getattr(param(key), "kind", "float")
+        kind = param(key).kind
         if role == Qt.ItemDataRole.DisplayRole:
             return format_short(value)
         if role == Qt.ItemDataRole.EditRole:
             return format_full(value)
         if role == Qt.ItemDataRole.ToolTipRole:
-            messages = [getattr(i, "message", str(i)) for i in self._issues_at(row, column)]
+            messages = [i.message for i in self._issues_at(row, column)]
             return param_tooltip(key, value, messages)
         if role == Qt.ItemDataRole.TextAlignmentRole:
             if kind == "str":
@@ -265,7 +264,7 @@ class _SheetModel(QAbstractTableModel):
         if role == Qt.ItemDataRole.BackgroundRole:
             CELL_BRUSHES.follow_palette()
             issues = self._issues_at(row, column)
-            if any(getattr(i, "severity", "error") == "error" for i in issues):
+            if any(i.severity == "error" for i in issues):
                 return ERROR_BRUSH
             if issues:
                 return WARNING_BRUSH
