@@ -172,7 +172,9 @@ def test_kernel_refuses_unit_arrays_without_the_scratch_columns():
     batch = MuscleBatch([mixed_muscle()], dt=1e-3)
     batch.reset(0.3)
     p = batch.packed
-    short = np.zeros((p.n_units, K.N_USTATE))
+    # Fortran-ordered like the batch's own ustate, so the refusal is checked on the compiled signature
+    # the batch uses (a C-ordered array would compile the whole step again for that layout first)
+    short = np.zeros((p.n_units, K.N_USTATE), order="F")
     with pytest.raises(ValueError, match="N_USTATE_ALL"):
         K.step_batch(
             1e-3, np.array([0.5]), np.array([0.3]), np.array([0.0]), batch._scheme_codes, p.mpar, p.tpar,
