@@ -26,6 +26,7 @@ from .constants import (
     AUTO_TOL_V,
     AUTO_TOL_V_SLACK,
     AUTO_TRIGGER,
+    AUTO_UNIT_LENGTH_GAIN_F0_PER_L0,
     IMPLAUSIBLE_FACTOR,
     IMPLAUSIBLE_G_F0,
 )
@@ -152,9 +153,10 @@ def _step_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np
     AUTO_TRIGGER, or NaN, the step is redone by :func:`_refine_muscle`). From the ROS2 embedded
     estimates S_ERR_L (L0) and S_ERR_V (L0/s), the force error that the length error makes through
     the tendon (its stiffness at the new state) and, for the motor units (advanced with L extrapolated
-    by the start velocity), the length that extrapolation missed, |L_new - L_n - V_n dt|, taken
-    through the tendon too; over AUTO_TOL_F0, AUTO_TOL_L0 and :func:`_tol_v`, each times
-    :func:`_tol_scale`."""
+    by the start velocity), the length that extrapolation missed, |L_new - L_n - V_n dt|, times the
+    units' length sensitivity (AUTO_UNIT_LENGTH_GAIN_F0_PER_L0, or the tendon stiffness if smaller);
+    over AUTO_TOL_F0, AUTO_TOL_L0 (the length estimate alone: the miss is no error of L) and
+    :func:`_tol_v`, each times :func:`_tol_scale`."""
     if _free_clip_switch(m, mstate):
         return math.inf
     l0 = mpar[m, M_L0]
@@ -163,8 +165,9 @@ def _step_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np
     k_t = fse_slope(lt, mpar[m, M_CT], mpar[m, M_KT], mpar[m, M_LRT]) * l0 / l0t  # F0 per L0
     miss = abs(mstate[m, S_L] - mstate[m, S_SAVE + S_L] - mstate[m, S_SAVE + S_V] * dt)
     e_l = mstate[m, S_ERR_L]
-    e: float = (e_l + miss) * k_t / AUTO_TOL_F0
-    e_len = (e_l + miss) / AUTO_TOL_L0
+    k_u = k_t if k_t < AUTO_UNIT_LENGTH_GAIN_F0_PER_L0 else AUTO_UNIT_LENGTH_GAIN_F0_PER_L0
+    e: float = (e_l * k_t + miss * k_u) / AUTO_TOL_F0
+    e_len = e_l / AUTO_TOL_L0
     e_vel = mstate[m, S_ERR_V] / _tol_v(m, mstate)
     if e_len > e:
         e = e_len

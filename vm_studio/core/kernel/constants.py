@@ -40,6 +40,12 @@ AUTO_TOL_F0 = 5e-5
 AUTO_TOL_L0 = 2e-5
 AUTO_TOL_V = 5e-4
 AUTO_TRIGGER = 6.0
+#: "auto": the force per L0 (F0/L0) that an error in the motor units' length input makes (the units are
+#: advanced with L extrapolated by the start velocity; the miss |L_new - L_n - V_n dt| reaches the force
+#: only through Af's nf and L_eff, whose slopes are bounded by a few F0/L0), used instead of the tendon
+#: stiffness where that is larger. Through the tendon stiffness, a stiff tendon's 1 kHz ringing made
+#: 75 % of pectoralis_major_clavicular's steps refine (docs/numerics.md, "What the error control weighs").
+AUTO_UNIT_LENGTH_GAIN_F0_PER_L0 = 10.0
 AUTO_MAX_SUBSTEPS = 64
 #: The velocity tolerance while the tendon is slack (force below AUTO_SLACK_F0 at either end of the step):
 #: a free flight turns a velocity error into a length error and a shifted impact (the stored passive-stretch
