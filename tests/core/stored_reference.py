@@ -4,7 +4,8 @@
 :func:`vm_studio.reference.radau.reference_simulate` and returns the reference stored in
 ``tests/core/data/references/<key>.npz``. Each file carries a fingerprint of everything the reference
 depends on: the block's parameters, the time grid, the inputs sampled on the grid and between its
-points, the solver options, and the source of the reference integrator. A missing file, or one made
+points, the solver options, and the sources of the reference integrator and of the model code it runs
+(``vm_studio/core/elements.py``, ``initial.py``, ``ranges.py``). A missing file, or one made
 for other inputs, fails the test with the command that regenerates the files:
 
     python benchmarks/make_test_references.py
@@ -24,12 +25,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import vm_studio.core.elements as elements
 import vm_studio.reference.radau as radau
 from vm_studio.reference.radau import ReferenceResult, reference_simulate
 
 DATA = Path(__file__).resolve().parent / "data" / "references"
 WRITE_ENV = "VM_STUDIO_WRITE_REFERENCES"
 REGENERATE = "python benchmarks/make_test_references.py"
+#: The reference integrator and the model code it runs (elements, initial state, ranges).
+_SOURCES = (
+    Path(radau.__file__),
+    *(Path(elements.__file__).parent / name for name in ("elements.py", "initial.py", "ranges.py")),
+)
 _TRACES = ("time_s", "force_n", "force_f0", "fascicle_length_l0", "fascicle_velocity_l0_per_s")
 
 
@@ -64,7 +71,8 @@ def fingerprint(params, times_s, activation, path_length_m, options: dict) -> st
         if signal is not None:
             _feed(digest, np.array([float(signal(float(x))) for x in probe]))
     _feed(digest, {k: v for k, v in options.items() if k != "stimulus_pps"})
-    digest.update(Path(radau.__file__).read_bytes())
+    for source in _SOURCES:
+        digest.update(source.read_bytes())
     return digest.hexdigest()
 
 
