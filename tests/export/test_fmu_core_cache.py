@@ -1,6 +1,7 @@
 """The FMU's persistent core copy (``fmu_slave_template.persistent_core``): made once per content,
-checked byte for byte on every use, replaced when it differs, whole under concurrent first uses, and
-never in the way (no numba, or a cache folder that cannot be written: None, the FMU runs its own copy).
+checked byte for byte on every use, never touched when it differs (another slot is used), not used
+where another user could change it, whole under concurrent first uses, and never in the way (no
+numba, or a cache folder that cannot be written: None, the FMU runs its own copy).
 The end-to-end check (a second FMU run compiles nothing) is in test_fmu.py."""
 
 from __future__ import annotations
@@ -60,7 +61,8 @@ def test_another_core_gets_its_own_copy(core, cache):
 
 
 @pytest.mark.parametrize("damage", ["edited", "deleted", "added"])
-def test_a_copy_that_differs_is_replaced(core, cache, damage):
+def test_a_copy_that_differs_is_left_alone_and_another_slot_used(core, cache, damage):
+    """A damaged copy is never moved or deleted (another process may be importing from it)."""
     copy = Path(slave.persistent_core(str(core)))
     if damage == "edited":
         (copy / "kernel" / "__init__.py").write_text("Y = 'tampered'\n")
@@ -68,10 +70,65 @@ def test_a_copy_that_differs_is_replaced(core, cache, damage):
         (copy / "kernel" / "__init__.py").unlink()
     else:
         (copy / "extra.py").write_text("import os\n")
-    again = slave.persistent_core(str(core))
-    assert again == str(copy)
-    assert _files(copy) == {k: v for k, v in _files(core).items() if "__pycache__" not in k}
-    assert [p.name for p in (cache / "fmu-core").iterdir()] == [copy.parent.name]
+    damaged = _files(copy)
+    again = Path(slave.persistent_core(str(core)))
+    assert again != copy and again.parent.name == copy.parent.name + "-1"
+    assert _files(again) == {k: v for k, v in _files(core).items() if "__pycache__" not in k}
+    assert _files(copy) == damaged
+    assert slave.persistent_core(str(core)) == str(again)  # the good slot from now on
+
+
+def test_a_copy_others_could_change_is_not_used(core, cache):
+    copy = Path(slave.persistent_core(str(core)))
+    copy.parent.chmod(0o770)  # group members could put compiled files into its __pycache__
+    again = Path(slave.persistent_core(str(core)))
+    assert again != copy and again.parent.name == copy.parent.name + "-1"
+    assert (again.parent.stat().st_mode & 0o077) == 0
+
+
+def test_a_cache_folder_others_can_write_gives_none(core, tmp_path, monkeypatch):
+    shared = tmp_path / "shared"
+    shared.mkdir()
+    shared.chmod(0o777)  # writable by everyone and not sticky: the copy could be swapped
+    monkeypatch.setenv(slave.CACHE_ENV, str(shared / "cache"))
+    monkeypatch.setattr(slave, "_numba_wanted", lambda: True)
+    assert slave.persistent_core(str(core)) is None
+
+
+def test_two_packages_share_one_import_of_the_copy(core, cache, tmp_path, monkeypatch):
+    """Two FMUs with the same core in one process: one set of core modules under the shared name, and
+    both packages' ``_vm_core`` entries are those modules; a failing import leaves no entries behind."""
+    copy = slave.persistent_core(str(core))
+    for package in ("vmfmu_a_1", "vmfmu_b_2"):
+        (tmp_path / "pkgs" / package).mkdir(parents=True)
+        (tmp_path / "pkgs" / package / "__init__.py").write_text("")
+    monkeypatch.syspath_prepend(str(tmp_path / "pkgs"))
+    import importlib
+
+    before = set(slave.sys.modules)
+    try:
+        for package in ("vmfmu_a_1", "vmfmu_b_2"):
+            importlib.import_module(package)
+            slave._import_core(package, copy)
+        modules = slave.sys.modules
+        shared = next(n for n in modules if n.startswith("_vm_core_") and "." not in n)
+        assert modules["vmfmu_a_1._vm_core"] is modules["vmfmu_b_2._vm_core"] is modules[shared]
+        assert modules["vmfmu_a_1._vm_core.kernel"] is modules[shared + ".kernel"]
+        assert modules[shared].X == 1 and modules[shared + ".kernel"].Y == 2
+    finally:
+        for name in set(slave.sys.modules) - before:
+            del slave.sys.modules[name]
+    broken = tmp_path / "broken" / "abc" / "_vm_core"
+    broken.mkdir(parents=True)
+    (broken / "__init__.py").write_text("raise RuntimeError('broken core')\n")
+    importlib.import_module("vmfmu_a_1")
+    try:
+        with pytest.raises(RuntimeError, match="broken core"):
+            slave._import_core("vmfmu_a_1", str(broken))
+        assert not [n for n in slave.sys.modules if n.startswith("_vm_core_abc")]
+    finally:
+        for name in set(slave.sys.modules) - before:
+            del slave.sys.modules[name]
 
 
 def test_concurrent_first_uses_all_get_the_one_whole_copy(core, cache):

@@ -78,6 +78,7 @@ import math
 import os
 import pkgutil
 import shutil
+import stat
 import sys
 import tempfile
 import threading
@@ -185,12 +186,14 @@ def _cache_root() -> str:
     ``$XDG_CACHE_HOME`` or ``~/.cache`` elsewhere) + ``vm-studio``."""
     chosen = os.environ.get(CACHE_ENV)
     if chosen:
-        return chosen
+        return os.path.abspath(os.path.expanduser(chosen))
     if sys.platform.startswith("win"):
         base = os.environ.get("LOCALAPPDATA") or os.path.join(os.path.expanduser("~"), "AppData", "Local")
     else:
-        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return os.path.join(base, "vm-studio")
+        base = os.environ.get("XDG_CACHE_HOME", "")
+        if not os.path.isabs(base):  # the XDG rule: a relative path is ignored
+            base = os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.abspath(os.path.join(base, "vm-studio"))
 
 
 def _tree_digest(folder: str) -> str:
@@ -207,6 +210,55 @@ def _tree_digest(folder: str) -> str:
     return digest.hexdigest()
 
 
+#: Alternative folders per content hash (``<hash>``, ``<hash>-1``, ...) tried when one holds a copy that
+#: does not match (a copy is never moved or deleted: another process may be importing from it).
+_COPY_SLOTS = 4
+
+
+def _trusted_chain(path: str) -> bool:
+    """POSIX: ``path`` and every folder above it are owned by this user or root and writable by no one
+    else (a sticky folder such as /tmp excepted above ``path`` itself), so that no other user can put
+    files into the copy or swap it. Always True elsewhere (per-user folders there are ACL-protected)."""
+    if os.name != "posix":
+        return True
+    euid = os.geteuid()
+    current = os.path.realpath(path)
+    first = True
+    while True:
+        info = os.stat(current)
+        if info.st_uid not in (euid, 0):
+            return False
+        others_write = info.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
+        if others_write and (first or not info.st_mode & stat.S_ISVTX):
+            return False
+        parent = os.path.dirname(current)
+        if parent == current:
+            return True
+        current, first = parent, False
+
+
+def _private_folder(folder: str) -> bool:
+    """POSIX: ``folder`` is this user's, no symbolic link, and closed to everyone else (mode 0700, as
+    ``mkdtemp`` makes it), so nothing under it (its ``__pycache__`` included, from which Python and numba
+    load compiled files) can have been put there or changed by another user."""
+    if os.name != "posix":
+        return True
+    info = os.lstat(folder)
+    return (
+        stat.S_ISDIR(info.st_mode)
+        and info.st_uid == os.geteuid()
+        and not info.st_mode & (stat.S_IRWXG | stat.S_IRWXO)
+    )
+
+
+def _usable_copy(final: str, digest: str) -> str | None:
+    """``final/_vm_core`` if it holds exactly the core of ``digest`` and only this user can change it."""
+    target = os.path.join(final, CORE_FOLDER)
+    if not os.path.isdir(target) or not _private_folder(final) or not _trusted_chain(final):
+        return None
+    return target if _tree_digest(target) == digest else None
+
+
 def persistent_core(core_dir: str) -> str | None:
     """A copy of the FMU's core folder ``core_dir`` that outlives the FMU's extraction, or None.
 
@@ -216,43 +268,49 @@ def persistent_core(core_dir: str) -> str | None:
     ``<cache root>/fmu-core/<content hash>/_vm_core`` (see :func:`_cache_root`) and imported from
     there, so numba's cache beside it serves every later run of any FMU with the same core.
 
-    Guarantees: the returned folder's files are byte for byte those of ``core_dir`` (checked on every
-    call; a copy that differs is replaced); the copy appears by one rename, so concurrent FMU
-    instances see either no copy or a whole one; any failure (a read-only home, a full disk) returns
-    None and the FMU runs its own copy, as without numba."""
+    Guarantees: the returned folder's sources are byte for byte those of ``core_dir`` (checked on every
+    call), and on POSIX the copy with its compiled files and every folder above it can be changed by this
+    user alone (:func:`_private_folder`, :func:`_trusted_chain`); a copy that fails either check is left
+    alone and another slot is used; the copy appears by one rename, so concurrent FMU instances see
+    either no copy or a whole one; any failure (a read-only home, a full disk, a folder others can
+    write) returns None and the FMU runs its own copy, as without numba."""
     if not _numba_wanted():
         return None
     try:
         digest = _tree_digest(core_dir)
-        parent = os.path.join(_cache_root(), "fmu-core")
-        final = os.path.join(parent, digest[:32])
-        target = os.path.join(final, CORE_FOLDER)
-        if os.path.isdir(target) and _tree_digest(target) == digest:
-            return target
-        os.makedirs(parent, exist_ok=True)
-        staging = tempfile.mkdtemp(prefix=digest[:32] + ".new-", dir=parent)
-        try:
-            shutil.copytree(
-                core_dir, os.path.join(staging, CORE_FOLDER), ignore=shutil.ignore_patterns("__pycache__")
-            )
-            if os.path.lexists(final) and not (os.path.isdir(target) and _tree_digest(target) == digest):
-                # a copy that does not match (not one another instance has just made): moved aside
-                os.rename(
-                    final, os.path.join(tempfile.mkdtemp(prefix=digest[:32] + ".old-", dir=parent), "old")
+        root = _cache_root()
+        parent = os.path.join(root, "fmu-core")
+        for slot in range(_COPY_SLOTS):
+            final = os.path.join(parent, digest[:32] + (f"-{slot}" if slot else ""))
+            if os.path.lexists(final):
+                found = _usable_copy(final, digest)
+                if found is not None:
+                    return found
+                continue  # another content, a damaged or foreign copy: never touched
+            os.makedirs(root, mode=0o700, exist_ok=True)  # the mode applies to the folders made here
+            os.makedirs(parent, mode=0o700, exist_ok=True)
+            if not _trusted_chain(parent):
+                return None
+            staging = tempfile.mkdtemp(prefix=digest[:32] + ".new-", dir=parent)  # mode 0700
+            try:
+                shutil.copytree(
+                    core_dir, os.path.join(staging, CORE_FOLDER), ignore=shutil.ignore_patterns("__pycache__")
                 )
-            if not os.path.lexists(final):
                 os.rename(staging, final)
-        except OSError:
-            pass  # another instance made the copy first (or the folder is in use): checked below
-        finally:
-            shutil.rmtree(staging, ignore_errors=True)
-            for old in glob.glob(os.path.join(parent, digest[:32] + ".old-*")):
-                shutil.rmtree(old, ignore_errors=True)
-        if os.path.isdir(target) and _tree_digest(target) == digest:
-            return target
+            except OSError:
+                pass  # another instance made this slot first: checked below
+            finally:
+                shutil.rmtree(staging, ignore_errors=True)
+            found = _usable_copy(final, digest)
+            if found is not None:
+                return found
     except OSError:
         pass
     return None
+
+
+#: Held while a block's package and core are imported (:meth:`VMMuscleSlave._block_class`).
+_IMPORT_LOCK = threading.Lock()
 
 
 def _import_core(package: str, core_dir: str) -> None:
@@ -263,7 +321,7 @@ def _import_core(package: str, core_dir: str) -> None:
     when it loads the function, so the copy is imported once under a name of its own that every FMU
     with this core shares (``_vm_core_<content hash>``), each of its modules included, and
     ``<package>._vm_core[.*]`` are entries for the same module objects."""
-    shared = "_vm_core_" + os.path.basename(os.path.dirname(core_dir))
+    shared = "_vm_core_" + os.path.basename(os.path.dirname(core_dir)).replace("-", "_")
     if shared not in sys.modules:
         spec = importlib.util.spec_from_file_location(
             shared, os.path.join(core_dir, "__init__.py"), submodule_search_locations=[core_dir]
@@ -431,12 +489,19 @@ class VMMuscleSlave(Fmi2Slave):  # type: ignore[misc]  # pythonfmu is untyped
         if folder not in sys.path:
             sys.path.insert(0, folder)
         package = CONFIG["package"]
-        importlib.import_module(package)
-        if f"{package}.{CORE_FOLDER}" not in sys.modules:
-            core = persistent_core(os.path.join(folder, package, CORE_FOLDER))
-            if core is not None:
-                _import_core(package, core)
-        module = importlib.import_module(f"{package}.{CONFIG['module']}")
+        with _IMPORT_LOCK:  # one core import at a time: FMU instances may start on several threads
+            importlib.import_module(package)
+            if f"{package}.{CORE_FOLDER}" not in sys.modules:
+                core = persistent_core(os.path.join(folder, package, CORE_FOLDER))
+                if core is not None:
+                    try:
+                        _import_core(package, core)
+                    except Exception as exc:  # the FMU's own copy then (compiled afresh), with a warning
+                        self.log(
+                            f"the core copy in {core} could not be imported ({exc!r}); using the FMU's own",
+                            Fmi2Status.warning,
+                        )
+            module = importlib.import_module(f"{package}.{CONFIG['module']}")
         return module, getattr(module, CONFIG["block_class"])
 
     def _make_block(self) -> Any:
