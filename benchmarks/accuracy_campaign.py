@@ -398,11 +398,11 @@ def _source_hash(*paths: Path) -> str:
 
 
 def core_hash() -> str:
-    """SHA-256 (12 hex digits) of the vm_studio/core sources, read once per process at its first call
-    (the workers call it at start-up, right after importing the core)."""
+    """SHA-256 (12 hex digits) of the vm_studio/core sources, the kernel package included, read once per
+    process at its first call (the workers call it at start-up, right after importing the core)."""
     global _CORE_HASH
     if _CORE_HASH is None:
-        _CORE_HASH = _source_hash(*sorted((REPO / "vm_studio" / "core").glob("*.py")))
+        _CORE_HASH = _source_hash(*sorted((REPO / "vm_studio" / "core").rglob("*.py")))
     return _CORE_HASH
 
 

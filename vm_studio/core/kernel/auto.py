@@ -155,7 +155,7 @@ def _step_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np
     the tendon (its stiffness at the new state) and, for the motor units (advanced with L extrapolated
     by the start velocity), the length that extrapolation missed, |L_new - L_n - V_n dt|, times the
     units' length sensitivity (AUTO_UNIT_LENGTH_GAIN_F0_PER_L0, or the tendon stiffness if smaller);
-    over AUTO_TOL_F0, AUTO_TOL_L0 (the length estimate alone: the miss is no error of L) and
+    over AUTO_TOL_F0, AUTO_TOL_L0 (the length estimate, plus the miss while the tendon is slack) and
     :func:`_tol_v`, each times :func:`_tol_scale`."""
     if _free_clip_switch(m, mstate):
         return math.inf
@@ -167,7 +167,9 @@ def _step_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np
     e_l = mstate[m, S_ERR_L]
     k_u = k_t if k_t < AUTO_UNIT_LENGTH_GAIN_F0_PER_L0 else AUTO_UNIT_LENGTH_GAIN_F0_PER_L0
     e: float = (e_l * k_t + miss * k_u) / AUTO_TOL_F0
-    e_len = e_l / AUTO_TOL_L0
+    # with the tendon slack nothing weighs the miss above (k_t ~ 0) although the units' force error then
+    # accelerates a free fascicle: the miss counts as a length error there
+    e_len = (e_l + miss) / AUTO_TOL_L0 if _slack(m, mstate) else e_l / AUTO_TOL_L0
     e_vel = mstate[m, S_ERR_V] / _tol_v(m, mstate)
     if e_len > e:
         e = e_len
