@@ -40,12 +40,14 @@ AUTO_TOL_F0 = 5e-5
 AUTO_TOL_L0 = 2e-5
 AUTO_TOL_V = 5e-4
 AUTO_TRIGGER = 6.0
-#: "auto": the force per L0 (F0/L0) that an error in the motor units' length input makes (the units are
-#: advanced with L extrapolated by the start velocity; the miss |L_new - L_n - V_n dt| reaches the force
-#: only through Af's nf and L_eff, whose slopes are bounded by a few F0/L0), used instead of the tendon
-#: stiffness where that is larger. Through the tendon stiffness, a stiff tendon's 1 kHz ringing made
-#: 75 % of pectoralis_major_clavicular's steps refine (docs/numerics.md, "What the error control weighs").
-AUTO_UNIT_LENGTH_GAIN_F0_PER_L0 = 10.0
+#: "auto": the weight (F0/L0) of the motor units' length miss |L_new - L_n - V_n dt| in the force error,
+#: used instead of the tendon stiffness where that is larger. The miss reaches the force through Af's nf
+#: and L_eff (slopes of at most ~5 F0/L0 for the shipped fibre types), and it also marks steps whose
+#: velocity changed strongly, which the embedded estimate underrates (campaign m0017 bursts, 433 F0/L0
+#: tendon: 0.081 % F0 with a weight of 10, 0.041 % with 50). Weighed by the tendon stiffness instead, a
+#: stiff tendon's 1 kHz ringing refined 75 % of pectoralis_major_clavicular's steps (1.4 % with 50;
+#: docs/numerics.md, "What the error control weighs").
+AUTO_UNIT_LENGTH_GAIN_F0_PER_L0 = 50.0
 AUTO_MAX_SUBSTEPS = 64
 #: The velocity tolerance while the tendon is slack (force below AUTO_SLACK_F0 at either end of the step):
 #: a free flight turns a velocity error into a length error and a shifted impact (the stored passive-stretch
