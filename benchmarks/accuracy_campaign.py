@@ -42,7 +42,9 @@ size and error estimate). For the sdirk2 reference (no such hook) the first path
 moved by that amount, which also changes the path input over the first step. ``ref_sensitivity_f0`` is
 max |F_perturbed - F_ref| over the rows after row 0 (row 0 is the perturbation itself); a case with
 sensitivity above 0.1 % F0 is ill-conditioned, and its force limit is 0.5 % F0 instead of 0.1 %.
-``--no-conditioning`` skips the rerun (sensitivity NaN, every case well-conditioned).
+The rerun is made only for a case where some scheme's force error is over 0.1 % F0 (or not finite):
+elsewhere the sensitivity cannot change a verdict, and it stays NaN ("not computed"), which counts as
+well-conditioned. ``--no-conditioning`` skips the rerun everywhere (every case well-conditioned).
 
 Output
 ------
@@ -499,7 +501,18 @@ def run_case(
     if not _WARMED:
         _worker_init(schemes)
     info, params, sc = build_case(spec)
-    ref = get_reference(params, info, sc, spec, Path(ref_dir), rtol, atol, conditioning, budget_s)
+    ref = get_reference(params, info, sc, spec, Path(ref_dir), rtol, atol, False, budget_s)
+    rows = []
+    for scheme in schemes:
+        if ref["status"] != "ok":
+            row = {"scheme": scheme, "status": "reference_failed", "message": ref["message"]}
+        else:
+            row = run_scheme(params, sc, scheme, ref)
+        rows.append(row)
+    # The sensitivity decides only which force limit applies to a scheme over LIMIT_FORCE_F0, so the
+    # perturbed rerun is made only for a case where some scheme is over it (or not finite).
+    if conditioning and any(_over_base_force_limit(row) for row in rows):
+        ref = get_reference(params, info, sc, spec, Path(ref_dir), rtol, atol, True, budget_s)
     sens = float(ref["sensitivity_f0"])
     common = {
         "case_id": spec.case_id,
@@ -522,14 +535,15 @@ def run_case(
     if ref["status"] == "ok":
         common["ref_force_min_f0"] = float(np.min(ref["force_f0"]))
         common["ref_force_max_f0"] = float(np.max(ref["force_f0"]))
-    rows = []
-    for scheme in schemes:
-        if ref["status"] != "ok":
-            row = {"scheme": scheme, "status": "reference_failed", "message": ref["message"]}
-        else:
-            row = run_scheme(params, sc, scheme, ref)
-        rows.append({**common, **row})
-    return rows
+    return [{**common, **row} for row in rows]
+
+
+def _over_base_force_limit(row: dict) -> bool:
+    """True if a scheme row is over the well-conditioned force limit, not finite, or failed."""
+    if row.get("status") == "reference_failed":
+        return False
+    df = row.get("max_df_f0", math.inf)
+    return not (isinstance(df, float) and df <= LIMIT_FORCE_F0)
 
 
 # =============================================================================== CSV
