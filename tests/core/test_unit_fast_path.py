@@ -9,8 +9,9 @@ a sag switch inside the step, or Tf < 16 h) the kernel redoes the unit with _adv
    Python (a subprocess with VM_STUDIO_NO_NUMBA=1, which must also give the same bits as the compiled
    code); a healthy share of ok and not-ok cases, every reason for not-ok represented on its own, and
    the not-ok cases exactly those with a reason.
-2. End to end: a "ros2" batch gives bit-identical forces with ustate Fortran-ordered (the default) or
-   C-ordered, and recruitment crossings really take the slow path (X_SLOW).
+2. End to end: a C-ordered ustate assigned to a "ros2" batch is stored Fortran-ordered and gives
+   bit-identical forces (the kernel is compiled for one layout only), and recruitment crossings really
+   take the slow path (X_SLOW).
 """
 
 import math
@@ -391,26 +392,32 @@ def _ustate_arg_layouts():
     return {sig[12].layout for sig in getattr(kernel.run_batch, "signatures", ())}
 
 
-def test_batch_force_identical_with_c_ordered_unit_state():
-    """3 "ros2" muscles, 2 s of recruiting and de-recruiting ramps: force_n bit-identical whether the kernel
-    gets ustate Fortran-ordered (the default) or C-ordered."""
+def test_a_c_ordered_unit_state_is_stored_fortran_ordered_and_gives_the_same_bits():
+    """3 "ros2" muscles, 2 s of recruiting and de-recruiting ramps: a C-ordered ustate assigned to the
+    batch is stored as a Fortran-ordered copy of the same values, the forces are bit-identical to the
+    default batch's, and the kernel is never compiled for a C-ordered ustate."""
     t = _time_grid()
     act, path = _inputs(t)
     default = MuscleBatch(_batch_muscles(), dt=DT_S, scheme="ros2")
     assert default.ustate.flags.f_contiguous and not default.ustate.flags.c_contiguous
     ref = default.simulate(t, act, path)
     c_order = MuscleBatch(_batch_muscles(), dt=DT_S, scheme="ros2")
-    c_order.ustate = np.ascontiguousarray(c_order.ustate)
-    ustate = c_order.ustate
+    given = np.ascontiguousarray(c_order.ustate)
+    given[:, 0] = np.arange(given.shape[0])  # values are copied, not the array
+    c_order.ustate = given
+    assert c_order.ustate is not given and c_order.ustate.flags.f_contiguous
+    np.testing.assert_array_equal(c_order.ustate, given)
     got = c_order.simulate(t, act, path)
-    # reset() (inside simulate) writes into ustate in place, so the kernel was given the C-ordered array
-    assert c_order.ustate is ustate and ustate.flags.c_contiguous and not ustate.flags.f_contiguous
     if _jit.HAVE_NUMBA:
-        assert "C" in _ustate_arg_layouts() and "F" in _ustate_arg_layouts()
+        assert _ustate_arg_layouts() == {"F"}
     assert np.ptp(ref.force_n[:, 0]) > 0.3 * default.f0_n[0]  # a real contraction
     np.testing.assert_array_equal(got.force_n.view(np.int64), ref.force_n.view(np.int64))
     np.testing.assert_array_equal(got.fascicle_length_l0, ref.fascicle_length_l0)
     np.testing.assert_array_equal(c_order.ustate[:, : kernel.N_USTATE], default.ustate[:, : kernel.N_USTATE])
+    with pytest.raises(ValueError, match=r"ustate must have shape"):
+        c_order.ustate = given[:-1]
+    with pytest.raises(ValueError, match=r"mstate must have shape"):
+        c_order.mstate = np.zeros((1, 1))
 
 
 def test_recruitment_crossings_take_the_slow_path():

@@ -10,7 +10,7 @@ import math
 import warnings
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import NoReturn, SupportsFloat
+from typing import Literal, NoReturn, SupportsFloat, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -96,6 +96,40 @@ class BatchResult:
     units: dict[str, NDArray[np.float64]] | None = None
 
 
+class _StateArray:
+    """A state array of :class:`MuscleBatch` (mstate, ustate, tstate): always float64, of the shape it was
+    created with, and in the memory order the kernel is compiled for ("C" or "F").
+
+    Assigning an array stores a copy in that order (another shape is refused), so the compiled kernel
+    never meets a second layout, which would cost a new numba specialisation (~25 s). In-place writes
+    (``batch.ustate[:] = ...``, ``np.copyto``) keep the stored array.
+    """
+
+    def __init__(self, order: Literal["C", "F"]) -> None:
+        self.order: Literal["C", "F"] = order
+        self.attr = ""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.attr = "_" + name
+
+    @overload
+    def __get__(self, obj: None, owner: type | None = None) -> _StateArray: ...
+    @overload
+    def __get__(self, obj: object, owner: type | None = None) -> NDArray[np.float64]: ...
+    def __get__(self, obj: object | None, owner: type | None = None) -> _StateArray | NDArray[np.float64]:
+        if obj is None:
+            return self
+        arr: NDArray[np.float64] = getattr(obj, self.attr)
+        return arr
+
+    def __set__(self, obj: object, value: ArrayLike) -> None:
+        arr = np.asarray(value, dtype=np.float64)
+        old = getattr(obj, self.attr, None)
+        if old is not None and arr.shape != old.shape:
+            raise ValueError(f"{self.attr[1:]} must have shape {old.shape}, got {arr.shape}")
+        setattr(obj, self.attr, np.array(arr, dtype=np.float64, order=self.order, copy=True))
+
+
 class MuscleBatch:
     """A batch of musculotendon blocks (spec 5) with a fixed-step integrator (decisions item 8).
 
@@ -133,6 +167,11 @@ class MuscleBatch:
       :class:`~vm_studio.core.ranges.InputClippedWarning` per batch;
     - path lengths outside each muscle's :attr:`path_length_range_m` and non-finite inputs are refused.
     """
+
+    #: State arrays in the kernel's layout (kernel.empty_state); see :class:`_StateArray`.
+    mstate = _StateArray("C")
+    ustate = _StateArray("F")
+    tstate = _StateArray("C")
 
     def __init__(
         self, params_list: Iterable[BlockParameters], dt: float = DEFAULT_DT_S, scheme: str = "auto"
