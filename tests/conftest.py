@@ -2,6 +2,7 @@
 their own subprocess under Xvfb)."""
 
 import os
+from pathlib import Path
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 os.environ.setdefault("PYQTGRAPH_QT_LIB", "PySide6")
@@ -45,6 +46,10 @@ def _clear_clipboard_after_gui_tests(request):
             QCoreApplication.sendPostedEvents(None, QEvent.Type.DeferredDelete)
             gc.collect()
             QCoreApplication.sendPostedEvents(None, QEvent.Type.DeferredDelete)
+            # What is still alive now outlives the test (modules, caches, the QApplication): moved to
+            # the permanent generation, so that the next test's collections only walk that test's own
+            # objects (a full collection of the whole heap took ~0.5 s per GUI test).
+            gc.freeze()
 
 
 # Markers by place (registered in pyproject.toml): ``gui`` = Qt widget tests, ``xvfb`` = tests that start
@@ -66,7 +71,65 @@ _SLOW_MODULES = {
 }  # fmt: skip
 
 
+def pytest_collection_finish(session):
+    """Everything imported by the collection (numpy, scipy, numba, Qt, vm_studio, ...) lives for the whole
+    run: moved to the permanent generation, so that the garbage collector's full collections during
+    the tests walk only what the tests create."""
+    import gc
+
+    gc.collect()
+    gc.freeze()
+
+
+# The order in which the xdist workers start the modules (``--dist loadscope --no-loadscope-reorder``: a
+# worker that is nearly done takes the next module of this order). A fresh checkout has no numba cache:
+# the first worker compiles the kernel (~20 s) while the second runs modules that never call it, then
+# finds the cache written. The FMU core (compiled once per session cache) is compiled by the first
+# test of test_fmu.py, the other FMU modules run late. Then the long modules, so that the run does not
+# end on one; the rest by number of tests.
+_FIRST_MODULES = (
+    "core/test_campaign_regressions.py",  # compiles the kernel
+    "export/test_fmu_host_exit.py",  # valgrind on the plain-Python core
+    "model/test_fuzz_loaders.py",  # no simulation
+    "test_types.py",  # mypy
+    "test_hostile_inputs.py",
+    "export/test_fmu.py",
+    "export/test_fidelity.py",
+    "study/test_fit.py",
+    "gui/test_fiber_editor.py",
+    "gui/test_muscle_editor.py",
+    "core/test_phases_reference.py",
+    "study/test_fit_cli.py",
+    "core/test_input_hold.py",
+    "core/test_auto_error_control.py",
+)
+_LAST_MODULES = ("export/test_fmu_inputs.py", "export/test_fmu_standard.py", "export/test_hostile_exports.py")
+
+
+def _module_order(items):
+    """Items reordered by module (see _FIRST_MODULES), each module's own order kept."""
+    tests_dir = Path(__file__).resolve().parent
+    counts = {}
+    for item in items:
+        counts[item.path] = counts.get(item.path, 0) + 1
+
+    def key(item):
+        name = (
+            item.path.resolve().relative_to(tests_dir).as_posix()
+            if item.path.is_relative_to(tests_dir)
+            else item.path.as_posix()
+        )
+        if name in _FIRST_MODULES:
+            return (0, _FIRST_MODULES.index(name))
+        if name in _LAST_MODULES:
+            return (2, _LAST_MODULES.index(name))
+        return (1, -counts[item.path])
+
+    items.sort(key=key)  # stable: a module's tests keep their order
+
+
 def pytest_collection_modifyitems(config, items):
+    _module_order(items)
     for item in items:
         path = item.path
         if "gui" in path.parts:

@@ -2,17 +2,20 @@
 checkout on the path, run from another folder), it finds its shipped databases and help pages as package
 data, and its command line and GUI work with them.
 
-The venv install takes the dependencies from pip's cache (or the index), so this is the slowest test
-module (about a minute); it runs in CI like every other.
+The venv holds only the wheel; its dependencies are the ones this interpreter already has (its
+site-packages is put on the venv's path as a plain directory, so an editable install of this checkout
+there is not active), and the wheel's metadata is checked to declare every dependency of pyproject.toml.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import site
 import subprocess
 import sys
 import textwrap
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -52,10 +55,15 @@ def venv(tmp_path_factory):
     assert built.returncode == 0, built.stderr[-3000:]
     (wheel,) = dist.glob("vm_studio-*.whl")
     env_dir = root / "venv"
-    made = _run([sys.executable, "-m", "venv", str(env_dir)], cwd=root)
+    made = _run([sys.executable, "-m", "venv", "--without-pip", str(env_dir)], cwd=root)
     assert made.returncode == 0, made.stderr
     python = env_dir / "bin" / "python"
-    installed = _run([str(python), "-m", "pip", "install", "-q", str(wheel)], cwd=root, timeout=1200)
+    purelib = _run([str(python), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"], cwd=root)
+    # a .pth line is a plain path: the .pth files in those folders (an editable install) are not run
+    (Path(purelib.stdout.strip()) / "_dependencies.pth").write_text("\n".join(site.getsitepackages()) + "\n")
+    installed = _run(
+        [str(python), "-m", "pip", "install", "-q", "--no-deps", "--no-index", str(wheel)], cwd=root
+    )
     assert installed.returncode == 0, installed.stderr[-3000:]
     work = root / "elsewhere"
     work.mkdir()
@@ -73,6 +81,16 @@ def test_version(venv):
     _, cli, work = venv
     result = _run([str(cli), "--version"], cwd=work, env=_env())
     assert result.returncode == 0 and result.stdout.strip() == f"vm-studio {vm_studio.__version__}"
+
+
+def test_the_wheel_declares_every_dependency(venv):
+    python, _, work = venv
+    code = "import importlib.metadata as m, json; print(json.dumps(m.requires('vm-studio')))"
+    result = _run([str(python), "-c", code], cwd=work, env=_env())
+    assert result.returncode == 0, result.stderr
+    declared = {r for r in json.loads(result.stdout) if "extra ==" not in r}
+    project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
+    assert declared == set(project["dependencies"]) and declared
 
 
 def test_package_data_is_in_the_wheel_not_the_checkout(venv):

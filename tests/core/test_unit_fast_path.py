@@ -387,15 +387,17 @@ def _time_grid():
     return np.round(np.arange(0.0, DURATION_S + 0.5 * DT_S, DT_S), 12)
 
 
-def _ustate_arg_layouts():
-    """Layouts of the ustate argument (position 12) of every compiled run_batch signature."""
-    return {sig[12].layout for sig in getattr(kernel.run_batch, "signatures", ())}
+def _unit_arg_layouts():
+    """Layouts of the upar and ustate arguments (positions 7 and 12) of every compiled run_batch
+    signature."""
+    return {(sig[7].layout, sig[12].layout) for sig in getattr(kernel.run_batch, "signatures", ())}
 
 
 def test_a_c_ordered_unit_state_is_stored_fortran_ordered_and_gives_the_same_bits():
     """3 "ros2" muscles, 2 s of recruiting and de-recruiting ramps: a C-ordered ustate assigned to the
     batch is stored as a Fortran-ordered copy of the same values, the forces are bit-identical to the
-    default batch's, and the kernel is never compiled for a C-ordered ustate."""
+    default batch's, and the kernel is never compiled for a C-ordered ustate (nor for a one-unit batch,
+    whose one-row arrays would be C-contiguous as well)."""
     t = _time_grid()
     act, path = _inputs(t)
     default = MuscleBatch(_batch_muscles(), dt=DT_S, scheme="ros2")
@@ -408,8 +410,12 @@ def test_a_c_ordered_unit_state_is_stored_fortran_ordered_and_gives_the_same_bit
     assert c_order.ustate is not given and c_order.ustate.flags.f_contiguous
     np.testing.assert_array_equal(c_order.ustate, given)
     got = c_order.simulate(t, act, path)
-    if _jit.HAVE_NUMBA:
-        assert _ustate_arg_layouts() == {"F"}
+    one_unit = MuscleBatch([mixed_muscle(composition=(("S", 1.0, 1),), name="one")], dt=DT_S, scheme="ros2")
+    assert one_unit.n_units == 1 and one_unit.ustate.shape == (1, kernel.N_USTATE_ALL)
+    single = one_unit.simulate(t, act[:, :1], path[:, :1], internals=True)
+    assert single.units["f_eff"].shape == (t.size, 1) and np.ptp(single.force_n) > 0.0
+    if _jit.HAVE_NUMBA:  # one layout compiled, one-unit batches included
+        assert _unit_arg_layouts() == {("F", "F")}
     assert np.ptp(ref.force_n[:, 0]) > 0.3 * default.f0_n[0]  # a real contraction
     np.testing.assert_array_equal(got.force_n.view(np.int64), ref.force_n.view(np.int64))
     np.testing.assert_array_equal(got.fascicle_length_l0, ref.fascicle_length_l0)

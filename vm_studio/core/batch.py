@@ -10,7 +10,7 @@ import math
 import warnings
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Literal, NoReturn, SupportsFloat, overload
+from typing import NoReturn, SupportsFloat, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -97,20 +97,22 @@ class BatchResult:
 
 
 class _StateArray:
-    """A state array of :class:`MuscleBatch` (mstate, ustate, tstate): always float64, of the shape it was
-    created with, and in the memory order the kernel is compiled for ("C" or "F").
+    """A state array of :class:`MuscleBatch` (mstate, ustate, tstate) in the batch's own storage, which is
+    in the kernel's layout (:func:`kernel.empty_state`).
 
-    Assigning an array stores a copy in that order (another shape is refused), so the compiled kernel
-    never meets a second layout, which would cost a new numba specialisation (~25 s). In-place writes
-    (``batch.ustate[:] = ...``, ``np.copyto``) keep the stored array.
+    Reading gives the storage (ustate: a view of its first ``n_units`` rows, see ``_KERNEL_MIN_UNIT_ROWS``);
+    assigning copies the values into it (another shape is refused). The kernel therefore always gets its
+    arrays in one layout: a second layout would cost a second numba specialisation (~25 s).
     """
 
-    def __init__(self, order: Literal["C", "F"]) -> None:
-        self.order: Literal["C", "F"] = order
+    def __init__(self, rows_attr: str | None = None) -> None:
+        self.rows_attr = rows_attr
+        self.name = ""
         self.attr = ""
 
     def __set_name__(self, owner: type, name: str) -> None:
-        self.attr = "_" + name
+        self.name = name
+        self.attr = "_" + name + "_storage"
 
     @overload
     def __get__(self, obj: None, owner: type | None = None) -> _StateArray: ...
@@ -119,15 +121,21 @@ class _StateArray:
     def __get__(self, obj: object | None, owner: type | None = None) -> _StateArray | NDArray[np.float64]:
         if obj is None:
             return self
-        arr: NDArray[np.float64] = getattr(obj, self.attr)
-        return arr
+        storage: NDArray[np.float64] = getattr(obj, self.attr)
+        return storage if self.rows_attr is None else storage[: getattr(obj, self.rows_attr)]
 
     def __set__(self, obj: object, value: ArrayLike) -> None:
+        current = self.__get__(obj)
         arr = np.asarray(value, dtype=np.float64)
-        old = getattr(obj, self.attr, None)
-        if old is not None and arr.shape != old.shape:
-            raise ValueError(f"{self.attr[1:]} must have shape {old.shape}, got {arr.shape}")
-        setattr(obj, self.attr, np.array(arr, dtype=np.float64, order=self.order, copy=True))
+        if arr.shape != current.shape:
+            raise ValueError(f"{self.name} must have shape {current.shape}, got {arr.shape}")
+        current[...] = arr
+
+
+#: Rows of the kernel's unit arrays (upar, ustate) at least: a one-row Fortran-ordered array is also
+#: C-contiguous, numba types it as a C array and would compile the kernel again for one-unit batches.
+#: The padding rows belong to no muscle (outside every ustart range) and are never read.
+_KERNEL_MIN_UNIT_ROWS = 2
 
 
 class MuscleBatch:
@@ -168,10 +176,10 @@ class MuscleBatch:
     - path lengths outside each muscle's :attr:`path_length_range_m` and non-finite inputs are refused.
     """
 
-    #: State arrays in the kernel's layout (kernel.empty_state); see :class:`_StateArray`.
-    mstate = _StateArray("C")
-    ustate = _StateArray("F")
-    tstate = _StateArray("C")
+    #: State arrays (kernel.empty_state); see :class:`_StateArray`.
+    mstate = _StateArray()
+    ustate = _StateArray("n_units")
+    tstate = _StateArray()
 
     def __init__(
         self, params_list: Iterable[BlockParameters], dt: float = DEFAULT_DT_S, scheme: str = "auto"
@@ -191,7 +199,15 @@ class MuscleBatch:
         #: The scheme each muscle is integrated with, batch order: a name of _SCHEMES other than "auto",
         #: or "auto(ros2)" / "auto(ros2_resolved)" (error-controlled, on that base scheme).
         self.muscle_schemes = tuple(names[int(code)] for code in self._scheme_codes)
-        self.mstate, self.ustate, self.tstate = kern.empty_state(p.n_muscles, p.n_types, p.n_units)
+        #: Motor units of the batch (rows of :attr:`ustate`; the kernel's unit arrays may have padding
+        #: rows below them, _KERNEL_MIN_UNIT_ROWS).
+        self.n_units = p.n_units
+        rows = max(p.n_units, _KERNEL_MIN_UNIT_ROWS)
+        self._upar = np.zeros((rows, p.upar.shape[1]), order="F")
+        self._upar[: p.n_units] = p.upar
+        self._mstate_storage, self._ustate_storage, self._tstate_storage = kern.empty_state(
+            p.n_muscles, p.n_types, rows
+        )
         self.f0_n = p.mpar[:, kern.M_F0].copy()
         # step()'s input buffers: activation, path (m), stimulus (pps); rows of one C-contiguous array
         self._step_inputs = tuple(np.zeros((3, p.n_muscles)))
@@ -397,8 +413,9 @@ class MuscleBatch:
         self.ustate[:, kern.X_YIELD] = 1.0
         self.tstate[:, kern.Y_YIELD] = 1.0
         kern.prime_batch(
-            p.mpar, p.tpar, p.upar, p.utype, p.tstart, p.ustart, self.mstate, self.ustate, self.tstate
-        )
+            p.mpar, p.tpar, self._upar, p.utype, p.tstart, p.ustart,
+            self._mstate_storage, self._ustate_storage, self._tstate_storage,
+        )  # fmt: skip
         self.time_s = start
         self._ready = True
 
@@ -470,8 +487,8 @@ class MuscleBatch:
             self._admit(act, path, stim, t_in)
         if hold:
             kern.jump_inputs(
-                act, path, stim, p.mpar, p.tpar, p.upar, p.utype, p.tstart, p.ustart,
-                self.mstate, self.ustate, self.tstate,
+                act, path, stim, p.mpar, p.tpar, self._upar, p.utype, p.tstart, p.ustart,
+                self._mstate_storage, self._ustate_storage, self._tstate_storage,
             )  # fmt: skip
         kern.step_batch(
             dt,
@@ -481,13 +498,13 @@ class MuscleBatch:
             self._scheme_codes,
             p.mpar,
             p.tpar,
-            p.upar,
+            self._upar,
             p.utype,
             p.tstart,
             p.ustart,
-            self.mstate,
-            self.ustate,
-            self.tstate,
+            self._mstate_storage,
+            self._ustate_storage,
+            self._tstate_storage,
         )
         self.time_s = t_end
         # every output finite (a NaN or an infinity makes the difference NaN); one muscle: plain numbers
@@ -627,8 +644,9 @@ class MuscleBatch:
         out_force[0] = self.mstate[:, kern.S_FORCE_F0]
         out_l[0] = self.mstate[:, kern.S_L]
         out_v[0] = self.mstate[:, kern.S_V]
-        out_units = np.zeros((n_f if internals else 1, p.n_units, kern.N_USTATE))
-        out_units[0] = self.ustate[:, : kern.N_USTATE]
+        # the kernel records every row of its unit arrays (padding included: _KERNEL_MIN_UNIT_ROWS)
+        out_units = np.zeros((n_f if internals else 1, self._upar.shape[0], kern.N_USTATE))
+        out_units[0] = self._ustate_storage[:, : kern.N_USTATE]
         kern.run_batch(
             fine_t,
             np.ascontiguousarray(fine_act),
@@ -637,13 +655,13 @@ class MuscleBatch:
             self._scheme_codes,
             p.mpar,
             p.tpar,
-            p.upar,
+            self._upar,
             p.utype,
             p.tstart,
             p.ustart,
-            self.mstate,
-            self.ustate,
-            self.tstate,
+            self._mstate_storage,
+            self._ustate_storage,
+            self._tstate_storage,
             out_force,
             out_l,
             out_v,
@@ -663,7 +681,7 @@ class MuscleBatch:
         units: dict[str, NDArray[np.float64]] | None = None
         if internals:
             units = {
-                name: out_units[:, :, col].copy()
+                name: out_units[:, : p.n_units, col].copy()
                 for name, col in zip(UNIT_FIELDS, _UNIT_COLUMNS, strict=True)
             }
         return BatchResult(
