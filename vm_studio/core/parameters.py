@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -60,11 +60,6 @@ SCALAR_RANGES = {
     "fascicle_lmax_l0": (0.05, 10.0, "L0"),
 }
 
-#: Global (per database) coefficients, spec 1.1 / 1.3: the sources of the kernel's mpar columns that are
-#: not BlockParameters fields (kernel/layout.py TABLE): viscosity, FPE1, FPE2 and FSE coefficients.
-GLOBAL_KEYS = tuple(
-    src for src in _layout.sources("mpar").values() if src != "=" and src not in SCALAR_RANGES
-)
 
 _FIBER_SCALAR_KEYS = TYPE_ARRAY_KEYS[:-2]  # a fibre type without fraction and rank
 
@@ -292,6 +287,15 @@ class BlockParameters:
         if not isinstance(other, BlockParameters):
             return NotImplemented
         return self.to_literal() == other.to_literal()
+
+
+#: Global (per database) coefficients, spec 1.1 / 1.3: the sources of the kernel's mpar columns that are
+#: not BlockParameters fields (kernel/layout.py TABLE): viscosity, FPE1, FPE2 and FSE coefficients.
+GLOBAL_KEYS = tuple(
+    src
+    for src in _layout.sources("mpar").values()
+    if src != "=" and src not in {f.name for f in fields(BlockParameters)}
+)
 
 
 @dataclass
