@@ -115,6 +115,7 @@ def inputs_from_args(
     stimulus = read_spec(args.stimulus, "--stimulus") if args.stimulus is not None else None
     if recruitment_mode == "fes" and stimulus is None:
         raise SpecError("this block uses FES recruitment: give --stimulus (pulses/s)")
+    # a caller's Namespace that was not parsed with add_signal_arguments may lack max_rows
     t = time_grid(args.duration, args.dt, getattr(args, "max_rows", MAX_OUTPUT_ROWS))
     return (t, *signals_on_grid(t, activation, path, stimulus))
 

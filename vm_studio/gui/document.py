@@ -27,6 +27,8 @@ from vm_studio.data import databases_dir
 from vm_studio.gui.undo import DomainUndoCommand
 from vm_studio.model import storage
 from vm_studio.model.commands import REFUSALS, Macro, refusal_message
+from vm_studio.model.fibertypes import FiberTypeDatabase
+from vm_studio.model.muscles import MuscleDatabase
 
 #: Folder of the shipped databases: read-only templates, never written by the editors.
 SHIPPED_DIR: Path = databases_dir()
@@ -99,26 +101,23 @@ class Document(QObject):
         self.last_refusal: str | None = None
         self._macro: tuple[str, list[Any]] | None = None
         self._macro_failed = False
+        # MuscleDatabase has unsaved_type_renames; FiberTypeDatabase has none
         self._renames_unsaved = bool(getattr(db, "unsaved_type_renames", False))
         self._watch(db)
 
     def _on_clean_changed(self, _clean: bool) -> None:
         self.dirty_changed.emit(self.dirty)
 
-    def _watch(self, db: Any) -> None:
+    def _watch(self, db: FiberTypeDatabase | MuscleDatabase) -> None:
         """Follow changes made outside this document's undo stack (e.g. a fibre-type rename that renames
         the compositions of a muscle database)."""
-        events = getattr(db, "events", None)
-        if events is not None:
-            events.connect(self._on_db_event)
+        db.events.connect(self._on_db_event)
 
-    def _unwatch(self, db: Any) -> None:
-        events = getattr(db, "events", None)
-        if events is not None:
-            events.disconnect(self._on_db_event)
+    def _unwatch(self, db: FiberTypeDatabase | MuscleDatabase) -> None:
+        db.events.disconnect(self._on_db_event)
 
     def _on_db_event(self, _event: Any) -> None:
-        renames = bool(getattr(self.db, "unsaved_type_renames", False))
+        renames = bool(getattr(self.db, "unsaved_type_renames", False))  # MuscleDatabase only
         if renames != self._renames_unsaved:  # a rename (or its undo) in another document
             self._renames_unsaved = renames
             try:
@@ -193,7 +192,7 @@ class Document(QObject):
         return (
             not self.undo_stack.isClean()
             or (self.path is None and self.undo_stack.count() > 0)
-            or bool(getattr(self.db, "unsaved_type_renames", False))
+            or bool(getattr(self.db, "unsaved_type_renames", False))  # MuscleDatabase only
         )
 
     def display_name(self) -> str:
@@ -231,7 +230,7 @@ class Document(QObject):
         """Put another database into this document (clears the undo history)."""
         self._unwatch(self.db)
         self.db = db
-        self._renames_unsaved = bool(getattr(db, "unsaved_type_renames", False))
+        self._renames_unsaved = bool(getattr(db, "unsaved_type_renames", False))  # MuscleDatabase only
         self._watch(db)
         self.path = Path(path) if path else None
         self.undo_stack.clear()
@@ -271,7 +270,7 @@ class MuscleDocument(Document):
         A failed save changes nothing, not even the link.
         """
         previous = self.db.fiber_db_path
-        fiber_path = getattr(self.db.fiber_db, "path", None)
+        fiber_path = self.db.fiber_db.path
         if fiber_path is not None:
             self.db.fiber_db_path = fiber_link(fiber_path, path)
         try:

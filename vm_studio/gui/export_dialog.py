@@ -74,6 +74,7 @@ class ExportOutcome:
 
 
 def _refusal(what: str, exc: Exception) -> ExportOutcome:
+    # only ExportError has problems; the OSError, ValueError and ImportError that reach here have none
     problems = [str(p) for p in (getattr(exc, "problems", None) or [])]
     detail = [p for p in problems[:10] if p not in str(exc)]
     summary = f"{what} refused, nothing written: {exc}"

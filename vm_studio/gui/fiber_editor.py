@@ -96,6 +96,7 @@ class FiberEditor(FiberEditActions, QWidget):
     def __init__(self, document: Any = None, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.document: Any = None
+        self._attached_db: Any = None
         self.scaling_chooser: ScalingChooser | None = None
         self.scaling_dialog: ScalingDialog | None = None
         self.import_dialog: ImportTypesDialog | None = None
@@ -237,7 +238,7 @@ class FiberEditor(FiberEditActions, QWidget):
         self._attach(self.db)
 
     def _attach(self, db: Any) -> None:
-        previous = getattr(self, "_attached_db", None)
+        previous = self._attached_db
         if previous is not None:
             previous.events.disconnect(self._on_db_event)
         self._attached_db = db
@@ -289,7 +290,7 @@ class FiberEditor(FiberEditActions, QWidget):
 
     def go_to_issue(self, issue: Any) -> None:
         """Show the sheet and select the cell an issue names (a fibre type's value or a global)."""
-        location = getattr(issue, "location", {}) or {}
+        location = issue.location
         key = location.get("field")
         if "global" in location:
             for sheet, (model, view) in enumerate(
@@ -413,7 +414,7 @@ class FiberEditor(FiberEditActions, QWidget):
         """Apply ``command`` as one undoable edit; a command the model refuses changes nothing and
         its reason is shown (returns False)."""
         if self.document.push(command) is False:
-            self.refuse(str(getattr(self.document, "last_refusal", "") or "the edit was refused"))
+            self.refuse(self.document.last_refusal or "the edit was refused")
             return False
         return True
 

@@ -30,7 +30,7 @@ from vm_studio.model.fibertypes import FiberType
 #: Clipboard format carrying whole fibre types with every coefficient (STYLE.md habit 7).
 FIBER_TYPES_MIME = "application/x-vm-studio-fiber-types"
 #: Text that marks VM Studio clipboard content pasted as plain text.
-CLIPBOARD_MARKER = getattr(storage, "CLIPBOARD_FORMAT", "vm-studio-clipboard")
+CLIPBOARD_MARKER = storage.CLIPBOARD_FORMAT
 
 
 def fiber_types_to_mime(types: Sequence[FiberType], sarcomere_length_um: float, tsv: str) -> QMimeData:

@@ -79,13 +79,13 @@ def format_full(value: Any) -> str:
     return "" if value is None else str(value)
 
 
-def param(key: str) -> Any:
+def param(key: str) -> schema.Param:
     """The schema entry of ``key``."""
     return schema.PARAMS[key]
 
 
 def unit_text(key: str) -> str:
-    unit = getattr(param(key), "unit", "") or ""
+    unit = param(key).unit
     return "" if unit in ("-", "1") else unit
 
 

@@ -242,15 +242,16 @@ class FitDialog(FitInputs, QDialog):
         if self._running:
             return False
         db = self.document.db
+        fiber_db = db if self.kind == "fiber" else db.fiber_db
         try:
             self.fit = fit_setup.build_fit(
                 self.kind,
                 self.target,
-                db if self.kind == "fiber" else db.fiber_db,
+                fiber_db,
                 None if self.kind == "fiber" else db,
                 self.recordings,
                 self.choices(),
-                fiber_db_path=getattr(db if self.kind == "fiber" else db.fiber_db, "path", None),
+                fiber_db_path=fiber_db.path,
                 muscle_db_path=None if self.kind == "fiber" else self.document.path,
                 max_evaluations=self.evaluations_spin.value(),
             )

@@ -231,11 +231,11 @@ class MainWindow(MainWindowMenus, MainWindowFiles, QMainWindow):
             return []
         return edits.muscles_using_type(muscle.db, type_name)
 
-    def _on_muscle_fiber_db_changed(self, fiber_db: Any) -> None:
+    def _on_muscle_fiber_db_changed(self, fiber_db: FiberTypeDatabase) -> None:
         """The muscle database was linked to another fibre-type database (spec 3.5): show that one."""
         if fiber_db is self.fiber_document.db:
             return
-        path = getattr(fiber_db, "path", None)
+        path = fiber_db.path
         if path is None and self.muscle_document is not None and self.muscle_document.path is not None:
             path = (Path(self.muscle_document.path).parent / self.muscle_document.db.fiber_db_path).resolve()
         if self.fiber_document.dirty:

@@ -139,7 +139,7 @@ class MainWindowFiles:
             return False
         document, path = read
         fiber_db = document.db.fiber_db
-        fiber_path = getattr(fiber_db, "path", None)
+        fiber_path = fiber_db.path
         if fiber_path is None and document.db.fiber_db_path:
             fiber_path = (Path(path).parent / document.db.fiber_db_path).resolve()
         self.set_fiber_document(FiberDocument(fiber_db, fiber_path, self))
@@ -209,11 +209,11 @@ class MainWindowFiles:
         self.update_title()
         return True
 
-    def _linked_fiber_document(self: Any, muscle_document: Document) -> FiberDocument | None:
+    def _linked_fiber_document(self: Any, muscle_document: MuscleDocument) -> FiberDocument | None:
         fiber = self.fiber_document
-        return fiber if fiber.db is getattr(muscle_document.db, "fiber_db", None) else None
+        return fiber if fiber.db is muscle_document.db.fiber_db else None
 
-    def _offer_linked_save(self: Any, muscle_document: Document) -> bool:
+    def _offer_linked_save(self: Any, muscle_document: MuscleDocument) -> bool:
         """Before a muscle save: offer to save its unsaved fibre-type database; False to stop."""
         fiber = self._linked_fiber_document(muscle_document)
         if fiber is None or not fiber.dirty:

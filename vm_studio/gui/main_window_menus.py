@@ -249,11 +249,9 @@ class MainWindowMenus:
     # -- fitting (docs/fitting.md "In the editors") ---------------------------------------------------
     def _watch_fit_context(self: Any) -> None:
         """Keep the Fit action's state with the editors' current fibre type / muscle."""
-        selection = getattr(self.fiber_editor, "selection_changed", None)
-        if selection is not None:
-            selection.connect(lambda *_: self._update_fit_action())
-        table = getattr(self.muscle_editor, "table", None)
-        if table is not None and table.selectionModel() is not None:
+        self.fiber_editor.selection_changed.connect(lambda *_: self._update_fit_action())
+        table = self.muscle_editor.table
+        if table.selectionModel() is not None:
             table.selectionModel().currentRowChanged.connect(lambda *_: self._update_fit_action())
 
     def fit_target(self: Any) -> tuple[str, Document, str] | str:

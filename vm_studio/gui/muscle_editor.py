@@ -273,7 +273,7 @@ class MuscleEditor(MuscleEditActions, MuscleExportActions, QWidget):
         names = ", ".join(db.type_columns()) or "no types"
         self.fiber_label.set_full_text(
             f"Fibre-type database: {db.fiber_db_path or '(unsaved)'} ({names})",
-            str(getattr(db.fiber_db, "path", "") or db.fiber_db_path),
+            str(db.fiber_db.path or db.fiber_db_path),
         )
         self._syncing = True
         try:
@@ -371,7 +371,7 @@ class MuscleEditor(MuscleEditActions, MuscleExportActions, QWidget):
         name = self._db.muscles[row].name
         result: dict[str, str] = {}
         for issue in self.issues:
-            loc = getattr(issue, "location", {}) or {}
+            loc = issue.location
             same = loc.get("row") == row if loc.get("row") is not None else loc.get("muscle") == name
             if same and loc.get("type"):
                 result[str(loc["type"])] = f"{issue.severity}: {issue.message}"
@@ -393,7 +393,7 @@ class MuscleEditor(MuscleEditActions, MuscleExportActions, QWidget):
 
     def go_to_issue(self, issue: Any) -> None:
         """Select the muscle (and cell) an issue is about - Virtual Muscle's "edit manually"."""
-        loc = getattr(issue, "location", {}) or {}
+        loc = issue.location
         if self._db is None:
             return
         row = loc.get("row")

@@ -216,7 +216,7 @@ class MuscleEditActions:
     def relative_fiber_path(self: Any, path: str | os.PathLike) -> str:
         """How this muscle file links ``path`` (:func:`~vm_studio.gui.document.fiber_link`: relative when
         short, absolute otherwise); absolute while the muscle database has no file."""
-        doc_path = getattr(self._document, "path", None)
+        doc_path = self._document.path if self._document is not None else None
         if doc_path:
             return fiber_link(path, doc_path)
         return Path(path).resolve().as_posix()

@@ -28,7 +28,7 @@ class MuscleExportActions:
     """
 
     def _start_dir(self: Any) -> str:
-        path = getattr(self._document, "path", None)
+        path = self._document.path if self._document is not None else None
         return str(Path(path).parent) if path else ""
 
     def _user_start_dir(self: Any) -> str:
@@ -49,7 +49,7 @@ class MuscleExportActions:
         try:
             result = fn(self._db, output_dir, self._export_names())
         except ExportError as exc:
-            problems = getattr(exc, "problems", None) or []
+            problems = exc.problems
             detail = "; ".join(str(p) for p in problems[:5])
             extra = f" ({detail})" if detail and detail not in str(exc) else ""
             self._refuse(f"{what} refused: {exc}{extra}")

@@ -254,7 +254,7 @@ class MuscleForcePlots(QWidget):
 
     def _update_stim_visibility(self) -> None:
         db = self._document.db if self._document is not None else None
-        fes = db is not None and getattr(db, "recruitment_mode", "natural") == "fes"
+        fes = db is not None and db.recruitment_mode == "fes"
         self.stim_label.setVisible(fes)
         self.stim_spin.setVisible(fes)
 
@@ -307,7 +307,7 @@ class MuscleForcePlots(QWidget):
             self.path_spin.blockSignals(False)
         else:
             path = self.path_spin.value()
-        stim = self.stim_spin.value() if getattr(db, "recruitment_mode", "natural") == "fes" else None
+        stim = self.stim_spin.value() if db.recruitment_mode == "fes" else None
         return ForceSettings(
             path_length_cm=float(path),
             path_lmax_cm=float(m.path_lmax_cm),

@@ -23,6 +23,7 @@ from PySide6.QtCore import QAbstractTableModel, QModelIndex, QObject, QPersisten
 from vm_studio.gui.theme import CELL_BRUSHES
 from vm_studio.gui.validation_panel import accepted_issues
 from vm_studio.model import derived, muscle_sheet
+from vm_studio.model.events import Event
 from vm_studio.model.muscle_sheet import (
     BASE_COLUMNS,
     COMPOSITION_PREFIX,
@@ -38,6 +39,7 @@ from vm_studio.model.muscle_sheet import (
     schema_param,
     types_in_rank_order,
 )
+from vm_studio.model.muscles import TypeComposition
 
 #: Cell colours, derived from the application palette (dark palettes give dark cells).
 DERIVED_BRUSH = CELL_BRUSHES.derived
@@ -166,13 +168,13 @@ class MuscleTableModel(QAbstractTableModel):
         self.endResetModel()
 
     # -- domain events -> Qt signals ---------------------------------------------------------------------
-    def _on_muscle_event(self, event: Any) -> None:
+    def _on_muscle_event(self, event: Event) -> None:
         kind = event.kind
         if self._sync_fiber_db() or kind == "reset":
             self._reset()
             return
         n_rows = self._n_rows
-        count = max(1, int(getattr(event, "count", 1) or 1))
+        count = max(1, event.count)
         if kind == "inserted" and event.index is not None:
             # The domain has inserted already; the cached row count keeps Qt's view consistent.
             self.beginInsertRows(QModelIndex(), event.index, event.index + count - 1)
@@ -182,7 +184,7 @@ class MuscleTableModel(QAbstractTableModel):
             self.beginRemoveRows(QModelIndex(), event.index, event.index + count - 1)
             self._n_rows = len(self._db.muscles)
             self.endRemoveRows()
-        elif kind == "moved" and event.index is not None and getattr(event, "dest", None) is not None:
+        elif kind == "moved" and event.index is not None and event.dest is not None:
             src, dest = int(event.index), int(event.dest)
             # Qt's destination is the row *before which* the moved row lands (in the old numbering).
             qt_dest = dest + 1 if dest > src else dest
@@ -197,11 +199,11 @@ class MuscleTableModel(QAbstractTableModel):
         else:
             self._emit_all_changed()
 
-    def _on_fiber_event(self, event: Any) -> None:
+    def _on_fiber_event(self, event: Event) -> None:
         if event.kind in ("inserted", "removed", "moved", "reset"):
             self._reset()
             return
-        if event.kind == "changed" and getattr(event, "key", None) in ("name", "rank"):
+        if event.kind == "changed" and event.key in ("name", "rank"):
             self._reset()
             return
         # specific tension, FPE1, FSE coefficients change F0 / fascicle Lmax of every muscle
@@ -375,15 +377,15 @@ class MuscleTableModel(QAbstractTableModel):
             except (ZeroDivisionError, ValueError, ArithmeticError) as exc:
                 parts.append(f"cannot compute: {exc}")
         elif key.startswith(COMPOSITION_PREFIX):
-            comp = self._safe_raw(row, key)
-            if comp is not None and getattr(comp, "unit_pcsa", None):
+            comp: TypeComposition | None = self._safe_raw(row, key)  # raw_value cannot fail here
+            if comp is not None and comp.unit_pcsa:
                 sizes = ", ".join(format_number(float(p), 4) for p in comp.unit_pcsa)
                 parts.append(f"method: {comp.method}; unit PCSA: {sizes}")
             else:
                 parts.append("no motor units")
         else:
             parts.append(self.edit_text(row, key))
-            if key == "name" and getattr(m, "comments", ""):
+            if key == "name" and m.comments:
                 parts.append(str(m.comments))
         issue = self.cell_issue(row, key)
         if issue is not None:

@@ -222,7 +222,7 @@ class PcsaEditor(QWidget):
     def plot_data(self) -> dict[str, Any]:
         """What the Fig. 2 and Fig. 6 plots show now (see :func:`recruitment_plot_data`)."""
         db, row = self.model.db, self.model.muscle_row
-        return recruitment_plot_data(db.muscles[row], db.fiber_db, getattr(db, "recruitment_mode", "natural"))
+        return recruitment_plot_data(db.muscles[row], db.fiber_db, db.recruitment_mode)
 
     def schedule_plots(self) -> None:
         """Ask for new plots at the next turn of the event loop (computed off the GUI thread; the changes
@@ -261,7 +261,7 @@ class PcsaEditor(QWidget):
             self._plot_generation,
             db.muscles[row].copy(),
             db.fiber_db.copy(),
-            getattr(db, "recruitment_mode", "natural"),
+            db.recruitment_mode,
         )
 
     def _on_plot_result(self, result: tuple[int, dict[str, Any]]) -> None:

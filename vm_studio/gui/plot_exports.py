@@ -70,7 +70,7 @@ def title_row(panel: PlotPanel) -> QBoxLayout:
 
 def add_svg_button(panel: PlotPanel) -> QToolButton:
     """Add an "SVG…" button after the panel's "PNG…" button (once); returns it."""
-    existing = getattr(panel, "svg_button", None)
+    existing = getattr(panel, "svg_button", None)  # PlotPanel has no svg_button until this adds it
     if isinstance(existing, QToolButton):
         return existing
     button = QToolButton(text="SVG…", toolTip="Save the plot as an SVG vector picture")

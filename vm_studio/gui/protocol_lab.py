@@ -269,7 +269,7 @@ class ProtocolLab(QWidget):
 
         problems = validation.fiber_errors_for(self.db, [self.db.types[i]["name"] for i in shown])
         if problems:  # what runs is what `vm-studio fiber-test` accepts
-            listed = "; ".join(str(getattr(p, "message", p)) for p in problems[:3])
+            listed = "; ".join(p.message for p in problems[:3])
             self._failed(f"fix the errors first: {listed}")
             return False
         self.runner.submit(

@@ -243,7 +243,7 @@ class RunPanel(QWidget):
 
     def is_fes(self) -> bool:
         db = self._document.db if self._document is not None else None
-        return db is not None and getattr(db, "recruitment_mode", "natural") == "fes"
+        return db is not None and db.recruitment_mode == "fes"
 
     def _show_muscle_label(self) -> None:
         muscle = self.muscle()
@@ -332,7 +332,7 @@ class RunPanel(QWidget):
 
         errors = validation.muscle_errors_for(self._document.db, self._row)
         if errors:
-            listed = "; ".join(str(getattr(e, "message", e)) for e in errors[:3])
+            listed = "; ".join(e.message for e in errors[:3])
             more = f" (and {len(errors) - 3} more)" if len(errors) > 3 else ""
             return self._refuse(f"{muscle.name} cannot be run until its errors are fixed: {listed}{more}")
         try:

@@ -9,11 +9,10 @@ never reaches the stack.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
 from PySide6.QtGui import QUndoCommand
 
-from vm_studio.model.commands import REFUSALS, refusal_message
+from vm_studio.model.commands import REFUSALS, Command, refusal_message
 
 
 class DomainUndoCommand(QUndoCommand):
@@ -33,11 +32,11 @@ class DomainUndoCommand(QUndoCommand):
 
     def __init__(
         self,
-        command: Any,
+        command: Command,
         already_applied: bool = False,
         on_refused: Callable[[str], None] | None = None,
     ) -> None:
-        super().__init__(str(getattr(command, "text", "Edit")))
+        super().__init__(command.text)
         self.command = command
         self._skip_first_redo = already_applied
         self._on_refused = on_refused

@@ -111,7 +111,7 @@ class UnitCountFigure(QWidget):
             self.note.setText("Select a muscle")
             return
         muscle = db.muscles[self._row]
-        mode = getattr(db, "recruitment_mode", "natural")
+        mode = db.recruitment_mode
         extra = "" if mode in ("natural", "natural_no_leff") else " (shown with natural recruitment)"
         self.note.setText(f"{muscle.name}: each fibre type split into n units, fractions kept{extra}")
         for n, panel in self.plots.items():

@@ -33,15 +33,16 @@ from PySide6.QtWidgets import (
 
 from vm_studio.gui.theme import severity_colour
 from vm_studio.model import commands
+from vm_studio.model.validation import Issue
 
 #: Severity shown for an accepted warning.
 ACCEPTED = "accepted"
 
 
-def issue_key(issue: Any) -> tuple:
+def issue_key(issue: Issue) -> tuple:
     """What identifies an issue across validations: severity, place and message (a changed value
     changes the message, so an accepted warning about another value is a new warning)."""
-    loc = getattr(issue, "location", {}) or {}
+    loc = issue.location
     place = tuple(sorted((str(k), repr(v)) for k, v in loc.items() if k != "row"))
     return (issue.severity, place, issue.message)
 
@@ -171,6 +172,8 @@ class ValidationPanel(QWidget):
             return self._db
         widget = self.parentWidget()
         while widget is not None:
+            # any ancestor widget: an editor's document is a Document (or None), a QTextEdit's a method,
+            # most widgets have none
             document = getattr(widget, "document", None)
             db = getattr(document, "db", None) if not callable(document) else None
             if db is not None:
@@ -225,9 +228,7 @@ class ValidationPanel(QWidget):
             n = self.issues.index(issue)
             is_accepted = issue in accepted
             severity = f"{issue.severity} ({ACCEPTED})" if is_accepted else issue.severity
-            item = QTreeWidgetItem(
-                [severity, location_text(getattr(issue, "location", {}) or {}), issue.message, ""]
-            )
+            item = QTreeWidgetItem([severity, location_text(issue.location), issue.message, ""])
             item.setData(0, Qt.ItemDataRole.UserRole, n)
             colour = severity_colour(ACCEPTED if is_accepted else issue.severity, self.palette())
             item.setForeground(0, QBrush(colour))
@@ -268,7 +269,7 @@ class ValidationPanel(QWidget):
             again.clicked.connect(lambda _=False, i=issue: self._withdraw(i))
             row.addWidget(again)
         else:
-            for fix in getattr(issue, "fixes", []) or []:
+            for fix in issue.fixes:
                 button = QPushButton(fix.label)
                 button.setObjectName("fix_button")
                 button.clicked.connect(lambda _=False, i=issue, f=fix: self._on_fix(i, f))
@@ -300,7 +301,7 @@ class ValidationPanel(QWidget):
 
     def fix_labels(self, index: int) -> list[str]:
         """Labels of the fixes offered for issue ``index`` (for tests)."""
-        return [f.label for f in (getattr(self.issues[index], "fixes", []) or [])]
+        return [f.label for f in self.issues[index].fixes]
 
     def buttons(self, index: int) -> list[QPushButton]:
         """The fix buttons of issue ``index`` of :attr:`issues` (real widgets, for tests)."""

@@ -251,6 +251,7 @@ class InsertType(Command):
     def __init__(self, db: FiberTypeDatabase, index: int, ft: FiberType | None = None) -> None:
         self.db, self.index = db, index
         self.ft = ft if ft is not None else FiberType.blank()
+        # any object may be passed; _apply refuses one that is not a FiberType (TypeError)
         self.text = f"Insert fibre type {getattr(self.ft, 'name', '')}".rstrip()
 
     def _apply(self) -> None:
@@ -303,6 +304,7 @@ class ReplaceType(Command):
     def __init__(self, db: FiberTypeDatabase, index: int, ft: FiberType) -> None:
         self.db, self.index, self.ft = db, index, ft
         self._old: FiberType | None = None
+        # any object may be passed; _apply refuses one that is not a FiberType (TypeError)
         self.text = f"Paste fibre type {getattr(ft, 'name', '')}".rstrip()
 
     def _apply(self) -> None:
@@ -514,6 +516,7 @@ class ReplaceMuscle(_MuscleSnapshot):
     def __init__(self, db: MuscleDatabase, row: int, muscle: Muscle, text: str | None = None) -> None:
         super().__init__(db, row)
         self.muscle = muscle
+        # any object may be passed; _apply refuses one that is not a Muscle (TypeError)
         self.text = text or f"Paste muscle {getattr(muscle, 'name', '')}".rstrip()
 
     def _do(self) -> None:
@@ -529,6 +532,7 @@ class InsertMuscle(Command):
     def __init__(self, db: MuscleDatabase, index: int, muscle: Muscle | None = None) -> None:
         self.db, self.index = db, index
         self.muscle = muscle if muscle is not None else Muscle.blank()
+        # any object may be passed; _apply refuses one that is not a Muscle (TypeError)
         self.text = f"Insert muscle {getattr(self.muscle, 'name', '')}".rstrip()
 
     def _apply(self) -> None:
@@ -613,6 +617,7 @@ class SetDatabaseField(Command):
             command._apply()
             self._global = command
         else:
+            # field_name may name no field: set_field refuses it (KeyError) before anything changes
             old = getattr(self.db, self.field_name, None)
             self.db.set_field(self.field_name, self.value)  # checks before it sets
             self._old, self._applied = old, True

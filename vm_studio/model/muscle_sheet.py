@@ -27,6 +27,7 @@ from vm_studio.model.muscles import (
     format_composition_cell,
     parse_composition_cell,
 )
+from vm_studio.model.validation import Issue
 
 #: Key prefix of fibre-type composition columns (also used by the domain's "changed" events).
 COMPOSITION_PREFIX = composition_key("")
@@ -159,7 +160,7 @@ class CellIssue:
 
 
 def cell_issues(
-    issues: Iterable[Any], db: MuscleDatabase | None, type_names: Iterable[str]
+    issues: Iterable[Issue], db: MuscleDatabase | None, type_names: Iterable[str]
 ) -> dict[tuple[int, str], CellIssue]:
     """The cells (row, column key) that ``issues`` (``validate_muscle_db``'s, spec 3.4) colour.
 
@@ -171,7 +172,7 @@ def cell_issues(
     names = list(type_names)
     cells: dict[tuple[int, str], CellIssue] = {}
     for issue in issues:
-        loc = getattr(issue, "location", {}) or {}
+        loc = issue.location
         row = loc.get("row")
         if row is None and loc.get("muscle") is not None and db is not None:
             try:

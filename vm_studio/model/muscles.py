@@ -232,7 +232,7 @@ class MuscleDatabase:
 
     @fiber_db.setter
     def fiber_db(self, db: FiberTypeDatabase) -> None:
-        old = getattr(self, "_fiber_db", None)
+        old = getattr(self, "_fiber_db", None)  # unset at the first assignment, in __init__
         if old is db:
             return
         if old is not None:

@@ -26,7 +26,7 @@ def unit_thresholds(
     """Recruitment threshold per (type name, unit index) of muscle ``row`` in ``mode`` (default: the
     database's recruitment mode; spec 4.3 / 4.5)."""
     muscle = muscle_db.muscles[row]
-    order_mode = mode or str(getattr(muscle_db, "recruitment_mode", "natural"))
+    order_mode = mode or muscle_db.recruitment_mode
     result: dict[tuple[str, int], float] = {}
     for info in recruitment.recruitment_order(muscle, muscle_db.fiber_db, order_mode):
         result[(str(info.type_name), int(info.unit_index))] = float(info.threshold)

@@ -328,6 +328,8 @@ class _Reader:
     ) -> VMFileError:
         line = None
         if container is not None:
+            # a _LineDict / _LineList from the loader has lines and line; a plain dict or list (the
+            # *_from_mapping functions accept to_dict() output) has neither
             lines = getattr(container, "lines", None)
             if (isinstance(lines, dict) and key in lines) or (
                 isinstance(lines, list) and isinstance(key, int) and 0 <= key < len(lines)

@@ -92,7 +92,7 @@ def check_osim_document(path: str | Path) -> Path:
             if len(tags) == 2:
                 break
     except ET.ParseError as exc:
-        line = exc.position[0] if getattr(exc, "position", None) else None
+        line = exc.position[0]
         raise VMFileError(
             f"not an OpenSim model: not readable as XML ({exc})", p, line, expected=what
         ) from None

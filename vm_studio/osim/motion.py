@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from vm_studio.model.errors import VMFileError
+from vm_studio.model.muscles import Muscle
 from vm_studio.osim._opensim import (
     _opensim_message,
     check_regular_file,
@@ -201,7 +202,7 @@ def _warn_missing(osim: Any, model: Any, state: Any, muscle: Any, matched: dict,
         model.getCoordinateSet().get(c.name).setValue(state, c.default, False)
 
 
-def opensim_muscle_name(muscle: Any, model_muscles: Sequence[str]) -> str:
+def opensim_muscle_name(muscle: Muscle, model_muscles: Sequence[str]) -> str:
     """The OpenSim muscle that a VM Studio muscle row stands for.
 
     The row's name when the model has a muscle of that name; otherwise the name after
@@ -214,7 +215,7 @@ def opensim_muscle_name(muscle: Any, model_muscles: Sequence[str]) -> str:
     """
     if muscle.name in model_muscles:
         return str(muscle.name)
-    found = OPENSIM_MUSCLE_MARKER.search(str(getattr(muscle, "comments", "")))
+    found = OPENSIM_MUSCLE_MARKER.search(muscle.comments)
     if found and found.group(1).rstrip(".,;") in model_muscles:
         return found.group(1).rstrip(".,;")
     listed = ", ".join(model_muscles[:30]) or "(none)"
@@ -225,7 +226,7 @@ def opensim_muscle_name(muscle: Any, model_muscles: Sequence[str]) -> str:
 
 
 def path_length_input(
-    model_path: str | Path, motion_path: str | Path, muscle: Any, in_degrees: bool | None = None
+    model_path: str | Path, motion_path: str | Path, muscle: Muscle, in_degrees: bool | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Path-length input of ``vm-studio simulate --osim MODEL --motion MOTION`` for a VM muscle row.
 

@@ -90,6 +90,7 @@ class _Progress:
     def __init__(self, stream) -> None:
         self.stream = stream
         self.bar = None
+        # sys.stderr may be replaced by an object without isatty (or be None, under pythonw)
         self.terminal = bool(getattr(stream, "isatty", lambda: False)())
         self.last_line = -1e9
 

@@ -125,7 +125,7 @@ def _workers_in_their_own_process_group():
     import subprocess
     import sys
 
-    original = getattr(mp_util, "spawnv_passfds", None)
+    original = getattr(mp_util, "spawnv_passfds", None)  # private to multiprocessing: not guaranteed
     if original is None or sys.version_info < (3, 11) or not hasattr(os, "setpgid"):
         yield False
         return
@@ -270,7 +270,7 @@ def dask_client_for(client, scheduler: str | None, workers: int | None, timeout_
 
 
 def dashboard_text(client) -> str:
-    link = getattr(client, "dashboard_link", None)
+    link = getattr(client, "dashboard_link", None)  # a caller's client may be a wrapper without it
     if not link:
         return "Dask dashboard: not available"
     try:
@@ -369,6 +369,7 @@ def run_study(
                 log(dashboard_text(dask_client))
                 state["start"] = time.perf_counter()  # rates and ETA from here, without the cluster's start
                 report()
+                # a caller's client may be a wrapper of a distributed.Client, without its scheduler
                 address = getattr(getattr(dask_client, "scheduler", None), "address", None)
                 out.write_manifest(scheduler=address, status="running")
                 _execute(dask_client, payload, rows, missing, size, out, state, report, failures)

@@ -39,6 +39,8 @@ class Reader:
         self.path = path
 
     def error(self, message: str, container: Any, key: Any, where: str, expected: str) -> VMFileError:
+        # a parsed mapping or list has lines and line; one built here (e.g. [name] for a single muscle
+        # name) or any other value has neither
         lines = getattr(container, "lines", None)
         known = lines is not None and _has(lines, key)
         line = lines[key] if known else getattr(container, "line", None)
