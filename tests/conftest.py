@@ -83,15 +83,16 @@ def pytest_collection_finish(session):
 
 # The order in which the xdist workers start the modules (``--dist loadscope --no-loadscope-reorder``: a
 # worker that is nearly done takes the next module of this order). A fresh checkout has no numba cache:
-# the first worker compiles the kernel (~20 s) while the second runs modules that never call it, then
-# finds the cache written. The FMU core (compiled once per session cache) is compiled by the first
-# test of test_fmu.py, the other FMU modules run late. Then the long modules, so that the run does not
-# end on one; the rest by number of tests.
+# the first worker compiles the kernel (~20 s) while the second runs modules that never call it (the
+# lint, layer and type checks first), then finds the cache written. The FMU core (compiled once per
+# session cache) is compiled by the first test of test_fmu.py; the other FMU modules run late. Then the
+# long modules, so that the run does not end on one; the rest by number of tests.
 _FIRST_MODULES = (
     "core/test_campaign_regressions.py",  # compiles the kernel
+    "test_lint.py",  # ruff and the import-linter layer contracts: before the tests proper
+    "test_types.py",  # mypy --strict
     "export/test_fmu_host_exit.py",  # valgrind on the plain-Python core
     "model/test_fuzz_loaders.py",  # no simulation
-    "test_types.py",  # mypy
     "test_hostile_inputs.py",
     "export/test_fmu.py",
     "export/test_fidelity.py",
