@@ -508,12 +508,13 @@ class MuscleBatch:
         )
         self.time_s = t_end
         # every output finite (a NaN or an infinity makes the difference NaN); one muscle: plain numbers
-        force = float(self.mstate[0, kern.S_FORCE_F0])
+        mstate = self._mstate_storage  # (not the descriptor: this runs once per co-simulation tick)
+        force = float(mstate[0, kern.S_FORCE_F0])
         if self.n_muscles == 1:
             if force - force != 0.0:
                 self._non_finite(t_end, act, path, stim, 0)
         else:
-            forces = self.mstate[:, kern.S_FORCE_F0]
+            forces = mstate[:, kern.S_FORCE_F0]
             if not math.isfinite(float(np.sum(forces))):
                 self._non_finite(t_end, act, path, stim, int(np.flatnonzero(~np.isfinite(forces))[0]))
         return force
