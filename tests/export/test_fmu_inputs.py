@@ -79,7 +79,7 @@ _WORKER = textwrap.dedent(
 )
 
 
-def _run(fmu: Path, t, activation, path_m, h: float, start_values=None) -> tuple[dict, str]:
+def _run(fmu: Path, t, activation, path_m, h: float, start_values=None, env=None) -> tuple[dict, str]:
     """simulate_fmu in a child interpreter: (outputs or error, the FMU's log lines printed by FMPy)."""
     work = Path(tempfile.mkdtemp(prefix="fmu_inputs_"))
     t = np.asarray(t, dtype=float)
@@ -89,9 +89,12 @@ def _run(fmu: Path, t, activation, path_m, h: float, start_values=None) -> tuple
         "start_values": start_values or {},
     }  # fmt: skip
     (work / "job.json").write_text(json.dumps(job))
-    env = {k: v for k, v in os.environ.items() if k != "VM_STUDIO_NO_NUMBA"}  # numba on (conftest's cache)
+    environment = {
+        k: v for k, v in os.environ.items() if k != "VM_STUDIO_NO_NUMBA"
+    }  # numba (conftest's cache)
+    environment.update(env or {})
     done = subprocess.run([sys.executable, "-c", _WORKER, str(work / "job.json")], capture_output=True,
-                          text=True, env=env, timeout=300)  # fmt: skip
+                          text=True, env=environment, timeout=300)  # fmt: skip
     assert done.returncode == 0, done.stderr
     lines = done.stdout.splitlines()
     result = json.loads(next(line for line in lines if line.startswith("RESULT "))[7:])
@@ -174,3 +177,20 @@ def test_non_finite_activation_refuses_the_step_and_keeps_the_state(fmu, params)
         "[ERROR] fmi2DoStep from t = 0.03 s" in log
         and "activation = nan at t = 0.03 s is not a finite number" in log
     )
+
+
+def test_an_unusable_cache_folder_runs_the_fmus_own_core_with_a_warning(fmu, params, tmp_path):
+    """With numba but no folder to keep the core copy in (the cache root lies below a file), the FMU
+    runs its own unpacked core (compiled afresh there), says so once in its log, and gives the same
+    bits as an FMU run from the persistent copy."""
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    t = np.arange(201) * 1e-3
+    path = params.l0t_m + params.l0_m
+    cached, cached_log = _run(fmu, t, 0.6, path, 1e-3)
+    own, own_log = _run(fmu, t, 0.6, path, 1e-3, env={"VM_STUDIO_CACHE_DIR": str(blocker / "cache")})
+    assert cached["error"] is None and own["error"] is None, (cached, own)
+    assert "no usable core copy" not in cached_log
+    assert own_log.count("no usable core copy under") == 1 and str(blocker) in own_log, own_log
+    assert max(own["force_n"]) > 0.05 * params.f0_n  # a real contraction
+    assert own["force_n"] == cached["force_n"] and own["fascicle_length_l0"] == cached["fascicle_length_l0"]

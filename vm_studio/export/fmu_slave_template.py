@@ -273,7 +273,8 @@ def persistent_core(core_dir: str) -> str | None:
     user alone (:func:`_private_folder`, :func:`_trusted_chain`); a copy that fails either check is left
     alone and another slot is used; the copy appears by one rename, so concurrent FMU instances see
     either no copy or a whole one; any failure (a read-only home, a full disk, a folder others can
-    write) returns None and the FMU runs its own copy, as without numba."""
+    write) returns None and the FMU runs its own copy, as without numba (the slave logs a warning: that
+    copy is compiled afresh on every run)."""
     if not _numba_wanted():
         return None
     try:
@@ -493,6 +494,13 @@ class VMMuscleSlave(Fmi2Slave):  # type: ignore[misc]  # pythonfmu is untyped
             importlib.import_module(package)
             if f"{package}.{CORE_FOLDER}" not in sys.modules:
                 core = persistent_core(os.path.join(folder, package, CORE_FOLDER))
+                if core is None and _numba_wanted():
+                    self.log(
+                        f"no usable core copy under {os.path.join(_cache_root(), 'fmu-core')} (set "
+                        f"{CACHE_ENV} to a folder of your own); the FMU's own core is compiled afresh "
+                        "on every run",
+                        Fmi2Status.warning,
+                    )
                 if core is not None:
                     try:
                         _import_core(package, core)
