@@ -85,7 +85,7 @@ def pytest_collection_finish(session):
 # worker that is nearly done takes the next module of this order). A fresh checkout has no numba cache:
 # the first worker compiles the kernel (~20 s) while the second runs modules that never call it (the
 # lint, layer and type checks first), then finds the cache written. The FMU core (compiled once per
-# session cache) is compiled by the first test of test_fmu.py; the other FMU modules run late. Then the
+# session cache) is compiled by the first test of test_fmu.py; the other FMU modules run later. Then the
 # long modules, so that the run does not end on one; the rest by number of tests.
 _FIRST_MODULES = (
     "core/test_campaign_regressions.py",  # compiles the kernel
@@ -103,8 +103,9 @@ _FIRST_MODULES = (
     "study/test_fit_cli.py",
     "core/test_input_hold.py",
     "core/test_auto_error_control.py",
+    "export/test_fmu_inputs.py",  # compiles an FMU's own core (the fallback when no copy can be kept)
 )
-_LAST_MODULES = ("export/test_fmu_inputs.py", "export/test_fmu_standard.py", "export/test_hostile_exports.py")
+_LAST_MODULES = ("export/test_fmu_standard.py", "export/test_hostile_exports.py")
 
 
 def _module_order(items):
