@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from vm_studio.core.elements import RECRUITMENT_FLOOR
 from vm_studio.model import recruitment
 from vm_studio.model.fibertypes import FiberTypeDatabase
 from vm_studio.model.muscles import Muscle, MuscleDatabase
@@ -51,8 +52,8 @@ def recruitment_plot_data(muscle: Muscle, fiber_db: FiberTypeDatabase, mode: str
         np.concatenate(
             [
                 np.linspace(0.0, 1.0, 401),
-                np.clip(np.array([*thresholds, 0.001]) - 1e-9, 0, 1),
-                np.clip(np.array([*thresholds, 0.001]), 0, 1),
+                np.clip(np.array([*thresholds, RECRUITMENT_FLOOR]) - 1e-9, 0, 1),
+                np.clip(np.array([*thresholds, RECRUITMENT_FLOOR]), 0, 1),
             ]
         )
     )
