@@ -136,13 +136,13 @@ def _tol_v(m: int, mstate: NDArray[np.float64]) -> float:
 @jit_inline
 def _free_clip_switch(m: int, mstate: NDArray[np.float64]) -> bool:
     """True if the CE force's clip at 0 (F_CE = max(0, ...), spec 1.2) engaged or released inside muscle m's
-    step while the tendon was slack (force below AUTO_SLACK_F0 at either end) and the fascicle moving
-    (|V| above AUTO_CLIP_MIN_V at either end): a kink in the forces on a free fascicle that the embedded
-    estimate does not see (a 1 ms step across it missed V by 2e-3 L0/s, which the free flight after it
-    kept). At rest, or against a taut tendon, the clip's switch changes nothing that matters."""
+    step while the fascicle was moving (|V| above AUTO_CLIP_MIN_V at either end): a kink in the forces
+    that the embedded estimate does not see. On a free fascicle (tendon slack) a 1 ms step across it
+    missed V by 2e-3 L0/s, which the free flight after it kept; with the tendon barely taut (campaign
+    m0026, 0.002 F0 at the switch) a 1 ms step missed V by 1.3e-3 L0/s and the impact 34 ms later by
+    0.16 % F0 (0.053 % with the switch refined). At rest the switch changes nothing that matters, and
+    the switch is rare on a moving fascicle: the benchmark batches run at the same speed."""
     if (mstate[m, S_FCE_F0] > 0.0) == (mstate[m, S_SAVE + S_FCE_F0] > 0.0):
-        return False
-    if not _slack(m, mstate):
         return False
     return abs(mstate[m, S_V]) > AUTO_CLIP_MIN_V or abs(mstate[m, S_SAVE + S_V]) > AUTO_CLIP_MIN_V  # type: ignore[no-any-return]  # an element of a float64 array is typed Any
 
