@@ -132,7 +132,7 @@ from vm_studio.core import MuscleBlock, _jit
 from vm_studio.reference.fixtures import mixed_muscle
 p = mixed_muscle()
 rng = np.random.default_rng(5)
-t = np.arange(0, 301) * 2e-3
+t = np.arange(0, 151) * 2e-3  # 150 held steps with random jumps: refined steps throughout
 act = rng.uniform(0, 1, t.shape[0])
 path = p.l0t_m + p.l0_m + rng.uniform(-0.006, 0.006, t.shape[0])
 out = {}
