@@ -633,8 +633,10 @@ def _group_summary(scheme: str, group: str, g: list[dict]) -> dict:
     return rec
 
 
-def _force_limit(row: dict) -> float:
-    return LIMIT_FORCE_ILL_F0 if _true(row.get("ill_conditioned")) else LIMIT_FORCE_F0
+def _force_limit(row: dict, ill: set | None = None) -> float:
+    """The force limit of a row: of its case (``ill``, the ill-conditioned case ids), else of the row."""
+    is_ill = row["case_id"] in ill if ill is not None else _true(row.get("ill_conditioned"))
+    return LIMIT_FORCE_ILL_F0 if is_ill else LIMIT_FORCE_F0
 
 
 def _describe(r: dict) -> str:
@@ -664,9 +666,11 @@ def summarize(rows: list[dict], schemes=None, worst: int = 10, out=sys.stdout) -
     def p(*a):
         print(*a, file=out)
 
+    n_sens = len({r["case_id"] for r in rows if math.isfinite(_num(r, "ref_sensitivity_f0"))})
     p(
         f"\n{len(cases)} cases: {len(failed)} reference-failed, {len(ill)} ill-conditioned (the reference "
-        f"moves > {ILL_CONDITIONED_F0:.1%} F0 for a {PERTURBATION_L0:g} L0 initial-length perturbation)"
+        f"moves > {ILL_CONDITIONED_F0:.1%} F0 for a {PERTURBATION_L0:g} L0 initial-length perturbation; "
+        f"sensitivity known for {n_sens} cases, among them every case where a scheme is over {LIMIT_FORCE_F0:.1%} F0)"
     )
     hashes = {}
     for r in rows:
@@ -688,7 +692,7 @@ def summarize(rows: list[dict], schemes=None, worst: int = 10, out=sys.stdout) -
     for scheme in schemes:
         srows = [r for r in usable if r["scheme"] == scheme]
         for group in ("well", "ill"):
-            g = [r for r in srows if _true(r.get("ill_conditioned")) == (group == "ill")]
+            g = [r for r in srows if (r["case_id"] in ill) == (group == "ill")]
             if not g and group == "ill":
                 continue
             rec = _group_summary(scheme, group, g)
@@ -709,7 +713,7 @@ def summarize(rows: list[dict], schemes=None, worst: int = 10, out=sys.stdout) -
                 cells.append(f"{'-':>24}")
                 continue
             df = np.array([_num(r, "max_df_f0") for r in g])
-            over = int((df > np.array([_force_limit(r) for r in g])).sum())
+            over = int((df > np.array([_force_limit(r, ill) for r in g])).sum())
             cells.append(f"{df.max():>14.2e} [{over:>3}/{len(g):>3}]")
         p(f"{s:<24}" + "".join(cells))
     if ill:
@@ -730,7 +734,7 @@ def summarize(rows: list[dict], schemes=None, worst: int = 10, out=sys.stdout) -
             continue
         p(f"\nworst {min(worst, len(g))} cases of {scheme} by force error")
         for r in g[:worst]:
-            flags = ", ILL" if _true(r.get("ill_conditioned")) else ""
+            flags = ", ILL" if r["case_id"] in ill else ""
             p(
                 f"  {r['case_id']:<36} dF {_num(r, 'max_df_f0'):.2e} at {_num(r, 't_worst_f_s'):.3f} s, "
                 f"dL {_num(r, 'max_dl_l0'):.2e}, dV {_num(r, 'max_dv_l0_per_s'):.2e}, {r['status']}{flags}, "

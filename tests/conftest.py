@@ -46,10 +46,21 @@ def _clear_clipboard_after_gui_tests(request):
             QCoreApplication.sendPostedEvents(None, QEvent.Type.DeferredDelete)
             gc.collect()
             QCoreApplication.sendPostedEvents(None, QEvent.Type.DeferredDelete)
-            # What is still alive now outlives the test (modules, caches, the QApplication): moved to
-            # the permanent generation, so that the next test's collections only walk that test's own
-            # objects (a full collection of the whole heap took ~0.5 s per GUI test).
-            gc.freeze()
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    """After a Qt test, once pytest has let go of its fixture values: collect the test's garbage, then
+    move what is still alive (modules, caches, the QApplication, module-scoped fixtures) to the permanent
+    generation, so that the next test's collections walk only that test's own objects (a full
+    collection of the whole heap took ~0.5 s per GUI test). Freezing earlier, in the fixture above,
+    would keep every test's window alive for the rest of the run."""
+    yield
+    if "qtbot" in getattr(item, "fixturenames", ()):
+        import gc
+
+        gc.collect()
+        gc.freeze()
 
 
 # Markers by place (registered in pyproject.toml): ``gui`` = Qt widget tests, ``xvfb`` = tests that start

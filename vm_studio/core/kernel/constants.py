@@ -54,7 +54,7 @@ AUTO_MAX_SUBSTEPS = 64
 #: case, impact 0.24 s after the release: 0.11 L0/s off at 1 ms with AUTO_TOL_V; with 3e-5, 0.02 L0/s).
 AUTO_TOL_V_SLACK = 3e-5
 AUTO_SLACK_F0 = 1e-3
-#: A step across the CE force's clip at 0 with the tendon slack is refined when |V| exceeds this (L0/s).
+#: A step across the CE force's clip at 0 is refined when |V| exceeds this (L0/s) at either end.
 AUTO_CLIP_MIN_V = 1e-2
 #: The tolerances are per AUTO_TOL_STEP_S of simulated time: a step dt below it gets tolerances times
 #: dt / AUTO_TOL_STEP_S, so that the errors summed over a trace do not grow as the step shrinks.
