@@ -670,7 +670,8 @@ def summarize(rows: list[dict], schemes=None, worst: int = 10, out=sys.stdout) -
     p(
         f"\n{len(cases)} cases: {len(failed)} reference-failed, {len(ill)} ill-conditioned (the reference "
         f"moves > {ILL_CONDITIONED_F0:.1%} F0 for a {PERTURBATION_L0:g} L0 initial-length perturbation; "
-        f"sensitivity known for {n_sens} cases, among them every case where a scheme is over {LIMIT_FORCE_F0:.1%} F0)"
+        f"sensitivity known for {n_sens} cases, among them every case where a scheme is over "
+        f"{LIMIT_FORCE_F0:.1%} F0)"
     )
     hashes = {}
     for r in rows:
