@@ -4,7 +4,9 @@ data, and its command line and GUI work with them.
 
 The venv holds only the wheel; its dependencies are the ones this interpreter already has (its
 site-packages is put on the venv's path as a plain directory, so an editable install of this checkout
-there is not active), and the wheel's metadata is checked to declare every dependency of pyproject.toml.
+there is not active). The wheel's metadata is checked to declare every dependency of pyproject.toml,
+and the command line and the GUI to import nothing from any other distribution (this interpreter also
+holds every extra: an undeclared import would be found there).
 """
 
 from __future__ import annotations
@@ -91,6 +93,57 @@ def test_the_wheel_declares_every_dependency(venv):
     declared = {r for r in json.loads(result.stdout) if "extra ==" not in r}
     project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
     assert declared == set(project["dependencies"]) and declared
+
+
+_IMPORTS = textwrap.dedent(
+    """
+    import importlib.metadata as md, json, re, sys
+    def closure(requirement, seen):
+        name = re.split(r"[\\s<>=!~;\\[(]", requirement.strip(), maxsplit=1)[0].lower().replace("_", "-")
+        if name in seen:
+            return
+        seen.add(name)
+        try:
+            requires = md.requires(name) or []
+        except md.PackageNotFoundError:
+            return
+        for r in requires:
+            if "extra ==" not in r:
+                closure(r, seen)
+    allowed = set()
+    closure("vm-studio", allowed)
+    from vm_studio import cli
+    from vm_studio.data import databases_dir
+    db = str(databases_dir() / "human_arm.yaml")
+    assert cli.main(["check", db]) == 0
+    assert cli.main(["simulate", db, "--muscle", "brachialis", "--duration", "0.05", "--activation", "0.5",
+                     "--path-length", "0.13", "--output", "out.csv"]) == 0
+    from vm_studio.gui.app import application
+    from vm_studio.gui.main_window import MainWindow
+    app = application()
+    window = MainWindow()
+    window.open_initial(None, None)
+    owners = md.packages_distributions()
+    foreign = {}
+    for module in list(sys.modules):
+        top = module.split(".")[0]
+        found = [d.lower().replace("_", "-") for d in owners.get(top, [])]
+        if top != "vm_studio" and found and not any(d in allowed for d in found):
+            foreign[top] = found
+    print("RESULT " + json.dumps({"foreign": foreign, "allowed": sorted(allowed)}))
+    """
+)
+
+
+def test_the_command_line_and_the_gui_import_only_declared_dependencies(venv):
+    """With every extra of the test environment on the path, the CLI and the GUI on the shipped databases
+    import nothing from a distribution outside the wheel's declared requirements and theirs."""
+    python, _, work = venv
+    result = _run([str(python), "-c", _IMPORTS], cwd=work, env=_env())
+    assert result.returncode == 0, result.stderr[-3000:]
+    found = json.loads(next(x for x in result.stdout.splitlines() if x.startswith("RESULT "))[7:])
+    assert {"numpy", "scipy", "pyside6-essentials", "pyqtgraph", "pyyaml"} <= set(found["allowed"])
+    assert found["foreign"] == {}, found["foreign"]
 
 
 def test_package_data_is_in_the_wheel_not_the_checkout(venv):
