@@ -31,6 +31,9 @@ inside the input callable). References are cached under ``--refs`` (default: ``r
 kind, tolerances, source of the reference code), so a resumed run or a later run with more schemes does
 not recompute them; the cache files also hold the inputs and the parameters (``params.to_literal()``
 text) of the case. A cached failure is recomputed only if it was a budget failure and the budget grew.
+Where "auto" is over a limit against a Radau reference, that reference is recomputed at 1e-3 times the
+tolerances (VERIFY_FACTOR) and the tighter one stands for every scheme of the case: ``ref_kind`` then
+says so, with how far apart the two were (a campaign FES case was 0.25 % F0 off at rtol 1e-7).
 
 Conditioning
 ------------
@@ -103,6 +106,9 @@ PERTURBATION_L0 = 1e-6
 FINE_FACTOR = 64
 #: Bumped when the content of a cached reference changes meaning (part of the cache key).
 REFERENCE_VERSION = 1
+#: A Radau reference at which "auto" is over a limit is recomputed at this factor times rtol and atol
+#: (run_case); the tighter one stands.
+VERIFY_FACTOR = 1e-3
 MULTI_DT_SEED_TAG = 99
 #: Radau tolerances. Against rtol 1e-10 / atol 1e-12 on 0.6 s of four cases (1-34 units, 1 ms knots),
 #: rtol 1e-7 / atol 1e-9 was within 4e-8 F0, 2e-10 L0 and 2e-7 L0/s (rtol 1e-8: 1.5e-9 F0, 1.3-2x the
@@ -514,12 +520,26 @@ def run_case(
     if conditioning and any(_over_base_force_limit(row) for row in rows):
         ref = get_reference(params, info, sc, spec, Path(ref_dir), rtol, atol, True, budget_s)
     sens = float(ref["sensitivity_f0"])
+    ref_kind = str(ref["kind"])
+    # A Radau reference at which the default is over a limit is verified at VERIFY_FACTOR times the
+    # tolerances: a verdict against the default must not rest on the reference's own error.
+    verify = ref["status"] == "ok" and ref_kind == "radau" and VERIFY_FACTOR < 1.0
+    if verify and any(r["scheme"] == "auto" and _over_any_limit(r, sens) for r in rows):
+        tight = get_reference(
+            params, info, sc, spec, Path(ref_dir), rtol * VERIFY_FACTOR, atol * VERIFY_FACTOR, False, budget_s
+        )
+        if tight["status"] == "ok":
+            shift = float(np.max(np.abs(tight["force_f0"] - ref["force_f0"])))
+            ref_kind = f"radau (verified at rtol {rtol * VERIFY_FACTOR:g}: {shift:.2e} F0 from rtol {rtol:g})"
+            tight["sensitivity_f0"], tight["perturbation_l0"] = ref["sensitivity_f0"], ref["perturbation_l0"]
+            ref = tight
+            rows = [run_scheme(params, sc, r["scheme"], ref) for r in rows]
     common = {
         "case_id": spec.case_id,
         "muscle_index": spec.muscle_index,
         "scenario": spec.scenario,
         "dt_s": spec.dt,
-        "ref_kind": ref["kind"],
+        "ref_kind": ref_kind,
         "ref_status": ref["status"],
         "ref_wall_s": float(ref["wall_s"])
         + (0.0 if math.isnan(ref["sensitivity_wall_s"]) else float(ref["sensitivity_wall_s"])),
@@ -536,6 +556,16 @@ def run_case(
         common["ref_force_min_f0"] = float(np.min(ref["force_f0"]))
         common["ref_force_max_f0"] = float(np.max(ref["force_f0"]))
     return [{**common, **row} for row in rows]
+
+
+def _over_any_limit(row: dict, sensitivity_f0: float) -> bool:
+    """True if a scheme row is over a limit of item 1 (force for the case's conditioning, length,
+    velocity), not finite, or failed."""
+    limit_f = LIMIT_FORCE_ILL_F0 if sensitivity_f0 > ILL_CONDITIONED_F0 else LIMIT_FORCE_F0
+    errors = [row.get(k, math.inf) for k in ERROR_KEYS]
+    if not all(isinstance(e, float) and math.isfinite(e) for e in errors):
+        return True
+    return errors[0] > limit_f or errors[1] > LIMIT_LENGTH_L0 or errors[2] > LIMIT_VELOCITY_L0_PER_S
 
 
 def _over_base_force_limit(row: dict) -> bool:

@@ -32,13 +32,8 @@ LIMIT_F0, LIMIT_L0, LIMIT_V, LIMIT_ILL_F0 = 1e-3, 1e-3, 0.03, 5e-3
 #: (case, step as a fraction of the stored one) -> what the default gives there, for a case the default
 #: does not meet (strict xfail: the test fails as soon as one of them passes, so the list cannot go
 #: stale).
-_FES_RELAXATION = (
-    "converged model difference, not a step-size error: auto and sdirk2 both tend to 0.253 % F0 as dt -> 0 "
-    "(FES, 26 units, relaxation 30 ms after the activation steps down to 0 at 34 pps)"
-)
 _KINK_VELOCITY = "V one sample after a path kink (2.35 L0/s, L0 1.25 cm): 0.077 L0/s at 1 ms, 0.081 at 0.5 ms"
 GAPS: dict[tuple[str, float], str] = {
-    **{("m0027-isometric_step-1ms", f): _FES_RELAXATION for f in (1.0, 0.5, 0.25, 0.1)},
     ("m0027-passive_stretch-1ms", 1.0): _KINK_VELOCITY,
     ("m0027-passive_stretch-1ms", 0.5): _KINK_VELOCITY,
 }
