@@ -100,7 +100,7 @@ class _StateArray:
     """A state array of :class:`MuscleBatch` (mstate, ustate, tstate) in the batch's own storage, which is
     in the kernel's layout (:func:`kernel.empty_state`).
 
-    Reading gives the storage (ustate: a view of its first ``n_units`` rows, see ``_KERNEL_MIN_UNIT_ROWS``);
+    Reading gives the storage (ustate: a view of its first ``n_units`` rows, see kernel.MIN_UNIT_ROWS);
     assigning copies the values into it (another shape is refused). The kernel therefore always gets its
     arrays in one layout: a second layout would cost a second numba specialisation (~25 s).
     """
@@ -130,12 +130,6 @@ class _StateArray:
         if arr.shape != current.shape:
             raise ValueError(f"{self.name} must have shape {current.shape}, got {arr.shape}")
         current[...] = arr
-
-
-#: Rows of the kernel's unit arrays (upar, ustate) at least: a one-row Fortran-ordered array is also
-#: C-contiguous, numba types it as a C array and would compile the kernel again for one-unit batches.
-#: The padding rows belong to no muscle (outside every ustart range) and are never read.
-_KERNEL_MIN_UNIT_ROWS = 2
 
 
 class MuscleBatch:
@@ -199,14 +193,8 @@ class MuscleBatch:
         #: The scheme each muscle is integrated with, batch order: a name of _SCHEMES other than "auto",
         #: or "auto(ros2)" / "auto(ros2_resolved)" (error-controlled, on that base scheme).
         self.muscle_schemes = tuple(names[int(code)] for code in self._scheme_codes)
-        #: Motor units of the batch (rows of :attr:`ustate`; the kernel's unit arrays may have padding
-        #: rows below them, _KERNEL_MIN_UNIT_ROWS).
-        self.n_units = p.n_units
-        rows = max(p.n_units, _KERNEL_MIN_UNIT_ROWS)
-        self._upar = np.zeros((rows, p.upar.shape[1]), order="F")
-        self._upar[: p.n_units] = p.upar
         self._mstate_storage, self._ustate_storage, self._tstate_storage = kern.empty_state(
-            p.n_muscles, p.n_types, rows
+            p.n_muscles, p.n_types, p.n_units
         )
         self.f0_n = p.mpar[:, kern.M_F0].copy()
         # step()'s input buffers: activation, path (m), stimulus (pps); rows of one C-contiguous array
@@ -232,6 +220,11 @@ class MuscleBatch:
     @property
     def n_muscles(self) -> int:
         return self.packed.n_muscles
+
+    @property
+    def n_units(self) -> int:
+        """Motor units of the batch (the rows of :attr:`ustate`)."""
+        return self.packed.n_units
 
     @property
     def path_length_range_m(self) -> NDArray[np.float64]:
@@ -413,7 +406,7 @@ class MuscleBatch:
         self.ustate[:, kern.X_YIELD] = 1.0
         self.tstate[:, kern.Y_YIELD] = 1.0
         kern.prime_batch(
-            p.mpar, p.tpar, self._upar, p.utype, p.tstart, p.ustart,
+            p.mpar, p.tpar, p.upar, p.utype, p.tstart, p.ustart,
             self._mstate_storage, self._ustate_storage, self._tstate_storage,
         )  # fmt: skip
         self.time_s = start
@@ -487,7 +480,7 @@ class MuscleBatch:
             self._admit(act, path, stim, t_in)
         if hold:
             kern.jump_inputs(
-                act, path, stim, p.mpar, p.tpar, self._upar, p.utype, p.tstart, p.ustart,
+                act, path, stim, p.mpar, p.tpar, p.upar, p.utype, p.tstart, p.ustart,
                 self._mstate_storage, self._ustate_storage, self._tstate_storage,
             )  # fmt: skip
         kern.step_batch(
@@ -498,7 +491,7 @@ class MuscleBatch:
             self._scheme_codes,
             p.mpar,
             p.tpar,
-            self._upar,
+            p.upar,
             p.utype,
             p.tstart,
             p.ustart,
@@ -645,8 +638,8 @@ class MuscleBatch:
         out_force[0] = self.mstate[:, kern.S_FORCE_F0]
         out_l[0] = self.mstate[:, kern.S_L]
         out_v[0] = self.mstate[:, kern.S_V]
-        # the kernel records every row of its unit arrays (padding included: _KERNEL_MIN_UNIT_ROWS)
-        out_units = np.zeros((n_f if internals else 1, self._upar.shape[0], kern.N_USTATE))
+        # the kernel records every row of its unit arrays (padding included: kernel.MIN_UNIT_ROWS)
+        out_units = np.zeros((n_f if internals else 1, p.upar.shape[0], kern.N_USTATE))
         out_units[0] = self._ustate_storage[:, : kern.N_USTATE]
         kern.run_batch(
             fine_t,
@@ -656,7 +649,7 @@ class MuscleBatch:
             self._scheme_codes,
             p.mpar,
             p.tpar,
-            self._upar,
+            p.upar,
             p.utype,
             p.tstart,
             p.ustart,

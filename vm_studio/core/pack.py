@@ -72,7 +72,10 @@ class Packed:
             upars.append(u)
             utypes.append(p.units["unit_type_index"].astype(np.int64) + self.tstart[m])
         self.tpar = np.ascontiguousarray(np.concatenate(tpars))
-        self.upar = np.asfortranarray(np.concatenate(upars))  # columns contiguous (kernel.UNIT_TYPE_COLUMNS)
+        n_units = int(self.ustart[-1])
+        # columns contiguous (kernel.UNIT_TYPE_COLUMNS); kernel.unit_rows rows, the padding zero
+        self.upar = np.zeros((kern.unit_rows(n_units), kern.N_UPAR), order="F")
+        self.upar[:n_units] = np.concatenate(upars)
         self.utype = np.ascontiguousarray(np.concatenate(utypes)).astype(np.int64)
         self.n_muscles = n_m
         self.n_types = int(self.tstart[-1])

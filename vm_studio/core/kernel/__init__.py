@@ -54,11 +54,13 @@ from .constants import ROS2_OMEGA_H as ROS2_OMEGA_H
 from .constants import ROS2_RESOLVED_OMEGA_H as ROS2_RESOLVED_OMEGA_H
 from .constants import TAU_UEFF_FALL_S as TAU_UEFF_FALL_S
 from .constants import TAU_UEFF_RISE_S as TAU_UEFF_RISE_S
+from .driver import MIN_UNIT_ROWS as MIN_UNIT_ROWS
 from .driver import _check_shapes as _check_shapes
 from .driver import auto_scheme_codes as auto_scheme_codes
 from .driver import empty_state as empty_state
 from .driver import run_batch as run_batch
 from .driver import step_batch as step_batch
+from .driver import unit_rows as unit_rows
 from .fiber_protocol import (
     run_fiber as run_fiber,
 )

@@ -164,13 +164,24 @@ def auto_scheme_codes(mpar: NDArray[np.float64]) -> NDArray[np.int64]:
     ).astype(np.int64)
 
 
+#: Rows of the unit arrays (upar, ustate) at least: a one-row Fortran-ordered array is also C-contiguous,
+#: numba types it as a C array and would compile the kernel a second time for one-unit batches. The
+#: padding rows belong to no muscle (outside every ustart range) and are never read.
+MIN_UNIT_ROWS = 2
+
+
+def unit_rows(n_units: int) -> int:
+    """Rows of the unit arrays of a batch of ``n_units`` motor units (see MIN_UNIT_ROWS)."""
+    return n_units if n_units > MIN_UNIT_ROWS else MIN_UNIT_ROWS
+
+
 def empty_state(
     n_muscles: int, n_types: int, n_units: int
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Zeroed state arrays (mstate, ustate, tstate) of the right shapes and orders (ustate: state
-    columns 0..N_USTATE-1 then scratch, Fortran-ordered)."""
+    columns 0..N_USTATE-1 then scratch, Fortran-ordered, :func:`unit_rows` rows)."""
     return (
         np.zeros((n_muscles, N_MSTATE)),
-        np.zeros((n_units, N_USTATE_ALL), order="F"),
+        np.zeros((unit_rows(n_units), N_USTATE_ALL), order="F"),
         np.zeros((n_types, N_TSTATE)),
     )
