@@ -127,11 +127,8 @@ def _module_order(items):
         counts[item.path] = counts.get(item.path, 0) + 1
 
     def key(item):
-        name = (
-            item.path.resolve().relative_to(tests_dir).as_posix()
-            if item.path.is_relative_to(tests_dir)
-            else item.path.as_posix()
-        )
+        path = item.path.resolve()
+        name = path.relative_to(tests_dir).as_posix() if path.is_relative_to(tests_dir) else path.as_posix()
         if name in _FIRST_MODULES:
             return (0, _FIRST_MODULES.index(name))
         if name in _LAST_MODULES:
