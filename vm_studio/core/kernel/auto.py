@@ -134,7 +134,7 @@ def _tol_v(m: int, mstate: NDArray[np.float64]) -> float:
 
 
 @jit_inline
-def _free_clip_switch(m: int, mstate: NDArray[np.float64]) -> bool:
+def _clip_switch_in_motion(m: int, mstate: NDArray[np.float64]) -> bool:
     """True if the CE force's clip at 0 (F_CE = max(0, ...), spec 1.2) engaged or released inside muscle m's
     step while the fascicle was moving (|V| above AUTO_CLIP_MIN_V at either end): a kink in the forces
     that the embedded estimate does not see. On a free fascicle (tendon slack) a 1 ms step across it
@@ -157,7 +157,7 @@ def _step_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np
     units' length sensitivity (AUTO_UNIT_LENGTH_GAIN_F0_PER_L0, or the tendon stiffness if smaller);
     over AUTO_TOL_F0, AUTO_TOL_L0 (the length estimate, plus the miss while the tendon is slack) and
     :func:`_tol_v`, each times :func:`_tol_scale`."""
-    if _free_clip_switch(m, mstate):
+    if _clip_switch_in_motion(m, mstate):
         return math.inf
     l0 = mpar[m, M_L0]
     l0t = mpar[m, M_L0T]
