@@ -13,11 +13,13 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import site
 import subprocess
 import sys
 import textwrap
 import tomllib
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -25,6 +27,10 @@ import pytest
 import vm_studio
 
 REPO = Path(__file__).resolve().parents[1]
+
+
+#: What the wheel is not built from: build products, environments, caches and version control.
+_NOT_SOURCES = ("build", "dist", "*.egg-info", ".git", ".venv", "__pycache__", ".pytest_cache", "*.nb[ic]")
 
 
 def _run(argv, cwd, env=None, timeout=600):
@@ -36,6 +42,9 @@ def venv(tmp_path_factory):
     """(python, vm-studio, work folder) of a venv holding only the wheel and its dependencies."""
     root = tmp_path_factory.mktemp("wheel")
     dist = root / "dist"
+    # built from a copy without the checkout's build/ folder, whose stale files setuptools would reuse
+    source = root / "source"
+    shutil.copytree(REPO, source, ignore=shutil.ignore_patterns(*_NOT_SOURCES))
     built = _run(
         [
             sys.executable,
@@ -46,16 +55,19 @@ def venv(tmp_path_factory):
             "--no-build-isolation",
             "-w",
             str(dist),
-            str(REPO),
+            str(source),
         ],
         cwd=root,
     )
     if built.returncode != 0:  # no setuptools>=77 in this interpreter: build it isolated
         built = _run(
-            [sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", str(dist), str(REPO)], cwd=root
+            [sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", str(dist), str(source)], cwd=root
         )
     assert built.returncode == 0, built.stderr[-3000:]
     (wheel,) = dist.glob("vm_studio-*.whl")
+    with zipfile.ZipFile(wheel) as archive:
+        modules = {n for n in archive.namelist() if n.startswith("vm_studio/") and n.endswith(".py")}
+    assert modules == {p.relative_to(REPO).as_posix() for p in (REPO / "vm_studio").rglob("*.py")}
     env_dir = root / "venv"
     made = _run([sys.executable, "-m", "venv", "--without-pip", str(env_dir)], cwd=root)
     assert made.returncode == 0, made.stderr
