@@ -33,7 +33,8 @@ not recompute them; the cache files also hold the inputs and the parameters (``p
 text) of the case. A cached failure is recomputed only if it was a budget failure and the budget grew.
 Where "auto" is over a limit against a Radau reference, that reference is recomputed at 1e-3 times the
 tolerances (VERIFY_FACTOR) and the tighter one stands for every scheme of the case: ``ref_kind`` then
-says so, with how far apart the two were (a campaign FES case was 0.25 % F0 off at rtol 1e-7).
+says so, with how far apart the two were. (It caught a defect of the reference's event logic, since
+fixed: a campaign FES case moved by 0.25 % F0 between rtol 1e-7 and 1e-10; it now moves by 2e-9 F0.)
 
 Conditioning
 ------------

@@ -2,8 +2,9 @@
 
 Each ``tests/core/data/*.npz`` holds one case of the accuracy campaign (``benchmarks/accuracy_campaign.py
 --export-worst``; the two ``slack_reengage_*`` cases by ``benchmarks/make_slack_cases.py``;
-``m0012-passive_stretch-1ms`` from the campaign's cache with a Radau reference at rtol 1e-9, the mode
-set to natural for Radau: its activation is 0 throughout, so every mode is the same passive muscle):
+``m0012-passive_stretch-1ms`` from the campaign's cache, the mode set to natural for Radau: its
+activation is 0 throughout, so every mode is the same passive muscle; the Radau references recomputed at
+rtol 1e-9, or the tighter ``info["reference_rtol"]``, by ``benchmarks/rereference_cases.py``):
 the input samples on the user's grid (linear in between, the core's convention), the compiled
 ``BlockParameters`` and the reference traces, so that no Radau integration runs here.
 
@@ -34,24 +35,10 @@ LIMIT_F0, LIMIT_L0, LIMIT_V, LIMIT_ILL_F0 = 1e-3, 1e-3, 0.03, 5e-3
 #: stale).
 _KINK_VELOCITY = "V one sample after a path kink (2.35 L0/s, L0 1.25 cm): 0.077 L0/s at 1 ms, 0.081 at 0.5 ms"
 _KINK_VELOCITY_37 = "V one sample after a path kink (natural_continuous, 353 F0/L0 tendon): 0.073 L0/s, 1 ms"
-_FES_TRAINS = (
-    "converged difference from the Radau reference (verified at rtol 1e-10), not a step-size error, FES "
-    "trains on a compliant tendon: m0033 0.22 % F0 at 1 ms, 0.20 % at 0.1 ms; m0044 0.37 % at every step"
-)
-_LENGTH_STOP = (
-    "the kernel stops the fascicle at FASCICLE_LENGTH_MIN_L0 = 0.5 L0 (core/ranges.py); the Radau reference "
-    "has no stop and shortens to 0.469 L0 (4.7 % L0, 2.4 L0/s at every step size)"
-)
 GAPS: dict[tuple[str, float], str] = {
     ("m0027-passive_stretch-1ms", 1.0): _KINK_VELOCITY,
     ("m0027-passive_stretch-1ms", 0.5): _KINK_VELOCITY,
     ("m0037-passive_stretch-1ms", 1.0): _KINK_VELOCITY_37,
-    **{
-        (case, f): _FES_TRAINS
-        for case in ("m0033-fes_trains-1ms", "m0044-fes_trains-1ms")
-        for f in (1.0, 0.5, 0.25, 0.1)
-    },
-    **{("m0038-isometric_step-1ms", f): _LENGTH_STOP for f in (1.0, 0.5, 0.25, 0.1)},
 }
 
 

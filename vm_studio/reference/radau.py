@@ -5,8 +5,16 @@ branch, F_CE clipping, FPE2 onset, the |L^beta - 1| kink of FL), so a naive stif
 Here the integration is cut at every input knot, every branch is held fixed inside a segment, and a
 terminal event (the smallest signed distance to any switch) ends the segment where one would flip;
 the branches are then re-selected - for a switch sitting at zero, by a look-ahead along the vector
-field - and integration restarts. The Jacobian is exact to rounding: complex-step differentiation of
-the same right-hand side written with analytic functions (the branches being fixed).
+field - and integration restarts. Each switch's event threshold is offset so that the event function is
+positive at a segment's start (a switch that the look-ahead put on the branch it is about to enter
+would otherwise hold the minimum below zero, and scipy, which sees only sign changes, would miss every
+other switch of the segment). The Jacobian is exact to rounding: complex-step differentiation of the
+same right-hand side written with analytic functions (the branches being fixed).
+
+The fascicle's hard stop of the kernel (ranges.FASCICLE_LENGTH_MIN_L0) is a switch too: a fascicle
+that reaches it while shortening stops there (V = 0, an inelastic stop, as the kernel's
+_stop_fascicle), stays there (L and V frozen, the units still evolving at the stop's length) while the
+net force G = FSE - FCE presses it against the stop, and is released when G turns positive.
 
 Supported recruitment modes: "natural", "natural_no_leff" and "fes" (the unit-based modes; the
 natural-continuous mode is not covered). Equations: spec 1.1-1.2, 4.4-4.5, 5.3-5.4, 6.
@@ -22,6 +30,7 @@ from scipy.integrate import solve_ivp
 from vm_studio.core import BlockParameters
 from vm_studio.core.elements import RECRUITMENT_FLOOR
 from vm_studio.core.initial import initial_length_l0
+from vm_studio.core.ranges import FASCICLE_LENGTH_MIN_L0
 
 __all__ = ["ReferenceResult", "reference_simulate"]
 
@@ -159,6 +168,9 @@ class _Model:
         lt = (self.path(t) - L * p.l0_m) / p.l0t_m
         fse = g["ct"] * g["kt"] * _softplus((lt - g["lrt"]) / g["kt"])
         dv = self.k * (fse - fce)
+        if br["stopped"]:  # pressed against the fascicle's stop: L and V frozen (V = 0 there)
+            out = np.concatenate([0.0 * V[None, :], 0.0 * dv[None, :], dfint, dfeff, dleff, dsag, dy], axis=0)
+            return out if y.ndim == 2 else out[:, 0]
         out = np.concatenate([V[None, :], dv[None, :], dfint, dfeff, dleff, dsag, dy], axis=0)
         return out if y.ndim == 2 else out[:, 0]
 
@@ -167,8 +179,10 @@ class _Model:
         yc = y[:, None] + 1j * _COMPLEX_STEP * np.eye(n)
         return np.imag(self.rhs(t, yc, br)) / _COMPLEX_STEP
 
-    def raw_switches(self, t, y):
-        """Signed distances to every switch (positive = the 'upper' branch)."""
+    def raw_switches(self, t, y, stopped=False):
+        """Signed distances to every switch (positive = the 'upper' branch). The last one is the
+        fascicle's stop: the distance L - FASCICLE_LENGTH_MIN_L0 while free; while ``stopped``, the net
+        force G = FSE - FCE (F0) that would move the fascicle off the stop (positive: released)."""
         L, V, fint, feff, leff, sag, yy = self.split(y)
         p = self.p
         fenv = self.fenv(t, self.u(t) >= self.on)
@@ -194,12 +208,18 @@ class _Model:
         )
         raw = fpe1 + np.sum(a_t * (flv * fvv + fpe2))
         del fenv
+        if stopped:
+            lt = (self.path(t) - L * p.l0_m) / p.l0t_m
+            fse = g["ct"] * g["kt"] * np.logaddexp(0.0, (lt - g["lrt"]) / g["kt"])
+            free = fse - max(raw, 0.0)
+        else:
+            free = L - FASCICLE_LENGTH_MIN_L0
         return np.concatenate(
             [
                 self.u(t) - self.on,  # recruited
                 fint - feff,  # rising
                 feff - 0.1,  # sag high
-                [V, -raw, g["lr2"] - L, L - 1.0],  # v_pos, clip, fpe2_on, l_long
+                [V, -raw, g["lr2"] - L, L - 1.0, free],  # v_pos, clip, fpe2_on, l_long, free
             ]
         )
 
@@ -213,15 +233,18 @@ class _Model:
             "clip": bool(h[3 * n + 1] > 0.0),
             "fpe2_on": bool(h[3 * n + 2] > 0.0),
             "l_long": bool(h[3 * n + 3] > 0.0),
+            "stopped": not bool(h[3 * n + 4] > 0.0),
         }
 
-    def mask(self, y, t):
+    def mask(self, y, t, stopped=False):
         n = self.n
         _L, _V, fint, feff, _leff, _sag, _yy = self.split(y)
-        m = np.ones(3 * n + 4, dtype=bool)
+        m = np.ones(3 * n + 5, dtype=bool)
         at_rest = (fint == 0.0) & (feff == 0.0) & (self.u(t) < self.on)
         m[n : 2 * n] = ~at_rest
         m[2 * n : 3 * n] = self.sag_on
+        if stopped:  # V = 0 and L frozen: only the release switch stands for the mechanics
+            m[3 * n : 3 * n + 4] = False
         return m
 
 
@@ -276,43 +299,51 @@ def reference_simulate(
     # only sign changes of the single min-function). The branch is wrong for |h| < 1e-11 at most.
     tol_switch = 1e-11
     atol_vec = np.full(model.n_state, atol)
+    stopped = False  # pressed against the fascicle's stop (FASCICLE_LENGTH_MIN_L0)
     for cut in cuts:
         stalls = 0
         while t < cut:
-            h = model.raw_switches(t, y)
+            h = model.raw_switches(t, y, stopped)
             br = model.branches_from(h)
             near = np.abs(h) < 100.0 * tol_switch
             if np.any(near):
                 delta = 1e-9
-                h_ahead = model.raw_switches(t + delta, y + delta * model.rhs(t, y, br))
+                br["stopped"] = stopped
+                h_ahead = model.raw_switches(t + delta, y + delta * model.rhs(t, y, br), stopped)
                 choose = np.where(near & (h_ahead != 0.0), h_ahead, h)
                 br = model.branches_from(choose)
-            active = model.mask(y, t)
+            br["stopped"] = stopped  # the stop's branch changes only at its events, below
+            active = model.mask(y, t, stopped)
             sign = np.where(
                 np.concatenate(
                     [
                         br["recruited"],
                         br["rise"],
                         br["sag_hi"],
-                        [br["v_pos"], br["clip"], br["fpe2_on"], br["l_long"]],
+                        [br["v_pos"], br["clip"], br["fpe2_on"], br["l_long"], not stopped],
                     ]
                 ),
                 1.0,
                 -1.0,
             )
-            if stalls > 3:  # a zero-length segment repeated: drop the stuck switches from the event
+            end = cut
+            if stalls > 3:  # a zero-length segment repeated: the stuck switches leave the event briefly
                 active &= ~near
+                end = min(cut, t + 1e-9)
+            # Each switch fires when sign h falls tol_switch below its value at the segment's start or
+            # below 0, whichever is lower, so that the event function starts positive.
+            threshold = tol_switch + np.maximum(0.0, -(sign * h))
 
-            def event(tt, yy, sign=sign, active=active):
-                hv = model.raw_switches(tt, yy)
-                return float(np.min((sign * hv)[active])) + tol_switch if np.any(active) else 1.0
+            def event(tt, yy, sign=sign, active=active, threshold=threshold, stopped=stopped):
+                hv = model.raw_switches(tt, yy, stopped)
+                return float(np.min((sign * hv + threshold)[active])) if np.any(active) else 1.0
 
             event.terminal = True
             event.direction = -1.0
-            sel = (times > t) & (times <= cut)
+            sel = (times > t) & (times <= end)
             sol = solve_ivp(
                 lambda tt, yy, br=br: model.rhs(tt, yy, br),
-                (t, cut),
+                (t, end),
                 y,
                 method="Radau",
                 rtol=rtol,
@@ -321,15 +352,23 @@ def reference_simulate(
                 events=[event],
                 dense_output=True,
             )
-            segments += 1
             if sol.status < 0:
                 raise RuntimeError(f"Radau reference failed at t = {t}: {sol.message}")
+            segments += 1
             t_new = float(sol.t[-1])
             idx = np.nonzero(sel & (times <= t_new))[0]
             if idx.size:
                 out_y[idx] = sol.sol(times[idx]).T
             stalls = stalls + 1 if t_new - t < 1e-13 else 0
             t, y = t_new, sol.y[:, -1].copy()
+            if stopped:
+                if model.raw_switches(t, y, True)[-1] > 0.0:  # released: G > 0 moves it off the stop
+                    stopped = False
+            elif y[0] <= FASCICLE_LENGTH_MIN_L0 and y[1] < 0.0:  # reaches the stop: inelastic (V = 0)
+                y[0] = FASCICLE_LENGTH_MIN_L0
+                y[1] = 0.0
+                stopped = not model.raw_switches(t, y, True)[-1] > 0.0
+                stalls = 0
             if stalls > 10:
                 raise RuntimeError(f"Radau reference stalls at a switch at t = {t}")
     length = out_y[:, 0]
