@@ -33,13 +33,7 @@ LIMIT_F0, LIMIT_L0, LIMIT_V, LIMIT_ILL_F0 = 1e-3, 1e-3, 0.03, 5e-3
 #: (case, step as a fraction of the stored one) -> what the default gives there, for a case the default
 #: does not meet (strict xfail: the test fails as soon as one of them passes, so the list cannot go
 #: stale).
-_KINK_VELOCITY = "V one sample after a path kink (2.35 L0/s, L0 1.25 cm): 0.077 L0/s at 1 ms, 0.081 at 0.5 ms"
-_KINK_VELOCITY_37 = "V one sample after a path kink (natural_continuous, 353 F0/L0 tendon): 0.073 L0/s, 1 ms"
-GAPS: dict[tuple[str, float], str] = {
-    ("m0027-passive_stretch-1ms", 1.0): _KINK_VELOCITY,
-    ("m0027-passive_stretch-1ms", 0.5): _KINK_VELOCITY,
-    ("m0037-passive_stretch-1ms", 1.0): _KINK_VELOCITY_37,
-}
+GAPS: dict[tuple[str, float], str] = {}
 
 
 def _load(path: Path) -> dict:

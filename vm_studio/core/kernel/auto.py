@@ -17,6 +17,7 @@ from ..elements import (
     fse_slope,
 )
 from .constants import (
+    AUTO_CLIP_DAMPING_H,
     AUTO_CLIP_MIN_V,
     AUTO_MAX_SUBSTEPS,
     AUTO_SLACK_F0,
@@ -45,6 +46,7 @@ from .layout import (
     S_FCE_F0,
     S_FORCE_F0,
     S_G,
+    S_GV,
     S_L,
     S_NMECH,
     S_NSUB,
@@ -216,7 +218,9 @@ def _refine_muscle(
     tstate: NDArray[np.float64],
 ) -> None:
     """Redo muscle m's step dt (its state at the step start in the save columns) in 2 n, 4 n, 8 n, ...
-    equal sub-steps of the same scheme (n = the mechanics sub-steps the single step took, S_NMECH), inputs
+    equal sub-steps of the same scheme (n = the mechanics sub-steps the single step took, S_NMECH; across
+    the CE force's clip, doubled until h K |dG/dV| <= AUTO_CLIP_DAMPING_H, campaign m0027: a light muscle
+    whose viscosity damps at K eta = 3.8e4/s missed V by 4.5e-4 L0/s with 2 and 4 sub-steps alike), inputs
     linear over the step, until two successive results differ by at most the local tolerances in force
     (AUTO_TOL_F0), length (AUTO_TOL_L0) and velocity (:func:`_tol_v`), each times :func:`_tol_scale`, or
     AUTO_MAX_SUBSTEPS is reached; the last result stands. The single step's result is in mstate on
@@ -237,6 +241,13 @@ def _refine_muscle(
     n_sub = 2 * int(mstate[m, S_NMECH])
     if n_sub < 2:
         n_sub = 2
+    if _clip_switch_in_motion(m, mstate):
+        # The CE's damping K dG/dV (viscosity, FV) vanishes at the clip: an L-stable step that damps it with
+        # the start's Jacobian misses V by an amount that does not shrink while h K |dG/dV| >> 1, so two
+        # such refinements agree while both are wrong. The sub-steps start from the resolved rate.
+        rate = mpar[m, M_K] * max(abs(mstate[m, S_GV]), abs(mstate[m, S_SAVE + S_GV])) * dt
+        while n_sub < AUTO_MAX_SUBSTEPS and rate > AUTO_CLIP_DAMPING_H * n_sub:
+            n_sub *= 2
     if n_sub > AUTO_MAX_SUBSTEPS:
         n_sub = AUTO_MAX_SUBSTEPS
     while True:

@@ -50,12 +50,18 @@ AUTO_TRIGGER = 6.0
 AUTO_UNIT_LENGTH_GAIN_F0_PER_L0 = 50.0
 AUTO_MAX_SUBSTEPS = 64
 #: The velocity tolerance while the tendon is slack (force below AUTO_SLACK_F0 at either end of the step):
-#: a free flight turns a velocity error into a length error and a shifted impact (the stored passive-stretch
-#: case, impact 0.24 s after the release: 0.11 L0/s off at 1 ms with AUTO_TOL_V; with 3e-5, 0.02 L0/s).
-AUTO_TOL_V_SLACK = 3e-5
+#: a free flight turns a velocity error into a length error and a shifted tendon impact (the stored
+#: passive-stretch case, impact 0.24 s after the release: 0.11 L0/s off at 1 ms with AUTO_TOL_V, 0.02 with
+#: 3e-5). Light muscles decelerate sharply at the impact (campaign m0037, 44 g, F0 471 N: 1.5 L0/s to 0
+#: in 2 ms), where the velocity one sample after it is ~400x the flight's velocity error: 0.073 L0/s
+#: with 3e-5, 0.025 with 1e-5.
+AUTO_TOL_V_SLACK = 1e-5
 AUTO_SLACK_F0 = 1e-3
 #: A step across the CE force's clip at 0 is refined when |V| exceeds this (L0/s) at either end.
 AUTO_CLIP_MIN_V = 1e-2
+#: A step refined across that clip starts from sub-steps h with h K |dG/dV| <= AUTO_CLIP_DAMPING_H (the CE
+#: damping rate, the larger of the step's two ends; :func:`_refine_muscle`).
+AUTO_CLIP_DAMPING_H = 1.0
 #: The tolerances are per AUTO_TOL_STEP_S of simulated time: a step dt below it gets tolerances times
 #: dt / AUTO_TOL_STEP_S, so that the errors summed over a trace do not grow as the step shrinks.
 AUTO_TOL_STEP_S = 1e-3
