@@ -65,7 +65,9 @@ def rereference(path: Path, rtol: float) -> str:
     kind = "radau" if rtol == 1e-7 else f"radau rtol {rtol:g}"
     cc.save_exported_case(
         path,
-        replace(case, reference=new, reference_kind=kind, info={**case.info, "reference_rtol": rtol}, errors={}),
+        replace(
+            case, reference=new, reference_kind=kind, info={**case.info, "reference_rtol": rtol}, errors={}
+        ),
     )
     return (
         f"{path.name}: rtol {rtol:g}, {time.perf_counter() - started:.0f} s; reference moved by "
