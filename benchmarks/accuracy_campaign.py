@@ -1,7 +1,8 @@
 """Seeded, resumable, randomised accuracy campaign of the fixed-step schemes against a tight reference.
 
     python benchmarks/accuracy_campaign.py --muscles 300 --seed 1 --schemes auto,ros2,ros2_resolved,sdirk2 \\
-        --out benchmarks/results/campaign.csv [--resume] [--dt 0.001] [--workers N] [--limit-cases K]
+        --out benchmarks/results/campaign.csv [--resume] [--dt 0.001] [--workers N] [--limit-cases K] \\
+        [--cases ID,...]
     python benchmarks/accuracy_campaign.py --out benchmarks/results/campaign.csv --report-only
     python benchmarks/accuracy_campaign.py --out benchmarks/results/campaign.csv --report-only \\
         --export-worst 10 benchmarks/results/worst
@@ -16,7 +17,8 @@ Case 0 is the built-in slack/re-engagement case (:func:`campaign_cases.slack_cas
 with ``--dt a,b,...`` every case runs at exactly those steps; without it every case runs at 1 ms and a
 subset (each (muscle, scenario) pair with probability ``--multi-dt-fraction``, drawn from
 ``default_rng([seed, i, code(s), 99])``; case 0 always) also at 0.5 and 2 ms. ``--limit-cases K`` keeps
-the first K cases of that list (so ``--limit-cases 40 --resume`` extends a ``--limit-cases 20`` run).
+the first K cases of that list (so ``--limit-cases 40 --resume`` extends a ``--limit-cases 20`` run);
+``--cases ID,ID`` keeps the named cases (a rerun of the worst of an earlier run).
 
 Reference
 ---------
@@ -866,6 +868,11 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--limit-cases", type=int, default=None, help="keep only the first K cases of the list")
+    ap.add_argument(
+        "--cases",
+        default=None,
+        help="keep only these case ids (comma-separated: m0038-isometric_step-1ms,...)",
+    )
     ap.add_argument("--rtol", type=float, default=DEFAULT_RTOL)
     ap.add_argument("--atol", type=float, default=DEFAULT_ATOL)
     ap.add_argument("--no-conditioning", action="store_true", help="skip the perturbed reference rerun")
@@ -889,6 +896,13 @@ def main(argv=None) -> int:
         cases = case_list(args.muscles, args.seed, dts, args.multi_dt_fraction)
         if args.limit_cases is not None:
             cases = cases[: args.limit_cases]
+        if args.cases:
+            wanted = {c.strip() for c in args.cases.split(",") if c.strip()}
+            unknown = wanted - {c.case_id for c in cases}
+            if unknown:
+                print(f"--cases: not cases of this campaign: {', '.join(sorted(unknown))}", file=sys.stderr)
+                return 2
+            cases = [c for c in cases if c.case_id in wanted]
         existing = read_rows(out)
         if existing and not (args.resume or args.overwrite):
             print(
