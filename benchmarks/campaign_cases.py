@@ -603,7 +603,8 @@ class ExportedCase:
     """A case exported by ``accuracy_campaign.py --export-worst``: inputs, params and reference traces.
 
     ``reference`` maps ``force_f0``, ``fascicle_length_l0``, ``fascicle_velocity_l0_per_s`` to arrays over
-    ``t``; ``reference_kind`` is "radau" or "sdirk2_dt/64"; ``errors`` holds the campaign's recorded
+    ``t``; ``reference_kind`` is "radau" (the campaign's tolerances), "radau rtol <r>" (recomputed by
+    ``rereference_cases.py``) or "sdirk2_dt/64"; ``errors`` holds the campaign's recorded
     errors per scheme (max |dF| F0, |dL| L0, |dV| L0/s).
     """
 

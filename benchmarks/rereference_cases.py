@@ -62,11 +62,14 @@ def rereference(path: Path, rtol: float) -> str:
         "fascicle_velocity_l0_per_s": ref.fascicle_velocity_l0_per_s,
     }
     change = [float(np.max(np.abs(new[k] - case.reference[k]))) for k in new]
-    kind = "radau" if rtol == 1e-7 else f"radau rtol {rtol:g}"
     cc.save_exported_case(
         path,
         replace(
-            case, reference=new, reference_kind=kind, info={**case.info, "reference_rtol": rtol}, errors={}
+            case,
+            reference=new,
+            reference_kind=f"radau rtol {rtol:g}",
+            info={**case.info, "reference_rtol": rtol},
+            errors={},
         ),
     )
     return (
