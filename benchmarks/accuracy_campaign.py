@@ -22,35 +22,34 @@ the first K cases of that list (so ``--limit-cases 40 --resume`` extends a ``--l
 
 Reference
 ---------
-Radau (:func:`vm_studio.reference.radau.reference_simulate`, ``--rtol``/``--atol``, default 1e-7/1e-9)
-driven by ``np.interp`` of the same input samples the schemes get, with every sample time as a knot.
-The Radau reference does not cover natural_continuous recruitment; for those muscles the reference is
-scheme "sdirk2" at dt/64 on the same linearly interpolated inputs (kind ``sdirk2_dt/64``). A reference
-that raises RuntimeError is recorded (status ``reference_failed``, one row per scheme) and the campaign
-goes on; so does a Radau run over its wall-time budget (``--ref-budget``, default 900 s, enforced from
-inside the input callable). References are cached under ``--refs`` (default: ``refs/`` next to
-``--out``) as .npz files named by a SHA-256 of the case (compiled parameters, input samples, reference
-kind, tolerances, source of the reference code), so a resumed run or a later run with more schemes does
-not recompute them; the cache files also hold the inputs and the parameters (``params.to_literal()``
-text) of the case. A cached failure is recomputed only if it was a budget failure and the budget grew.
-Where "auto" is over a limit against a Radau reference, that reference is recomputed at 1e-3 times the
-tolerances (VERIFY_FACTOR) and the tighter one stands for every scheme of the case: ``ref_kind`` then
-says so, with how far apart the two were. (It caught a defect of the reference's event logic, since
-fixed: a campaign FES case moved by 0.25 % F0 between rtol 1e-7 and 1e-10; it now moves by 2e-9 F0.)
+Radau IIA (:func:`vm_studio.reference.radau_sampled.reference_simulate_sampled`, compiled, ``--rtol``/
+``--atol``, default 1e-9/1e-11) on the same input samples the schemes get, linear in between, with every
+sample time as a knot. It reproduces the scipy implementation (:mod:`vm_studio.reference.radau`) on the
+stored cases of tests/core/data within 1e-7 F0 (tests/core/test_radau_sampled.py) at 1/30-1/200 of its
+cost. The Radau reference does not cover natural_continuous recruitment; for those muscles the
+reference is scheme "sdirk2" at dt/64 on the same linearly interpolated inputs (kind ``sdirk2_dt/64``).
+A reference that raises RuntimeError is recorded (status ``reference_failed``, one row per scheme) and
+the campaign goes on; so does a Radau run over its wall-time budget (``--ref-budget``, default 900 s).
+References are cached under ``--refs`` (default: ``refs/`` next to ``--out``) as .npz files named by a
+SHA-256 of the case (compiled parameters, input samples, reference kind, tolerances, source of the
+reference code), so a resumed run or a later run with more schemes does not recompute them; the cache
+files also hold the inputs and the parameters (``params.to_literal()`` text) of the case. A cached
+failure is recomputed only if it was a budget failure and the budget grew. Where "auto" is over a limit
+against a Radau reference, that reference is recomputed at 1e-3 times the tolerances (VERIFY_FACTOR)
+and the tighter one stands for every scheme of the case: ``ref_kind`` then says so, with how far apart
+the two were.
 
 Conditioning
 ------------
-Each reference is rerun with the initial fascicle length 1e-6 L0 longer and the same inputs:
-``reference_simulate`` takes its initial length from the path at the first time, so it is given a path
-callable whose value at exactly t0 is the path whose passive equilibrium is 1e-6 L0 longer, and the
-unperturbed samples at every t > t0 (Radau evaluates the vector field at t0 only for its first step
-size and error estimate). For the sdirk2 reference (no such hook) the first path sample itself is
-moved by that amount, which also changes the path input over the first step. ``ref_sensitivity_f0`` is
-max |F_perturbed - F_ref| over the rows after row 0 (row 0 is the perturbation itself); a case with
-sensitivity above 0.1 % F0 is ill-conditioned, and its force limit is 0.5 % F0 instead of 0.1 %.
-The rerun is made only for a case where some scheme's force error is over 0.1 % F0 (or not finite):
-elsewhere the sensitivity cannot change a verdict, and it stays NaN ("not computed"), which counts as
-well-conditioned. ``--no-conditioning`` skips the rerun everywhere (every case well-conditioned).
+Each reference is rerun with the initial fascicle length 1e-6 L0 longer and the same inputs (the Radau
+reference takes the initial length as an argument). For the sdirk2 reference (no such argument) the
+first path sample is moved so that the passive equilibrium is 1e-6 L0 longer, which also changes the
+path input over the first step. ``ref_sensitivity_f0`` is max |F_perturbed - F_ref| over the rows after
+row 0 (row 0 is the perturbation itself); a case with sensitivity above 0.1 % F0 is ill-conditioned,
+and its force limit is 0.5 % F0 instead of 0.1 %. The rerun is made only for a case where some scheme's
+force error is over 0.1 % F0 (or not finite): elsewhere the sensitivity cannot change a verdict, and it
+stays NaN ("not computed"), which counts as well-conditioned. ``--no-conditioning`` skips the rerun
+everywhere (every case well-conditioned).
 
 Output
 ------
@@ -94,7 +93,7 @@ import campaign_cases as cc
 
 from vm_studio.core import BlockParameters, MuscleBlock
 from vm_studio.core.initial import initial_length_l0
-from vm_studio.reference.radau import reference_simulate
+from vm_studio.reference.radau_sampled import ReferenceBudgetError, reference_simulate_sampled
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_SCHEMES = ("auto", "ros2", "ros2_resolved", "sdirk2")
@@ -108,16 +107,16 @@ ILL_CONDITIONED_F0 = 1e-3
 PERTURBATION_L0 = 1e-6
 FINE_FACTOR = 64
 #: Bumped when the content of a cached reference changes meaning (part of the cache key).
-REFERENCE_VERSION = 1
+REFERENCE_VERSION = 2
 #: A Radau reference at which "auto" is over a limit is recomputed at this factor times rtol and atol
 #: (run_case); the tighter one stands.
 VERIFY_FACTOR = 1e-3
 MULTI_DT_SEED_TAG = 99
-#: Radau tolerances. Against rtol 1e-10 / atol 1e-12 on 0.6 s of four cases (1-34 units, 1 ms knots),
-#: rtol 1e-7 / atol 1e-9 was within 4e-8 F0, 2e-10 L0 and 2e-7 L0/s (rtol 1e-8: 1.5e-9 F0, 1.3-2x the
-#: time; rtol 1e-10: up to 35x the time), four orders below the campaign's limits.
-DEFAULT_RTOL = 1e-7
-DEFAULT_ATOL = 1e-9
+#: Radau tolerances. The stored references of tests/core/data are at rtol 1e-9; between rtol 1e-9 and
+#: 1e-12 the compiled reference moves by less than 1e-8 F0 on them (benchmarks/README or
+#: tests/core/test_radau_sampled.py), and a 34-unit slack case costs 15 s at 1e-9.
+DEFAULT_RTOL = 1e-9
+DEFAULT_ATOL = 1e-11
 
 CASE_FIELDS = ["case_id", "muscle_index", "scenario", "dt_s"]
 RESULT_FIELDS = [
@@ -204,7 +203,9 @@ def reference_key(params: BlockParameters, sc: cc.Scenario, kind: str, rtol: flo
     h = hashlib.sha256()
     h.update(
         (
-            _source_hash(REPO / "vm_studio" / "reference" / "radau.py") if kind == "radau" else core_hash()
+            _source_hash(REPO / "vm_studio" / "reference" / "radau_sampled.py")
+            if kind == "radau"
+            else core_hash()
         ).encode()
     )
     h.update(json.dumps(params.to_literal(), sort_keys=True).encode())
@@ -242,41 +243,18 @@ def _perturbed_initial_path(
     return p1, length(p1) - base
 
 
-class ReferenceBudgetError(RuntimeError):
-    """A reference run took longer than its wall-time budget (raised from inside the input callable)."""
-
-
-def _budgeted(f, budget_s: float):
-    """``f`` raising ReferenceBudgetError once ``budget_s`` wall seconds have passed since this call."""
-    start = time.perf_counter()
-    reached = [-math.inf]
-
-    def g(x):
-        if x > reached[0]:
-            reached[0] = x
-        if time.perf_counter() - start > budget_s:
-            raise ReferenceBudgetError(
-                f"reference wall-time budget of {budget_s:g} s exceeded at t = {reached[0]:.6g} s"
-            )
-        return f(x)
-
-    return g
-
-
-def _radau(params, sc: cc.Scenario, rtol, atol, path_at_t0=None, budget_s=math.inf):
-    t = sc.t
-    act = _budgeted(cc.interpolant(t, sc.activation), budget_s)
-    base_path = cc.interpolant(t, sc.path_m)
-    if path_at_t0 is None:
-        path = base_path
-    else:
-        t0 = float(t[0])
-
-        def path(x, _p=float(path_at_t0)):
-            return _p if x == t0 else base_path(x)
-
-    stim = None if sc.stimulus_pps is None else cc.interpolant(t, sc.stimulus_pps)
-    r = reference_simulate(params, t, act, path, stim, knots_s=t[1:-1], rtol=rtol, atol=atol)
+def _radau(params, sc: cc.Scenario, rtol, atol, initial_length_l0_value=None, budget_s=math.inf):
+    r = reference_simulate_sampled(
+        params,
+        sc.t,
+        sc.activation,
+        sc.path_m,
+        sc.stimulus_pps,
+        rtol=rtol,
+        atol=atol,
+        initial_length_l0_value=initial_length_l0_value,
+        budget_s=budget_s,
+    )
     return r.force_f0, r.fascicle_length_l0, r.fascicle_velocity_l0_per_s, r.n_segments
 
 
@@ -377,11 +355,14 @@ def get_reference(
         changed = True
     if conditioning and str(rec["status"]) == "ok" and str(rec["sensitivity_status"]) == "not computed":
         t_start = time.perf_counter()
-        p1, achieved = _perturbed_initial_path(params, float(sc.path_m[0]))
+        achieved = math.nan
         try:
             if kind == "radau":
-                f1, _l, _v, _s = _radau(params, sc, rtol, atol, path_at_t0=p1, budget_s=budget_s)
+                l1 = float(rec["fascicle_length_l0"][0]) + PERTURBATION_L0
+                achieved = PERTURBATION_L0
+                f1, _l, _v, _s = _radau(params, sc, rtol, atol, initial_length_l0_value=l1, budget_s=budget_s)
             else:
+                p1, achieved = _perturbed_initial_path(params, float(sc.path_m[0]))
                 samples = sc.path_m.copy()
                 samples[0] = p1
                 f1, _l, _v, _s = _fine(params, sc, samples)
@@ -433,8 +414,8 @@ def _warmup_muscles() -> list[BlockParameters]:
 
 
 def _worker_init(schemes=DEFAULT_SCHEMES) -> None:
-    """Compile (numba) ``schemes`` and the sdirk2 reference on every warm-up muscle, so that wall times
-    exclude compilation; note the core hash."""
+    """Compile (numba) ``schemes``, the sdirk2 reference and the Radau reference on every warm-up muscle,
+    so that wall times exclude compilation; note the core hash."""
     global _WARMED
     core_hash()
     _WARMED = True
@@ -448,6 +429,8 @@ def _worker_init(schemes=DEFAULT_SCHEMES) -> None:
                 MuscleBlock(params, dt=1e-3, scheme=scheme).simulate(
                     t, np.array([0.0, 0.5, 1.0, 1.0]), path, stim
                 )
+        if reference_kind(params) == "radau":
+            reference_simulate_sampled(params, t, np.array([0.0, 0.5, 1.0, 1.0]), path, stim)
 
 
 def run_scheme(params, sc: cc.Scenario, scheme: str, ref: dict) -> dict:

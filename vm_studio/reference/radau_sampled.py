@@ -335,6 +335,81 @@ def _lu_solve(a, piv, b):
 
 
 @jit
+def _global_index(a, n):
+    """State index of the a-th global state: L, V, then the yield of each type."""
+    return a if a < 2 else 2 + 4 * n + (a - 2)
+
+
+@jit
+def _arrow_factor(c, J, n, f):
+    """Factor c I - J for the model's arrow structure: each unit's four states (F_int, F_eff, L_eff,
+    sag at 2 + r n + i) depend on themselves and on the global states (L, V, the yields), never on
+    another unit's, so c I - J = [[A, B], [C, E]] with A block diagonal (4 x 4 per unit); the factors
+    are those of each block and of the Schur complement S = E - C A^-1 B (2 + n_types square), in
+    O(n) instead of O(n^3). Entries of J between different units are ignored (they are exactly zero
+    in a difference Jacobian of this vector field). Returns False if a block is singular."""
+    lu4, piv4, X, S, pS, w = f
+    g = S.shape[0]
+    for a in range(g):
+        ga = _global_index(a, n)
+        for b in range(g):
+            S[a, b] = -J[ga, _global_index(b, n)]
+        S[a, a] += c
+    for i in range(n):
+        A = lu4[i]
+        for r in range(4):
+            for q in range(4):
+                A[r, q] = -J[2 + r * n + i, 2 + q * n + i]
+            A[r, r] += c
+        if not _lu_factor(A, piv4[i]):
+            return False
+        for b in range(g):
+            gb = _global_index(b, n)
+            for r in range(4):
+                w[r] = -J[2 + r * n + i, gb]
+            _lu_solve(A, piv4[i], w)
+            for r in range(4):
+                X[i, r, b] = w[r]
+        for a in range(g):
+            ga = _global_index(a, n)
+            for b in range(g):
+                v = 0.0 * c
+                for r in range(4):
+                    v -= J[ga, 2 + r * n + i] * X[i, r, b]
+                S[a, b] -= v
+    return _lu_factor(S, pS)
+
+
+@jit
+def _arrow_solve(J, n, f, x):
+    """Solve (c I - J) x_new = x in place with the factors of :func:`_arrow_factor`."""
+    lu4, piv4, X, S, pS, w = f
+    g = S.shape[0]
+    for i in range(n):
+        for r in range(4):
+            w[r] = x[2 + r * n + i]
+        _lu_solve(lu4[i], piv4[i], w)
+        for r in range(4):
+            x[2 + r * n + i] = w[r]
+    for a in range(g):
+        ga = _global_index(a, n)
+        v = x[ga]
+        for i in range(n):
+            for r in range(4):
+                v += J[ga, 2 + r * n + i] * x[2 + r * n + i]
+        w[a] = v
+    _lu_solve(S, pS, w)
+    for a in range(g):
+        x[_global_index(a, n)] = w[a]
+    for i in range(n):
+        for r in range(4):
+            v = x[2 + r * n + i]
+            for b in range(g):
+                v -= X[i, r, b] * w[b]
+            x[2 + r * n + i] = v
+
+
+@jit
 def _rms_scaled(v, y0, y1, rtol, atol):
     s = 0.0
     n = v.shape[0]
@@ -356,20 +431,20 @@ def _dense(Z, j, tau):
 
 
 @jit
-def _segment(
-    t, t_end, y, h, rtol, atol, U, ti, T, G, BU, BG, inp, sign, active, thresh, J, LUr, pr, LUc, pc, st, Zp
-):
+def _segment(t, t_end, y, h, rtol, atol, U, ti, T, G, BU, BG, inp, sign, active, thresh, J, fr, fc, st, Zp):
     """Integrate from t to t_end (or to the first event) with fixed branches; ``y`` is updated in place.
 
     ``st`` (persistent between calls): [h of the current LU factors (0: none), Jacobian valid (0/1),
     step of Zp (0: no extrapolation), last Newton rate, steps, rhs evaluations, Jacobians, rejected
-    steps]. ``J``, ``LUr``/``pr``, ``LUc``/``pc`` and ``Zp`` (last step's stages) are kept for the next
-    call; the caller invalidates them (st[0] = st[1] = st[2] = 0) when the branches change.
+    steps, LU factorisations]. ``J``, the factors ``fr`` (real) and ``fc`` (complex) of
+    :func:`_arrow_factor` and ``Zp`` (last step's stages) are kept for the next call; the caller
+    invalidates them (st[0] = st[1] = st[2] = 0) when the branches change.
     Returns (status, t, proposed next step): status 0 = reached t_end, 1 = event, -1 = step size
     underflow, -2 = non-finite vector field.
     """
     n = y.shape[0]
     nt = T.shape[0]
+    nu = U.shape[0]
     at = np.empty(nt)
     hbuf = np.empty(sign.shape[0])
     f0 = np.empty(n)
@@ -408,30 +483,27 @@ def _segment(
             st[1] = 1.0
             st[0] = 0.0
             fresh = True
-        if t_end - t < 1.05 * h:
-            h = t_end - t
-            last = True
-        else:
-            last = False
-        if h < 1e-15 * max(1.0, abs(t)):
-            return -1, t, h
-        if st[0] == 0.0 or abs(h / st[0] - 1.0) > 1e-3:
-            for i in range(n):
-                for j in range(n):
-                    LUr[i, j] = -J[i, j]
-                    LUc[i, j] = -J[i, j]
-                LUr[i, i] += gamma / h
-                LUc[i, i] += complex(alpha / h, sigma / h)
-            if not (_lu_factor(LUr, pr) and _lu_factor(LUc, pc)):
+        # equal steps to the segment's end (so that the LU factors stay valid from step to step)
+        k = max(1, math.ceil((t_end - t) / h - 0.05))
+        hs = (t_end - t) / k
+        last = k == 1
+        if hs < 1e-15 * max(1.0, abs(t)):
+            return -1, t, hs
+        if st[0] == 0.0 or abs(hs / st[0] - 1.0) > 1e-3:
+            if not (
+                _arrow_factor(gamma / hs, J, nu, fr)
+                and _arrow_factor(complex(alpha / hs, sigma / hs), J, nu, fc)
+            ):
                 st[0] = 0.0
-                h *= 0.5
+                h = 0.5 * hs
                 continue
-            st[0] = h
+            st[0] = hs
+            st[8] += 1
         # starting stages: the previous step's collocation polynomial extrapolated, else zero
         if st[2] > 0.0:
             hp = st[2]
             for i in range(3):
-                tau = 1.0 + _C[i] * h / hp
+                tau = 1.0 + _C[i] * hs / hp
                 for j in range(n):
                     Z[i, j] = _dense(Zp, j, tau) - Zp[2, j]
         else:
@@ -451,7 +523,7 @@ def _segment(
             for i in range(3):
                 for j in range(n):
                     yi[j] = y[j] + Z[i, j]
-                _rhs(t + _C[i] * h, yi, F[i], U, ti, T, G, BU, BG, inp, at)
+                _rhs(t + _C[i] * hs, yi, F[i], U, ti, T, G, BU, BG, inp, at)
             st[5] += 3
             for i in range(3):
                 for j in range(n):
@@ -461,15 +533,15 @@ def _segment(
                 break
             s = 0.0
             for j in range(n):
-                r0 = _TI[0, 0] * F[0, j] + _TI[0, 1] * F[1, j] + _TI[0, 2] * F[2, j] - gamma * W[0, j] / h
+                r0 = _TI[0, 0] * F[0, j] + _TI[0, 1] * F[1, j] + _TI[0, 2] * F[2, j] - gamma * W[0, j] / hs
                 r1 = _TI[1, 0] * F[0, j] + _TI[1, 1] * F[1, j] + _TI[1, 2] * F[2, j]
-                r1 -= (alpha * W[1, j] - sigma * W[2, j]) / h
+                r1 -= (alpha * W[1, j] - sigma * W[2, j]) / hs
                 r2 = _TI[2, 0] * F[0, j] + _TI[2, 1] * F[1, j] + _TI[2, 2] * F[2, j]
-                r2 -= (sigma * W[1, j] + alpha * W[2, j]) / h
+                r2 -= (sigma * W[1, j] + alpha * W[2, j]) / hs
                 dW0[j] = r0
                 dWc[j] = complex(r1, r2)
-            _lu_solve(LUr, pr, dW0)
-            _lu_solve(LUc, pc, dWc)
+            _arrow_solve(J, nu, fr, dW0)
+            _arrow_solve(J, nu, fc, dWc)
             for j in range(n):
                 sc = atol + rtol * abs(y[j])
                 a0 = dW0[j] / sc
@@ -496,15 +568,15 @@ def _segment(
             if not fresh:  # a stale Jacobian first
                 st[1] = 0.0
             else:
-                h *= 0.5
+                h = 0.5 * hs
                 st[0] = 0.0
             rejected = True
             continue
         for j in range(n):
             ynew[j] = y[j] + Z[2, j]
-            ze[j] = (_E[0] * Z[0, j] + _E[1] * Z[1, j] + _E[2] * Z[2, j]) / h
+            ze[j] = (_E[0] * Z[0, j] + _E[1] * Z[1, j] + _E[2] * Z[2, j]) / hs
             err[j] = f0[j] + ze[j]
-        _lu_solve(LUr, pr, err)
+        _arrow_solve(J, nu, fr, err)
         en = _rms_scaled(err, y, ynew, rtol, atol)
         if en > 1.0 and (first or rejected):
             for j in range(n):
@@ -513,14 +585,14 @@ def _segment(
             st[5] += 1
             for j in range(n):
                 err[j] = fj[j] + ze[j]
-            _lu_solve(LUr, pr, err)
+            _arrow_solve(J, nu, fr, err)
             en = _rms_scaled(err, y, ynew, rtol, atol)
         if not math.isfinite(en):
-            return -2, t, h
+            return -2, t, hs
         safety = 0.9 * (2 * _MAXIT + 1) / (2 * _MAXIT + n_iter)
         factor = 10.0 if en == 0.0 else min(10.0, safety * en**-0.25)
         if en > 1.0:
-            h *= max(0.2, factor)
+            h = hs * max(0.2, factor)
             rejected = True
             st[2] = 0.0
             st[7] += 1
@@ -535,9 +607,9 @@ def _segment(
             if i < 2:
                 for j in range(n):
                     yi[j] = y[j] + Z[i, j]
-                g = _event(t + _C[i] * h, yi, stopped, sign, active, thresh, hbuf, U, ti, T, G, inp, at)
+                g = _event(t + _C[i] * hs, yi, stopped, sign, active, thresh, hbuf, U, ti, T, G, inp, at)
             else:
-                t_i = t_end if last else t + h
+                t_i = t_end if last else t + hs
                 g = _event(t_i, ynew, stopped, sign, active, thresh, hbuf, U, ti, T, G, inp, at)
             if g <= 0.0:
                 tau_hi = _C[i]
@@ -545,12 +617,12 @@ def _segment(
             tau_lo = _C[i]
         if tau_hi > 0.0:
             for _ in range(80):
-                if t + tau_hi * h <= t + tau_lo * h or tau_hi - tau_lo <= 1e-16:
+                if t + tau_hi * hs <= t + tau_lo * hs or tau_hi - tau_lo <= 1e-16:
                     break
                 mid = 0.5 * (tau_lo + tau_hi)
                 for j in range(n):
                     yi[j] = y[j] + _dense(Z, j, mid)
-                g = _event(t + mid * h, yi, stopped, sign, active, thresh, hbuf, U, ti, T, G, inp, at)
+                g = _event(t + mid * hs, yi, stopped, sign, active, thresh, hbuf, U, ti, T, G, inp, at)
                 if g <= 0.0:
                     tau_hi = mid
                 else:
@@ -558,30 +630,30 @@ def _segment(
             if tau_hi >= 1.0:
                 for j in range(n):
                     y[j] = ynew[j]
-                t_out = t_end if last else t + h
+                t_out = t_end if last else t + hs
             else:
                 for j in range(n):
                     y[j] = y[j] + _dense(Z, j, tau_hi)
-                t_out = t + tau_hi * h
+                t_out = t + tau_hi * hs
             st[2] = 0.0
-            return 1, t_out, h * max(0.2, factor)
+            return 1, t_out, hs * max(0.2, factor)
         for i in range(3):
             for j in range(n):
                 Zp[i, j] = Z[i, j]
-        st[2] = h
+        st[2] = hs
         st[3] = rate
         for j in range(n):
             y[j] = ynew[j]
-        t = t_end if last else t + h
+        t = t_end if last else t + hs
         _rhs(t, y, f0, U, ti, T, G, BU, BG, inp, at)
         st[5] += 1
         first = False
         rejected = False
         fresh = False
-        if rate > 1e-3:
+        if rate > 0.1:
             st[1] = 0.0
         if not (1.0 <= factor <= 1.2 and st[1] != 0.0):
-            h = h * max(0.2, factor)
+            h = hs * max(0.2, factor)
         if last:
             return 0, t, h
     return 0, t, h
@@ -643,6 +715,7 @@ def reference_simulate_sampled(
     atol: float = 1e-12,
     initial_length_l0_value: float | None = None,
     budget_s: float = math.inf,
+    statistics: dict | None = None,
 ) -> ReferenceResult:
     """Integrate one block with the compiled Radau IIA and return the traces at ``times_s``.
 
@@ -663,6 +736,9 @@ def reference_simulate_sampled(
         the first path sample (a perturbed start for conditioning studies).
     budget_s : float
         Wall-time budget; over it, :class:`ReferenceBudgetError` is raised.
+    statistics : dict, optional
+        Filled with the solver's counts: steps, rejected steps, Jacobians, LU factorisations,
+        right-hand-side evaluations, segments.
     """
     start = time.perf_counter()
     times = np.asarray(times_s, dtype=float)
@@ -700,12 +776,25 @@ def reference_simulate_sampled(
     out_y[0] = y
     tol_switch = 1e-11
     J = np.zeros((n_state, n_state))
-    LUr = np.zeros((n_state, n_state))
-    LUc = np.zeros((n_state, n_state), dtype=np.complex128)
-    pr = np.zeros(n_state, dtype=np.int64)
-    pc = np.zeros(n_state, dtype=np.int64)
+    g = 2 + nt
+    fr = (
+        np.zeros((n, 4, 4)),
+        np.zeros((n, 4), dtype=np.int64),
+        np.zeros((n, 4, g)),
+        np.zeros((g, g)),
+        np.zeros(g, dtype=np.int64),
+        np.zeros(max(4, g)),
+    )
+    fc = (
+        np.zeros((n, 4, 4), dtype=np.complex128),
+        np.zeros((n, 4), dtype=np.int64),
+        np.zeros((n, 4, g), dtype=np.complex128),
+        np.zeros((g, g), dtype=np.complex128),
+        np.zeros(g, dtype=np.int64),
+        np.zeros(max(4, g), dtype=np.complex128),
+    )
     Zp = np.zeros((3, n_state))
-    st = np.zeros(8)
+    st = np.zeros(9)
     hbuf = np.empty(n_sw)
     hahead = np.empty(n_sw)
     at = np.empty(nt)
@@ -783,10 +872,8 @@ def reference_simulate_sampled(
                 active,
                 threshold,
                 J,
-                LUr,
-                pr,
-                LUc,
-                pc,
+                fr,
+                fc,
                 st,
                 Zp,
             )
@@ -811,6 +898,15 @@ def reference_simulate_sampled(
             if stalls > 10:
                 raise RuntimeError(f"Radau reference stalls at a switch at t = {t}")
         out_y[j + 1] = y
+    if statistics is not None:
+        statistics.update(
+            steps=int(st[4]),
+            rejected=int(st[7]),
+            jacobians=int(st[6]),
+            factorisations=int(st[8]),
+            rhs=int(st[5]),
+            segments=segments,
+        )
     g = params.globals
     lt = (path - out_y[:, 0] * params.l0_m) / params.l0t_m
     force_f0 = g["ct"] * g["kt"] * np.logaddexp(0.0, (lt - g["lrt"]) / g["kt"])

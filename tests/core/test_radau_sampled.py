@@ -1,0 +1,114 @@
+"""The compiled Radau IIA reference (vm_studio.reference.radau_sampled) against the scipy one.
+
+The stored campaign cases (tests/core/data) carry references computed by
+:func:`vm_studio.reference.radau.reference_simulate` (scipy's Radau, rtol 1e-9 or tighter, events at
+every switch); the compiled integrator must reproduce them on cases where every part of the switch logic
+matters: slack flights and impacts, units switching together, the fascicle's stop, FES trains, bursts.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from vm_studio.core import FASCICLE_LENGTH_MIN_L0
+from vm_studio.reference.radau_sampled import (
+    ReferenceBudgetError,
+    radau_iia_coefficients,
+    reference_simulate_sampled,
+)
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+import campaign_cases as cc
+
+DATA = Path(__file__).resolve().parent / "data"
+
+#: (stored case, what it exercises)
+CASES = {
+    "m0000-slack_builtin-1ms": "slack flight and re-engagement under activation",
+    "m0001-slack_reengage-1ms": "slack flights, natural_no_leff, 6 units",
+    "m0027-isometric_step-1ms": "FES, 26 units, reference at rtol 1e-10",
+    "m0027-passive_stretch-1ms": "impact after a slack flight on a stiff light muscle",
+    "m0038-isometric_step-1ms": "the fascicle's stop",
+    "m0044-fes_trains-1ms": "seven units turning from rise to fall together",
+    "m0013-fes_trains-2ms": "FES trains at 2 ms, 22 units",
+    "m0004-steps_and_bursts-1ms": "activation bursts, 11 units",
+}
+
+
+def test_coefficients_are_radau_iia():
+    co = radau_iia_coefficients()
+    s6 = math.sqrt(6.0)
+    np.testing.assert_allclose(co["c"], [(4 - s6) / 10, (4 + s6) / 10, 1.0], rtol=1e-15)
+    np.testing.assert_allclose(co["a"].sum(axis=1), co["c"], rtol=1e-14)  # row sums = nodes
+    # order 5: b = A's last row integrates t^k exactly for k <= 4 with the nodes c (collocation, 3 stages)
+    for k in range(5):
+        assert co["a"][2] @ co["c"] ** k == pytest.approx(1.0 / (k + 1), rel=1e-13)
+    # the published error-estimate weights (Hairer & Wanner II, IV.8)
+    np.testing.assert_allclose(co["e"], np.array([-13 - 7 * s6, -13 + 7 * s6, -1.0]) / 3.0, rtol=1e-12)
+    assert co["lam"][0] == pytest.approx(3.0 + 3.0 ** (2 / 3) - 3.0 ** (1 / 3), rel=1e-13)
+    # dense output: the polynomial passes through the stages
+    for i, c in enumerate(co["c"]):
+        np.testing.assert_allclose(co["p"] @ np.array([c, c * c, c**3]), np.eye(3)[i], atol=1e-13)
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_matches_the_scipy_reference(name):
+    case = cc.load_exported_case(DATA / f"{name}.npz")
+    ref = reference_simulate_sampled(
+        case.params, case.t, case.activation, case.path_m, case.stimulus_pps, rtol=1e-9, atol=1e-11
+    )
+    assert np.max(np.abs(ref.force_f0 - case.reference["force_f0"])) < 1e-7
+    assert np.max(np.abs(ref.fascicle_length_l0 - case.reference["fascicle_length_l0"])) < 1e-8
+    assert np.max(np.abs(ref.fascicle_velocity_l0_per_s - case.reference["fascicle_velocity_l0_per_s"])) < 1e-6
+    if name.startswith("m0038"):
+        assert np.min(ref.fascicle_length_l0) >= FASCICLE_LENGTH_MIN_L0 - 1e-12
+
+
+def test_converges_with_its_tolerance():
+    case = cc.load_exported_case(DATA / "m0000-slack_builtin-1ms.npz")
+    args = (case.params, case.t, case.activation, case.path_m, case.stimulus_pps)
+    loose = reference_simulate_sampled(*args, rtol=1e-6, atol=1e-8)
+    tight = reference_simulate_sampled(*args, rtol=1e-11, atol=1e-13)
+    d_loose = np.max(np.abs(loose.force_f0 - case.reference["force_f0"]))
+    d_tight = np.max(np.abs(tight.force_f0 - case.reference["force_f0"]))
+    assert d_tight < 1e-8
+    assert d_tight < d_loose
+
+
+def test_initial_length_override():
+    case = cc.load_exported_case(DATA / "m0044-fes_trains-1ms.npz")
+    keep = slice(0, 50)
+    base = reference_simulate_sampled(
+        case.params, case.t[keep], case.activation[keep], case.path_m[keep], case.stimulus_pps[keep]
+    )
+    moved = reference_simulate_sampled(
+        case.params,
+        case.t[keep],
+        case.activation[keep],
+        case.path_m[keep],
+        case.stimulus_pps[keep],
+        initial_length_l0_value=base.fascicle_length_l0[0] + 1e-6,
+    )
+    assert moved.fascicle_length_l0[0] == base.fascicle_length_l0[0] + 1e-6
+    assert 0.0 < np.max(np.abs(moved.force_f0 - base.force_f0)) < 1e-3
+
+
+def test_bad_input_is_refused():
+    case = cc.load_exported_case(DATA / "m0044-fes_trains-1ms.npz")
+    t, a, p = case.t[:10], case.activation[:10], case.path_m[:10]
+    with pytest.raises(ValueError, match="strictly increasing"):
+        reference_simulate_sampled(case.params, t[::-1], a, p)
+    with pytest.raises(ValueError, match="path_length_m"):
+        reference_simulate_sampled(case.params, t, a, p[:-1])
+    with pytest.raises(ValueError, match="activation"):
+        reference_simulate_sampled(case.params, t, np.where(t > 0.004, np.nan, a), p)
+    continuous = cc.load_exported_case(DATA / "m0017-steps_and_bursts-1ms.npz").params
+    with pytest.raises(ValueError, match="natural_continuous"):
+        reference_simulate_sampled(continuous, t, a, p)
+    with pytest.raises(ReferenceBudgetError, match="budget"):
+        reference_simulate_sampled(case.params, case.t, case.activation, case.path_m, budget_s=0.0)
