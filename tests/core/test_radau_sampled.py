@@ -64,7 +64,9 @@ def test_matches_the_scipy_reference(name):
     )
     assert np.max(np.abs(ref.force_f0 - case.reference["force_f0"])) < 1e-7
     assert np.max(np.abs(ref.fascicle_length_l0 - case.reference["fascicle_length_l0"])) < 1e-8
-    assert np.max(np.abs(ref.fascicle_velocity_l0_per_s - case.reference["fascicle_velocity_l0_per_s"])) < 1e-6
+    assert (
+        np.max(np.abs(ref.fascicle_velocity_l0_per_s - case.reference["fascicle_velocity_l0_per_s"])) < 1e-6
+    )
     if name.startswith("m0038"):
         assert np.min(ref.fascicle_length_l0) >= FASCICLE_LENGTH_MIN_L0 - 1e-12
 
