@@ -343,6 +343,7 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
         raw = 0.0
         err_l = 0.0
         err_v = 0.0
+        clipped = mstate[m, S_FCE_F0] <= 0.0  # F_CE clipped at 0 at the sub-step's start
         for j in range(n_sub):
             last = j == n_sub - 1
             frac = (j + 1.0) / n_sub
@@ -362,6 +363,7 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
             lengthening = v_s > 0.0
             d_l = 0.0
             d_v = 0.0
+            stage_on = False
             for attempt in range(2):
                 if not prime:
                     # the two ROS2 stages, W = I - gamma h J, J = [[0, 1], [jl, jv]]
@@ -386,6 +388,7 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
                             tpar[ti, T_AV0], tpar[ti, T_AV1], tpar[ti, T_AV2], tpar[ti, T_BV],
                         )  # fmt: skip
                         raw2 += a * ((tstate[ti, Y_FL] + tstate[ti, Y_FLL] * dl) * f_v + p2s)
+                    stage_on = raw2 > 0.0
                     if raw2 < 0.0:
                         raw2 = 0.0
                     r_l = v2 - 2.0 * k1l
@@ -427,7 +430,11 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
                     raw += a * ga
                     raw_l += a * (f_l_l * f_v + f_l * f_v_l + p2_l)
                     raw_v += a * f_l * f_v_v
-                if raw < 0.0:  # F_CE = max(0, ...) (spec 1.2)
+                # the Jacobian with the CE's force unclipped (for a sub-step where the CE engages, below)
+                jl_on = k * (-f_se_lt * l0 / l0t - raw_l)
+                jv_on = -k * raw_v
+                clipped_end = raw < 0.0
+                if clipped_end:  # F_CE = max(0, ...) (spec 1.2)
                     raw = 0.0
                     raw_l = 0.0
                     raw_v = 0.0
@@ -437,19 +444,32 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
                 mstate[m, S_GL] = -f_se_lt * l0 / l0t - raw_l
                 mstate[m, S_GV] = -raw_v
                 mstate[m, S_GP] = f_se_lt / l0t
-                if not prime and attempt == 0 and (v_new > 0.0) != lengthening:
+                fv_switch = (v_new > 0.0) != lengthening
+                engages = clipped and stage_on
+                if not prime and attempt == 0 and (fv_switch or engages):
                     # The FV branch switched inside the sub-step (the FV slope jumps up to ~2x at V = 0): it
                     # is redone on the end point's branch with the Jacobian of the tentative end point (the
                     # start J of the other branch can underestimate the stiffness beyond what ROS2
                     # tolerates). Rare: a few steps per path reversal; local error O(h^2) there.
-                    jl = k * mstate[m, S_GL]
-                    jv = k * mstate[m, S_GV]
-                    lengthening = not lengthening
+                    # A sub-step that starts with F_CE clipped and meets it positive at its second stage
+                    # (the CE engages) is redone with the Jacobian of the unclipped CE at the tentative end:
+                    # the start's J has none of the CE's damping K dG/dV, which the stage then meets
+                    # explicitly, in effect (a fascicle shortening onto an FV-limited CE force of ~0 with
+                    # h K |dG/dV| >> 1 chattered across the clip). ROS2 is of order 2 for any W.
+                    if engages:
+                        jl = jl_on
+                        jv = jv_on
+                    else:
+                        jl = k * mstate[m, S_GL]
+                        jv = k * mstate[m, S_GV]
+                    if fv_switch:
+                        lengthening = not lengthening
                     continue
                 if not prime:
                     err_l += abs(d_l)
                     err_v += abs(d_v)
                 break
+            clipped = clipped_end
         for ti in range(t_lo, t_hi):
             tstate[ti, Y_A] = tstate[ti, Y_ANEW]
         if prime:
