@@ -99,15 +99,16 @@ def test_default_scheme_at_smaller_steps_is_no_worse(path, fraction):
 
 
 @pytest.mark.parametrize("mode", ["natural", "natural_no_leff"])
-def test_slack_tendon_reengagement_needs_the_error_control(mode):
-    """The small slow muscle whose tendon goes slack under activation on each shortening half-cycle:
-    the fixed-step "ros2" (the former default for it) misses the re-engagement by more than 1 % F0, the
-    error-controlled default stays within the limits at 1 ms and within 0.3 % F0 at 2 ms."""
+def test_slack_tendon_reengagement(mode):
+    """The small slow muscle whose tendon goes slack under activation on each shortening half-cycle. At
+    each re-engagement the fascicle shortens onto an FV-limited CE force of ~0 and the CE engages inside
+    a step; the ROS2 sub-steps where it does are redone with the unclipped CE's Jacobian (ros2.py; without
+    that redo the fixed-step "ros2" misses the re-engagement by 1.6-2.2 % F0). Both the fixed "ros2" and
+    the error-controlled default are within the limits at 1 ms, the default within 0.3 % F0 at 2 ms."""
     case = _load(DATA / f"slack_reengage_{mode}.npz")
     assert float(np.min(case["ref_force_f0"][500:])) < 1e-6  # the tendon really goes slack
-    fixed = _errors(case, 1e-3, scheme="ros2")
-    assert fixed[0] > 1e-2, fixed
-    d_f, d_l, d_v = _errors(case, 1e-3)
-    assert d_f <= LIMIT_F0 and d_l <= LIMIT_L0 and d_v <= LIMIT_V, (d_f, d_l, d_v)
+    for scheme in ("ros2", "auto"):
+        d_f, d_l, d_v = _errors(case, 1e-3, scheme=scheme)
+        assert d_f <= LIMIT_F0 and d_l <= LIMIT_L0 and d_v <= LIMIT_V, (scheme, d_f, d_l, d_v)
     d_f2, _d_l2, _d_v2 = _errors(case, 2e-3, stride=2)
     assert d_f2 <= 3e-3, d_f2
