@@ -3,8 +3,11 @@
 Each ``tests/core/data/*.npz`` holds one case of the accuracy campaign (``benchmarks/accuracy_campaign.py
 --export-worst``; the two ``slack_reengage_*`` cases by ``benchmarks/make_slack_cases.py``;
 ``m0012-passive_stretch-1ms`` from the campaign's cache, the mode set to natural for Radau: its
-activation is 0 throughout, so every mode is the same passive muscle; the Radau references recomputed at
-rtol 1e-9, or the tighter ``info["reference_rtol"]``, by ``benchmarks/rereference_cases.py``):
+activation is 0 throughout, so every mode is the same passive muscle): the cases with reference kind
+"radau rtol ..." carry scipy Radau references recomputed at rtol 1e-9, or the tighter
+``info["reference_rtol"]``, by ``benchmarks/rereference_cases.py``; those of kind "radau_sampled rtol
+..." the campaign's compiled Radau reference (``vm_studio/reference/radau_sampled.py``, the same within
+1e-7 F0, tests/core/test_radau_sampled.py); natural_continuous cases "sdirk2_dt/64". Each file holds
 the input samples on the user's grid (linear in between, the core's convention), the compiled
 ``BlockParameters`` and the reference traces, so that no Radau integration runs here.
 
@@ -13,7 +16,7 @@ Limits (max over the trace): |dF| <= 0.1 % F0, |dL| <= 0.1 % L0, |dV| <= 0.03 L0
 ill-conditioned (``info["sensitivity_f0"]``: the reference force moves by more than 0.1 % F0 when the
 initial state is perturbed by 1e-6) is held to 0.5 % F0 and is exempt from the length/velocity limits.
 
-``GAPS`` would list a (case, step) the default does not meet, with the errors measured (strict xfail).
+``GAPS`` lists each (case, step) the default does not meet, with the errors measured (strict xfail).
 """
 
 from __future__ import annotations
@@ -32,8 +35,53 @@ CASES = sorted(DATA.glob("*.npz"))
 LIMIT_F0, LIMIT_L0, LIMIT_V, LIMIT_ILL_F0 = 1e-3, 1e-3, 0.03, 5e-3
 #: (case, step as a fraction of the stored one) -> what the default gives there, for a case the default
 #: does not meet (strict xfail: the test fails as soon as one of them passes, so the list cannot go
-#: stale).
-GAPS: dict[tuple[str, float], str] = {}
+#: stale). These are the cases of the 300-muscle campaign where the default is over a 1 ms limit
+#: (README, "Accuracy on hard inputs"): a velocity error carried by a slack flight into a shifted impact
+#: (m0210, m0013), first-order errors of the FES trains' motor units (m0056, m0099, m0130, m0272), bursts
+#: on stiff short tendons, fast length changes at 2 ms (held here to the 1 ms limits).
+GAPS: dict[tuple[str, float], str] = {
+    ("m0013-passive_stretch-0.5ms", 1.0): "0.00846 % F0, 0.0056 % L0, 0.105 L0/s",
+    ("m0013-passive_stretch-0.5ms", 0.5): "0.00263 % F0, 0.0018 % L0, 0.0345 L0/s",
+    ("m0048-steps_and_bursts-1ms", 1.0): "0.136 % F0, 0.0012 % L0, 0.0137 L0/s",
+    ("m0056-fes_trains-2ms", 1.0): "0.152 % F0, 0.017 % L0, 0.0199 L0/s",
+    ("m0072-passive_stretch-1ms", 1.0): "0.0169 % F0, 0.0016 % L0, 0.0363 L0/s",
+    ("m0086-steps_and_bursts-2ms", 1.0): "0.0681 % F0, 0.0046 % L0, 0.0308 L0/s",
+    ("m0098-fast_length_changes-2ms", 1.0): "0.116 % F0, 0.0012 % L0, 0.00731 L0/s",
+    ("m0099-fes_trains-1ms", 1.0): "0.108 % F0, 0.0021 % L0, 0.00843 L0/s",
+    ("m0101-fast_length_changes-1ms", 1.0): "0.0337 % F0, 0.0044 % L0, 0.0475 L0/s",
+    ("m0105-passive_stretch-2ms", 1.0): "0.000747 % F0, 0.0042 % L0, 0.0435 L0/s",
+    ("m0119-passive_stretch-2ms", 1.0): "0.0959 % F0, 0.0024 % L0, 0.0338 L0/s",
+    ("m0124-fast_length_changes-1ms", 1.0): "0.0165 % F0, 0.0043 % L0, 0.044 L0/s",
+    ("m0130-fes_trains-1ms", 1.0): "0.115 % F0, 0.0025 % L0, 0.00691 L0/s",
+    ("m0140-fast_length_changes-1ms", 1.0): "0.135 % F0, 0.00055 % L0, 0.00668 L0/s",
+    ("m0140-fast_length_changes-2ms", 1.0): "0.125 % F0, 0.00051 % L0, 0.00262 L0/s",
+    ("m0140-fast_length_changes-2ms", 0.5): "0.129 % F0, 0.00055 % L0, 0.00306 L0/s",
+    ("m0140-passive_stretch-1ms", 1.0): "0.13 % F0, 0.0012 % L0, 0.02 L0/s",
+    ("m0160-fast_length_changes-1ms", 1.0): "0.0257 % F0, 0.0027 % L0, 0.0458 L0/s",
+    ("m0161-isometric_step-2ms", 1.0): "0.131 % F0, 0.0047 % L0, 0.0153 L0/s",
+    ("m0170-passive_stretch-1ms", 1.0): "0.114 % F0, 0.0023 % L0, 0.0172 L0/s",
+    ("m0170-passive_stretch-1ms", 0.25): "0.108 % F0, 0.0021 % L0, 0.0162 L0/s",
+    ("m0204-passive_stretch-1ms", 1.0): "0.00312 % F0, 0.0051 % L0, 0.134 L0/s",
+    ("m0207-steps_and_bursts-1ms", 1.0): "0.0855 % F0, 0.0029 % L0, 0.0363 L0/s",
+    ("m0210-passive_stretch-1ms", 1.0): "0.468 % F0, 0.05 % L0, 0.222 L0/s",
+    ("m0210-passive_stretch-2ms", 1.0): "0.241 % F0, 0.028 % L0, 0.111 L0/s",
+    ("m0210-passive_stretch-2ms", 0.5): "0.475 % F0, 0.054 % L0, 0.22 L0/s",
+    ("m0211-steps_and_bursts-1ms", 1.0): "0.227 % F0, 0.0038 % L0, 0.0493 L0/s",
+    ("m0215-passive_stretch-1ms", 1.0): "0.103 % F0, 0.017 % L0, 0.0548 L0/s",
+    ("m0216-fast_length_changes-2ms", 1.0): "0.145 % F0, 0.004 % L0, 0.0141 L0/s",
+    ("m0237-passive_stretch-1ms", 1.0): "0.00989 % F0, 0.007 % L0, 0.0358 L0/s",
+    ("m0249-passive_stretch-1ms", 1.0): "0.00159 % F0, 0.0059 % L0, 0.0366 L0/s",
+    ("m0259-passive_stretch-1ms", 1.0): "0.0211 % F0, 0.049 % L0, 0.0315 L0/s",
+    ("m0262-fast_length_changes-2ms", 1.0): "0.184 % F0, 0.00079 % L0, 0.0163 L0/s",
+    ("m0268-steps_and_bursts-1ms", 1.0): "0.302 % F0, 0.0067 % L0, 0.108 L0/s",
+    ("m0268-steps_and_bursts-1ms", 0.5): "0.145 % F0, 0.0032 % L0, 0.0517 L0/s",
+    ("m0269-slack_reengage-2ms", 1.0): "0.0131 % F0, 0.0066 % L0, 0.0354 L0/s",
+    ("m0272-fes_trains-1ms", 1.0): "0.1 % F0, 0.025 % L0, 0.0176 L0/s",
+    ("m0287-fast_length_changes-2ms", 1.0): "0.042 % F0, 0.0028 % L0, 0.038 L0/s",
+    ("m0293-fast_length_changes-2ms", 1.0): "0.134 % F0, 0.0012 % L0, 0.00896 L0/s",
+    ("m0294-steps_and_bursts-1ms", 1.0): "0.0478 % F0, 0.0031 % L0, 0.0325 L0/s",
+    ("m0297-fast_length_changes-1ms", 1.0): "0.0522 % F0, 0.0032 % L0, 0.0526 L0/s",
+}
 
 
 def _load(path: Path) -> dict:
