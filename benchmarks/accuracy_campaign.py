@@ -25,19 +25,19 @@ Reference
 Radau IIA (:func:`vm_studio.reference.radau_sampled.reference_simulate_sampled`, compiled, ``--rtol``/
 ``--atol``, default 1e-9/1e-11) on the same input samples the schemes get, linear in between, with every
 sample time as a knot. It reproduces the scipy implementation (:mod:`vm_studio.reference.radau`) on the
-stored cases of tests/core/data within 1e-7 F0 (tests/core/test_radau_sampled.py) at 1/30-1/200 of its
-cost. The Radau reference does not cover natural_continuous recruitment; for those muscles the
-reference is scheme "sdirk2" at dt/64 on the same linearly interpolated inputs (kind ``sdirk2_dt/64``).
-A reference that raises RuntimeError is recorded (status ``reference_failed``, one row per scheme) and
-the campaign goes on; so does a Radau run over its wall-time budget (``--ref-budget``, default 900 s).
-References are cached under ``--refs`` (default: ``refs/`` next to ``--out``) as .npz files named by a
-SHA-256 of the case (compiled parameters, input samples, reference kind, tolerances, source of the
-reference code), so a resumed run or a later run with more schemes does not recompute them; the cache
-files also hold the inputs and the parameters (``params.to_literal()`` text) of the case. A cached
-failure is recomputed only if it was a budget failure and the budget grew. Where "auto" is over a limit
-against a Radau reference, that reference is recomputed at 1e-3 times the tolerances (VERIFY_FACTOR)
-and the tighter one stands for every scheme of the case: ``ref_kind`` then says so, with how far apart
-the two were.
+stored cases of tests/core/data within 1e-7 F0 (tests/core/test_radau_sampled.py; 4.6e-9 measured) at
+1/10-1/300 of its cost. The Radau reference does not cover natural_continuous recruitment; for those
+muscles the reference is scheme "sdirk2" at dt/64 on the same linearly interpolated inputs (kind
+``sdirk2_dt/64``). A reference that raises RuntimeError is recorded (status ``reference_failed``, one
+row per scheme) and the campaign goes on; so does a Radau run over its wall-time budget
+(``--ref-budget``, default 900 s). References are cached under ``--refs`` (default: ``refs/`` next to
+``--out``) as .npz files named by a SHA-256 of the case (compiled parameters, input samples, reference
+kind, tolerances, source of the reference code), so a resumed run or a later run with more schemes does
+not recompute them; the cache files also hold the inputs and the parameters (``params.to_literal()``
+text) of the case. A cached failure is recomputed only if it was a budget failure and the budget grew.
+Where "auto" is over a limit against a Radau reference, that reference is recomputed at 1e-3 times the
+tolerances (VERIFY_FACTOR) and the tighter one stands for every scheme of the case: ``ref_kind`` then
+says so, with how far apart the two were.
 
 Conditioning
 ------------
@@ -112,9 +112,9 @@ REFERENCE_VERSION = 2
 #: (run_case); the tighter one stands.
 VERIFY_FACTOR = 1e-3
 MULTI_DT_SEED_TAG = 99
-#: Radau tolerances. The stored references of tests/core/data are at rtol 1e-9; between rtol 1e-9 and
-#: 1e-12 the compiled reference moves by less than 1e-8 F0 on them (benchmarks/README or
-#: tests/core/test_radau_sampled.py), and a 34-unit slack case costs 15 s at 1e-9.
+#: Radau tolerances. The stored scipy references of tests/core/data are at rtol 1e-9; the compiled
+#: reference at rtol 1e-9 is within 4.6e-9 F0 of them, at 1e-12 within 2e-9 (docs/numerics.md,
+#: "Reference integrations"); a 34-unit slack case costs 3.6 s at 1e-9.
 DEFAULT_RTOL = 1e-9
 DEFAULT_ATOL = 1e-11
 
