@@ -13,8 +13,9 @@ the input samples on the user's grid (linear in between, the core's convention),
 
 Limits (max over the trace): |dF| <= 0.1 % F0, |dL| <= 0.1 % L0, |dV| <= 0.03 L0/s at the stored step
 (1 ms unless the case says otherwise), and no worse at dt = 0.5, 0.25 and 0.1 ms. A case whose reference is
-ill-conditioned (``info["sensitivity_f0"]``: the reference force moves by more than 0.1 % F0 when the
-initial state is perturbed by 1e-6) is held to 0.5 % F0 and is exempt from the length/velocity limits.
+ill-conditioned (``info["ref_sensitivity_f0"]`` or ``info["sensitivity_f0"]``: the reference force moves
+by more than 0.1 % F0 when the initial state is perturbed by 1e-6) is held to 0.5 % F0 and is exempt from
+the length/velocity limits.
 
 ``GAPS`` lists each (case, step) the default does not meet, with the errors measured (strict xfail).
 """
@@ -111,7 +112,8 @@ def _errors(case: dict, dt: float, scheme: str = "auto", stride: int = 1) -> tup
 
 
 def _ill_conditioned(case: dict) -> bool:
-    return float(case["info"].get("sensitivity_f0", 0.0)) > LIMIT_F0
+    info = case["info"]  # the campaign's export names it ref_sensitivity_f0 (NaN: not computed)
+    return float(info.get("ref_sensitivity_f0", info.get("sensitivity_f0", 0.0))) > LIMIT_F0
 
 
 def _params(fractions):
