@@ -22,34 +22,32 @@ the first K cases of that list (so ``--limit-cases 40 --resume`` extends a ``--l
 
 Reference
 ---------
-Radau IIA (:func:`vm_studio.reference.radau_sampled.reference_simulate_sampled`, compiled, ``--rtol``/
-``--atol``, default 1e-9/1e-11) on the same input samples the schemes get, linear in between, with every
-sample time as a knot. It reproduces the scipy implementation (:mod:`vm_studio.reference.radau`) on the
-stored cases of tests/core/data within 1e-7 F0 (tests/core/test_radau_sampled.py; 4.6e-9 measured) at
-1/10-1/300 of its cost. The Radau reference does not cover natural_continuous recruitment; for those
-muscles the reference is scheme "sdirk2" at dt/64 on the same linearly interpolated inputs (kind
-``sdirk2_dt/64``). A reference that raises RuntimeError is recorded (status ``reference_failed``, one
-row per scheme) and the campaign goes on; so does a Radau run over its wall-time budget
-(``--ref-budget``, default 900 s). References are cached under ``--refs`` (default: ``refs/`` next to
-``--out``) as .npz files named by a SHA-256 of the case (compiled parameters, input samples, reference
-kind, tolerances, source of the reference code), so a resumed run or a later run with more schemes does
-not recompute them; the cache files also hold the inputs and the parameters (``params.to_literal()``
-text) of the case. A cached failure is recomputed only if it was a budget failure and the budget grew.
-Where "auto" is over a limit against a Radau reference, that reference is recomputed at 1e-3 times the
-tolerances (VERIFY_FACTOR) and the tighter one stands for every scheme of the case: ``ref_kind`` then
-says so, with how far apart the two were.
+Radau IIA (:func:`vm_studio.reference.radau_sampled.reference_simulate_sampled`, compiled,
+``--rtol``/``--atol``, default 1e-9/1e-11) on the same input samples the schemes get, linear in between,
+with every sample time as a knot, for every recruitment mode. It reproduces the scipy implementation
+(:mod:`vm_studio.reference.radau`, which does not cover natural_continuous recruitment) on the stored
+cases of tests/core/data within 1e-7 F0 (tests/core/test_radau_sampled.py; 4.6e-9 measured) at
+1/10-1/300 of its cost; on natural_continuous muscles the kernel's "sdirk2" converges to it as the step
+shrinks. A reference that raises RuntimeError is recorded (status ``reference_failed``, one row per
+scheme) and the campaign goes on; so does a Radau run over its wall-time budget (``--ref-budget``,
+default 900 s). References are cached under ``--refs`` (default: ``refs/`` next to ``--out``) as .npz
+files named by a SHA-256 of the case (compiled parameters, input samples, reference kind, tolerances,
+source of the reference code), so a resumed run or a later run with more schemes does not recompute
+them; the cache files also hold the inputs and the parameters (``params.to_literal()`` text) of the
+case. A cached failure is recomputed only if it was a budget failure and the budget grew. Where "auto"
+is over a limit, the reference is recomputed at 1e-3 times the tolerances (VERIFY_FACTOR) and the
+tighter one stands for every scheme of the case: ``ref_kind`` then says so, with how far apart the two
+were.
 
 Conditioning
 ------------
 Each reference is rerun with the initial fascicle length 1e-6 L0 longer and the same inputs (the Radau
-reference takes the initial length as an argument). For the sdirk2 reference (no such argument) the
-first path sample is moved so that the passive equilibrium is 1e-6 L0 longer, which also changes the
-path input over the first step. ``ref_sensitivity_f0`` is max |F_perturbed - F_ref| over the rows after
-row 0 (row 0 is the perturbation itself); a case with sensitivity above 0.1 % F0 is ill-conditioned,
-and its force limit is 0.5 % F0 instead of 0.1 %. The rerun is made only for a case where some scheme's
-force error is over 0.1 % F0 (or not finite): elsewhere the sensitivity cannot change a verdict, and it
-stays NaN ("not computed"), which counts as well-conditioned. ``--no-conditioning`` skips the rerun
-everywhere (every case well-conditioned).
+reference takes the initial length as an argument). ``ref_sensitivity_f0`` is max |F_perturbed - F_ref|
+over the rows after row 0 (row 0 is the perturbation itself); a case with sensitivity above 0.1 % F0 is
+ill-conditioned, and its force limit is 0.5 % F0 instead of 0.1 %. The rerun is made only for a case
+where some scheme's force error is over 0.1 % F0 (or not finite): elsewhere the sensitivity cannot
+change a verdict, and it stays NaN ("not computed"), which counts as well-conditioned.
+``--no-conditioning`` skips the rerun everywhere (every case well-conditioned).
 
 Output
 ------
@@ -92,7 +90,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import campaign_cases as cc
 
 from vm_studio.core import BlockParameters, MuscleBlock
-from vm_studio.core.initial import initial_length_l0
 from vm_studio.reference.radau_sampled import ReferenceBudgetError, reference_simulate_sampled
 
 REPO = Path(__file__).resolve().parents[1]
@@ -105,9 +102,8 @@ LIMIT_LENGTH_L0 = 1e-3
 LIMIT_VELOCITY_L0_PER_S = 0.03
 ILL_CONDITIONED_F0 = 1e-3
 PERTURBATION_L0 = 1e-6
-FINE_FACTOR = 64
 #: Bumped when the content of a cached reference changes meaning (part of the cache key).
-REFERENCE_VERSION = 2
+REFERENCE_VERSION = 3
 #: A Radau reference at which "auto" is over a limit is recomputed at this factor times rtol and atol
 #: (run_case); the tighter one stands.
 VERIFY_FACTOR = 1e-3
@@ -192,22 +188,16 @@ def build_case(spec: CaseSpec):
 
 # =============================================================================== reference
 def reference_kind(params: BlockParameters) -> str:
-    """ "radau" for the modes reference_simulate covers, else "sdirk2_dt/64"."""
-    return "sdirk2_dt/64" if params.recruitment_mode == "natural_continuous" else "radau"
+    """ "radau": the compiled Radau IIA covers every recruitment mode."""
+    del params
+    return "radau"
 
 
 def reference_key(params: BlockParameters, sc: cc.Scenario, kind: str, rtol: float, atol: float) -> str:
     """SHA-256 (24 hex digits) of everything the reference traces depend on: parameters, input samples,
-    kind, tolerances and the source of the code computing it (vm_studio/reference/radau.py for "radau",
-    the vm_studio/core sources for the sdirk2 reference)."""
+    kind, tolerances and the source of the code computing it (vm_studio/reference/radau_sampled.py)."""
     h = hashlib.sha256()
-    h.update(
-        (
-            _source_hash(REPO / "vm_studio" / "reference" / "radau_sampled.py")
-            if kind == "radau"
-            else core_hash()
-        ).encode()
-    )
+    h.update(_source_hash(REPO / "vm_studio" / "reference" / "radau_sampled.py").encode())
     h.update(json.dumps(params.to_literal(), sort_keys=True).encode())
     for arr in (
         sc.t,
@@ -217,30 +207,8 @@ def reference_key(params: BlockParameters, sc: cc.Scenario, kind: str, rtol: flo
     ):
         h.update(np.ascontiguousarray(arr, dtype=np.float64).tobytes())
         h.update(b"|")
-    h.update(f"{kind}|{rtol!r}|{atol!r}|{sc.dt!r}|{FINE_FACTOR}|{REFERENCE_VERSION}".encode())
+    h.update(f"{kind}|{rtol!r}|{atol!r}|{sc.dt!r}|{REFERENCE_VERSION}".encode())
     return h.hexdigest()[:24]
-
-
-def _perturbed_initial_path(
-    params: BlockParameters, p0: float, dl: float = PERTURBATION_L0
-) -> tuple[float, float]:
-    """(path, achieved dL): a path whose initial fascicle length is ``dl`` L0 above the one at ``p0``."""
-
-    def length(p):
-        return initial_length_l0(
-            params.initial_length_method,
-            p,
-            params.l0_m,
-            params.l0t_m,
-            params.fascicle_lmax_l0,
-            params.globals,
-        )
-
-    base = length(p0)
-    h = dl * params.l0_m
-    slope = (length(p0 + h) - base) / h
-    p1 = p0 + dl / slope
-    return p1, length(p1) - base
 
 
 def _radau(params, sc: cc.Scenario, rtol, atol, initial_length_l0_value=None, budget_s=math.inf):
@@ -256,14 +224,6 @@ def _radau(params, sc: cc.Scenario, rtol, atol, initial_length_l0_value=None, bu
         budget_s=budget_s,
     )
     return r.force_f0, r.fascicle_length_l0, r.fascicle_velocity_l0_per_s, r.n_segments
-
-
-def _fine(params, sc: cc.Scenario, path_samples=None):
-    block = MuscleBlock(params, dt=sc.dt / FINE_FACTOR, scheme="sdirk2")
-    r = block.simulate(
-        sc.t, sc.activation, sc.path_m if path_samples is None else path_samples, sc.stimulus_pps
-    )
-    return r.force_f0, r.fascicle_length_l0, r.fascicle_velocity_l0_per_s, 0
 
 
 def _save_npz_atomic(path: Path, **arrays) -> None:
@@ -315,10 +275,7 @@ def get_reference(
         t_start = time.perf_counter()
         over_budget = False
         try:
-            if kind == "radau":
-                f, length, v, segments = _radau(params, sc, rtol, atol, budget_s=budget_s)
-            else:
-                f, length, v, segments = _fine(params, sc)
+            f, length, v, segments = _radau(params, sc, rtol, atol, budget_s=budget_s)
             status, message = "ok", ""
         except RuntimeError as exc:
             over_budget = isinstance(exc, ReferenceBudgetError)
@@ -355,17 +312,10 @@ def get_reference(
         changed = True
     if conditioning and str(rec["status"]) == "ok" and str(rec["sensitivity_status"]) == "not computed":
         t_start = time.perf_counter()
-        achieved = math.nan
+        achieved = PERTURBATION_L0
         try:
-            if kind == "radau":
-                l1 = float(rec["fascicle_length_l0"][0]) + PERTURBATION_L0
-                achieved = PERTURBATION_L0
-                f1, _l, _v, _s = _radau(params, sc, rtol, atol, initial_length_l0_value=l1, budget_s=budget_s)
-            else:
-                p1, achieved = _perturbed_initial_path(params, float(sc.path_m[0]))
-                samples = sc.path_m.copy()
-                samples[0] = p1
-                f1, _l, _v, _s = _fine(params, sc, samples)
+            l1 = float(rec["fascicle_length_l0"][0]) + PERTURBATION_L0
+            f1, _l, _v, _s = _radau(params, sc, rtol, atol, initial_length_l0_value=l1, budget_s=budget_s)
             rec["sensitivity_f0"] = np.array(float(np.max(np.abs(f1[1:] - rec["force_f0"][1:]))))
             rec["sensitivity_status"] = np.array("ok")
         except RuntimeError as exc:
@@ -414,8 +364,8 @@ def _warmup_muscles() -> list[BlockParameters]:
 
 
 def _worker_init(schemes=DEFAULT_SCHEMES) -> None:
-    """Compile (numba) ``schemes``, the sdirk2 reference and the Radau reference on every warm-up muscle,
-    so that wall times exclude compilation; note the core hash."""
+    """Compile (numba) ``schemes`` and the Radau reference on every warm-up muscle, so that wall times
+    exclude compilation; note the core hash."""
     global _WARMED
     core_hash()
     _WARMED = True
@@ -423,14 +373,13 @@ def _worker_init(schemes=DEFAULT_SCHEMES) -> None:
         t = np.array([0.0, 1e-3, 2e-3, 3e-3])
         path = np.full(4, cc.rest_path_m(params)) + np.array([0.0, 1e-4, 2e-4, 1e-4])
         stim = np.full(4, 20.0) if params.recruitment_mode == "fes" else None
-        for scheme in dict.fromkeys([*schemes, "sdirk2"]):
+        for scheme in schemes:
             # an unknown scheme is reported by each case, not here
             with contextlib.suppress(Exception):
                 MuscleBlock(params, dt=1e-3, scheme=scheme).simulate(
                     t, np.array([0.0, 0.5, 1.0, 1.0]), path, stim
                 )
-        if reference_kind(params) == "radau":
-            reference_simulate_sampled(params, t, np.array([0.0, 0.5, 1.0, 1.0]), path, stim)
+        reference_simulate_sampled(params, t, np.array([0.0, 0.5, 1.0, 1.0]), path, stim)
 
 
 def run_scheme(params, sc: cc.Scenario, scheme: str, ref: dict) -> dict:

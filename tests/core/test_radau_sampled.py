@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vm_studio.core import FASCICLE_LENGTH_MIN_L0
+from vm_studio.core import FASCICLE_LENGTH_MIN_L0, MuscleBlock
 from vm_studio.reference.radau_sampled import (
     ReferenceBudgetError,
     radau_iia_coefficients,
@@ -109,8 +109,35 @@ def test_bad_input_is_refused():
         reference_simulate_sampled(case.params, t, a, p[:-1])
     with pytest.raises(ValueError, match="activation"):
         reference_simulate_sampled(case.params, t, np.where(t > 0.004, np.nan, a), p)
-    continuous = cc.load_exported_case(DATA / "m0017-steps_and_bursts-1ms.npz").params
-    with pytest.raises(ValueError, match="natural_continuous"):
-        reference_simulate_sampled(continuous, t, a, p)
     with pytest.raises(ReferenceBudgetError, match="budget"):
         reference_simulate_sampled(case.params, case.t, case.activation, case.path_m, budget_s=0.0)
+
+
+def test_natural_continuous_passive_matches_the_scipy_reference():
+    """m0012 is a natural_continuous muscle under zero activation, whose stored reference was computed by
+    scipy with the mode set to natural (with U = U_eff = 0 every mode is the same passive muscle)."""
+    case = cc.load_exported_case(DATA / "m0012-passive_stretch-1ms.npz")
+    assert case.params.recruitment_mode == "natural_continuous"
+    ref = reference_simulate_sampled(case.params, case.t, case.activation, case.path_m, rtol=1e-9, atol=1e-11)
+    assert np.max(np.abs(ref.force_f0 - case.reference["force_f0"])) < 1e-8
+
+
+@pytest.mark.parametrize("name", ["m0017-steps_and_bursts-1ms", "m0140-fast_length_changes-1ms"])
+def test_the_kernel_converges_to_it_on_natural_continuous_muscles(name):
+    """No scipy reference covers natural_continuous recruitment (U_eff filter, U_eff-weighted lumped
+    types, spec 6): the kernel's "sdirk2" must approach the compiled reference as its step shrinks (at
+    dt/64 1.3e-5 and 5.4e-4 F0 off on these two, at dt/512 8x closer on m0017, 4.5x on m0140)."""
+    case = cc.load_exported_case(DATA / f"{name}.npz")
+    assert case.params.recruitment_mode == "natural_continuous"
+    ref = reference_simulate_sampled(
+        case.params, case.t, case.activation, case.path_m, case.stimulus_pps, rtol=1e-9, atol=1e-11
+    )
+
+    def off(fraction):
+        block = MuscleBlock(case.params, dt=case.dt * fraction, scheme="sdirk2")
+        got = block.simulate(case.t, case.activation, case.path_m, case.stimulus_pps)
+        return float(np.max(np.abs(got.force_f0 - ref.force_f0)))
+
+    coarse, fine = off(1 / 64), off(1 / 512)
+    assert fine < 0.3 * coarse, (coarse, fine)
+    assert fine < 2e-4, fine

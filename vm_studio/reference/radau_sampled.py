@@ -5,7 +5,9 @@ The same model, branch logic and event semantics as :func:`vm_studio.reference.r
 branches re-selected by a look-ahead at a switch sitting at zero, each switch's event threshold offset so
 that the event function starts positive; the fascicle's stop at ranges.FASCICLE_LENGTH_MIN_L0 as a
 switch), for inputs given as samples at the output times and linearly interpolated between them (the
-inputs every fixed-step scheme of the core sees). Every sample time is a knot, so the inputs are linear
+inputs every fixed-step scheme of the core sees). It also covers the natural-continuous mode, which the
+scipy one does not (spec 6: the U_eff filter with its rise/fall switch U - U_eff, and the lumped types
+weighted by (U_eff - theta_t)+, a switch per type). Every sample time is a knot, so the inputs are linear
 inside a segment and the whole integration runs compiled (numba; plain Python without it).
 
 The integrator is the three-stage Radau IIA collocation method (Hairer & Wanner, Solving Ordinary
@@ -34,6 +36,7 @@ from vm_studio.core import BlockParameters
 from vm_studio.core._jit import jit
 from vm_studio.core.elements import RECRUITMENT_FLOOR
 from vm_studio.core.initial import initial_length_l0
+from vm_studio.core.kernel import TAU_UEFF_FALL_S, TAU_UEFF_RISE_S
 from vm_studio.core.ranges import FASCICLE_LENGTH_MIN_L0
 
 from .radau import ReferenceResult
@@ -123,6 +126,10 @@ _T_KEYS = (
 )
 _T_YIELD_ON = 13
 # the global vector G: c1 k1 lr1 c2 k2 lr2 ct kt lrt viscosity lmax l0_m l0t_m K use_leff fes l_stop
+# continuous tau_rise tau_fall. State: L, V, F_int (n), F_eff (n), L_eff (n), sag (n), yield (n_types),
+# and U_eff (natural_continuous only). Switches (4 n + 6): recruited, rising, sag high, U_eff above the
+# unit's threshold (natural_continuous only; per unit), then V, -F_CE, lr2 - L, L - 1, U - U_eff
+# (natural_continuous only) and the stop, last.
 
 
 # ------------------------------------------------------------------------------------ model (compiled)
@@ -146,6 +153,17 @@ def _rhs(t, y, dy, U, ti, T, G, BU, BG, inp, at):
     stim = inp[5] + inp[6] * dtt
     use_leff = G[14] != 0.0
     fes = G[15] != 0.0
+    continuous = G[17] != 0.0
+    ueff = 0.0
+    denominator = 1.0
+    if continuous:  # spec 6: A_t = U_eff sum_u w_u Af_u, w_u = (U_eff - theta_u)+ / sum_s (U_eff - theta_s)+
+        ueff = y[2 + 4 * n + nt]
+        total_excess = 0.0
+        for i in range(n):
+            if BU[3, i] != 0:
+                total_excess += ueff - U[i, _U_THETA]
+        if total_excess > 0.0:
+            denominator = total_excess
     for k in range(nt):
         at[k] = 0.0
     for i in range(n):
@@ -181,7 +199,13 @@ def _rhs(t, y, dy, U, ti, T, G, BU, BG, inp, at):
             dy[2 + 3 * n + i] = (target - sag) / U[i, 10]
         else:
             dy[2 + 3 * n + i] = 0.0
-        at[k] += U[i, _U_PCSA] * af
+        if continuous:
+            if BU[3, i] != 0:
+                at[k] += ueff * (ueff - U[i, _U_THETA]) / denominator * af
+        else:
+            at[k] += U[i, _U_PCSA] * af
+    if continuous:
+        dy[2 + 4 * n + nt] = (u - ueff) / (G[18] if BG[5] != 0 else G[19])
     sv = 1.0 if BG[0] != 0 else -1.0
     sx = 1.0 if BG[3] != 0 else -1.0
     fpe2 = G[3] * (math.exp(G[4] * (L - G[5])) - 1.0) if BG[2] != 0 else 0.0
@@ -215,10 +239,11 @@ def _rhs(t, y, dy, U, ti, T, G, BU, BG, inp, at):
 
 @jit
 def _switches(t, y, stopped, h, U, ti, T, G, inp, at):
-    """Signed distances to every switch into ``h`` (3 n + 5; positive = the 'upper' branch), as
-    radau._Model.raw_switches: recruited, rising, sag high (per unit), then V, -F_CE (clip), lr2 - L
-    (FPE2 on), L - 1 (FL long side), and the stop (L - L_stop while free; the net force
-    FSE - max(F_CE, 0) while ``stopped``)."""
+    """Signed distances to every switch into ``h`` (4 n + 6; positive = the 'upper' branch), as
+    radau._Model.raw_switches: recruited, rising, sag high, U_eff - theta (per unit), then V, -F_CE
+    (clip), lr2 - L (FPE2 on), L - 1 (FL long side), U - U_eff (the U_eff filter rising), and the stop
+    (L - L_stop while free; the net force FSE - max(F_CE, 0) while ``stopped``). The two
+    natural-continuous switches are 1 (never met) in the other modes."""
     n = U.shape[0]
     nt = T.shape[0]
     L = y[0]
@@ -227,6 +252,14 @@ def _switches(t, y, stopped, h, U, ti, T, G, inp, at):
     u = inp[1] + inp[2] * dtt
     path = inp[3] + inp[4] * dtt
     use_leff = G[14] != 0.0
+    continuous = G[17] != 0.0
+    ueff = y[2 + 4 * n + nt] if continuous else 0.0
+    denominator = 0.0
+    for i in range(n):
+        if continuous and ueff - U[i, _U_THETA] > 0.0:
+            denominator += ueff - U[i, _U_THETA]
+    if denominator == 0.0:
+        denominator = 1.0
     for k in range(nt):
         at[k] = 0.0
     for i in range(n):
@@ -239,7 +272,14 @@ def _switches(t, y, stopped, h, U, ti, T, G, inp, at):
         nf = U[i, 0] + U[i, 1] * (1.0 / lf - 1.0)
         base = y[2 + 4 * n + k] * sag * feff / (U[i, 2] * nf)
         af = -math.expm1(-(base**nf)) if base > 0.0 else 0.0
-        at[k] += U[i, _U_PCSA] * af
+        if continuous:
+            excess = ueff - U[i, _U_THETA]
+            if excess > 0.0:
+                at[k] += ueff * excess / denominator * af
+            h[3 * n + i] = excess
+        else:
+            at[k] += U[i, _U_PCSA] * af
+            h[3 * n + i] = 1.0  # no such switch
         h[i] = u - U[i, _U_ON]
         h[n + i] = fint - feff
         h[2 * n + i] = feff - 0.1
@@ -254,16 +294,17 @@ def _switches(t, y, stopped, h, U, ti, T, G, inp, at):
             fvv = (T[k, 10] - V) / (T[k, 10] + (T[k, 11] + T[k, 12] * L) * V)
         total += at[k] * (flv * fvv + fpe2)
     raw = G[0] * G[1] * _softplus((L / G[10] - G[2]) / G[1]) + G[9] * V + total
-    h[3 * n] = V
-    h[3 * n + 1] = -raw
-    h[3 * n + 2] = G[5] - L
-    h[3 * n + 3] = L - 1.0
+    h[4 * n] = V
+    h[4 * n + 1] = -raw
+    h[4 * n + 2] = G[5] - L
+    h[4 * n + 3] = L - 1.0
+    h[4 * n + 4] = u - ueff if continuous else 1.0
     if stopped:
         lt = (path - L * G[11]) / G[12]
         fse = G[6] * G[7] * _softplus((lt - G[8]) / G[7])
-        h[3 * n + 4] = fse - max(raw, 0.0)
+        h[4 * n + 5] = fse - max(raw, 0.0)
     else:
-        h[3 * n + 4] = L - G[16]
+        h[4 * n + 5] = L - G[16]
 
 
 @jit
@@ -661,7 +702,7 @@ def _segment(t, t_end, y, h, rtol, atol, U, ti, T, G, BU, BG, inp, sign, active,
 
 # ------------------------------------------------------------------------------------ driver
 def _tables(p: BlockParameters):
-    if p.recruitment_mode not in ("natural", "natural_no_leff", "fes"):
+    if p.recruitment_mode not in ("natural", "natural_no_leff", "natural_continuous", "fes"):
         raise ValueError(f"the Radau reference does not cover recruitment mode {p.recruitment_mode!r}")
     tp = {k: np.asarray(v, dtype=float) for k, v in p.types.items()}
     ti = np.asarray(p.units["unit_type_index"], dtype=np.int64)
@@ -700,6 +741,9 @@ def _tables(p: BlockParameters):
             float(use_leff),
             float(fes),
             FASCICLE_LENGTH_MIN_L0,
+            float(p.recruitment_mode == "natural_continuous"),
+            TAU_UEFF_RISE_S,
+            TAU_UEFF_FALL_S,
         ]
     )
     return U, ti, T, G, use_leff
@@ -722,7 +766,7 @@ def reference_simulate_sampled(
     Parameters
     ----------
     params : BlockParameters
-        Recruitment mode "natural", "natural_no_leff" or "fes".
+        Any recruitment mode ("natural", "natural_no_leff", "natural_continuous", "fes").
     times_s : array
         Strictly increasing sample times (s); the first is the start (initial state of decisions item 9).
     activation, path_length_m, stimulus_pps : array
@@ -754,8 +798,9 @@ def reference_simulate_sampled(
     U, ti, T, G, use_leff = _tables(params)
     n = U.shape[0]
     nt = T.shape[0]
-    n_state = 2 + 4 * n + nt
-    n_sw = 3 * n + 5
+    continuous = params.recruitment_mode == "natural_continuous"
+    n_state = 2 + 4 * n + nt + (1 if continuous else 0)  # U_eff(0) = 0 (spec 6)
+    n_sw = 4 * n + 6
     y = np.zeros(n_state)
     if initial_length_l0_value is None:
         y[0] = initial_length_l0(
@@ -771,12 +816,12 @@ def reference_simulate_sampled(
     y[2 + 2 * n : 2 + 3 * n] = 1.0 if use_leff else y[0]
     sag_on = U[:, _U_SAG_ON] != 0.0
     y[2 + 3 * n : 2 + 4 * n] = np.where(sag_on, U[:, 8], 1.0)
-    y[2 + 4 * n :] = 1.0
+    y[2 + 4 * n : 2 + 4 * n + nt] = 1.0
     out_y = np.full((m, n_state), np.nan)
     out_y[0] = y
     tol_switch = 1e-11
     J = np.zeros((n_state, n_state))
-    g = 2 + nt
+    g = n_state - 4 * n  # the arrow's global states: L, V, the yields (and U_eff)
     fr = (
         np.zeros((n, 4, 4)),
         np.zeros((n, 4), dtype=np.int64),
@@ -799,8 +844,8 @@ def reference_simulate_sampled(
     hahead = np.empty(n_sw)
     at = np.empty(nt)
     dy = np.empty(n_state)
-    BU = np.zeros((3, n), dtype=np.int8)
-    BG = np.zeros(5, dtype=np.int8)
+    BU = np.zeros((4, n), dtype=np.int8)
+    BG = np.zeros(6, dtype=np.int8)
     last_key = None
     h_step = min(1e-4, float(times[1] - times[0]))
     stopped = False
@@ -840,10 +885,12 @@ def reference_simulate_sampled(
             at_rest = (fint == 0.0) & (feff == 0.0) & (u_now < U[:, _U_ON])
             active[n : 2 * n] = ~at_rest
             active[2 * n : 3 * n] = sag_on
+            active[3 * n : 4 * n] = continuous
+            active[4 * n + 4] = continuous
             if stopped:
-                active[3 * n : 3 * n + 4] = False
+                active[4 * n : 4 * n + 4] = False
             sign = np.where(
-                np.concatenate([BU[0] != 0, BU[1] != 0, BU[2] != 0, BG[:4] != 0, [not stopped]]), 1.0, -1.0
+                np.concatenate([BU.ravel() != 0, BG[:4] != 0, [BG[5] != 0, not stopped]]), 1.0, -1.0
             )
             end = tb
             if stalls > 3:  # a zero-length segment repeated: the stuck switches leave the event briefly
@@ -925,8 +972,10 @@ def _set_branches(BU, BG, h, n, stopped) -> None:
     BU[0] = h[:n] >= 0.0
     BU[1] = h[n : 2 * n] >= 0.0
     BU[2] = h[2 * n : 3 * n] >= 0.0
-    BG[0] = h[3 * n] > 0.0
-    BG[1] = h[3 * n + 1] > 0.0
-    BG[2] = h[3 * n + 2] > 0.0
-    BG[3] = h[3 * n + 3] > 0.0
+    BU[3] = h[3 * n : 4 * n] > 0.0
+    BG[0] = h[4 * n] > 0.0
+    BG[1] = h[4 * n + 1] > 0.0
+    BG[2] = h[4 * n + 2] > 0.0
+    BG[3] = h[4 * n + 3] > 0.0
     BG[4] = stopped
+    BG[5] = h[4 * n + 4] >= 0.0
