@@ -26,7 +26,7 @@ Radau IIA (:func:`vm_studio.reference.radau_sampled.reference_simulate_sampled`,
 ``--rtol``/``--atol``, default 1e-9/1e-11) on the same input samples the schemes get, linear in between,
 with every sample time as a knot, for every recruitment mode. It reproduces the scipy implementation
 (:mod:`vm_studio.reference.radau`, which does not cover natural_continuous recruitment) on the stored
-cases of tests/core/data within 1e-7 F0 (tests/core/test_radau_sampled.py; 4.6e-9 measured) at
+cases of tests/core/data within 1e-7 F0 (tests/core/test_radau_sampled.py; 2.8e-8 measured) at
 1/10-1/300 of its cost; on natural_continuous muscles the kernel's "sdirk2" converges to it as the step
 shrinks. A reference that raises RuntimeError is recorded (status ``reference_failed``, one row per
 scheme) and the campaign goes on; so does a Radau run over its wall-time budget (``--ref-budget``,
@@ -109,7 +109,7 @@ REFERENCE_VERSION = 3
 VERIFY_FACTOR = 1e-3
 MULTI_DT_SEED_TAG = 99
 #: Radau tolerances. The stored scipy references of tests/core/data are at rtol 1e-9; the compiled
-#: reference at rtol 1e-9 is within 4.6e-9 F0 of them, at 1e-12 within 2e-9 (docs/numerics.md,
+#: reference at rtol 1e-9 is within 2.8e-8 F0 of them, at 1e-12 within 2e-9 (docs/numerics.md,
 #: "Reference integrations"); a 34-unit slack case costs 3.6 s at 1e-9.
 DEFAULT_RTOL = 1e-9
 DEFAULT_ATOL = 1e-11

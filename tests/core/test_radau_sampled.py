@@ -16,6 +16,8 @@ import numpy as np
 import pytest
 
 from vm_studio.core import FASCICLE_LENGTH_MIN_L0, MuscleBlock
+from vm_studio.core.elements import RECRUITMENT_FLOOR
+from vm_studio.reference.radau import reference_simulate
 from vm_studio.reference.radau_sampled import (
     ReferenceBudgetError,
     radau_iia_coefficients,
@@ -109,8 +111,36 @@ def test_bad_input_is_refused():
         reference_simulate_sampled(case.params, t, a, p[:-1])
     with pytest.raises(ValueError, match="activation"):
         reference_simulate_sampled(case.params, t, np.where(t > 0.004, np.nan, a), p)
+    with pytest.raises(ValueError, match=r"activation must lie in \[0, 1\]"):
+        reference_simulate_sampled(case.params, t, a + 1.5, p)
+    with pytest.raises(ValueError, match="stimulus_pps must be >= 0"):
+        reference_simulate_sampled(case.params, t, a, p, -case.stimulus_pps[:10] - 1.0)
+    with pytest.raises(ValueError, match="'fes' needs stimulus_pps"):
+        reference_simulate_sampled(case.params, t, a, p)
+    with pytest.raises(ValueError, match="initial_length_l0_value"):
+        reference_simulate_sampled(case.params, t, a, p, case.stimulus_pps[:10], initial_length_l0_value=0.1)
     with pytest.raises(ReferenceBudgetError, match="budget"):
-        reference_simulate_sampled(case.params, case.t, case.activation, case.path_m, budget_s=0.0)
+        reference_simulate_sampled(
+            case.params, case.t, case.activation, case.path_m, case.stimulus_pps, budget_s=0.0
+        )
+
+
+def test_an_event_within_rounding_of_a_knot():
+    """A recruitment event 5e-16 s before a sample time leaves a segment shorter than the time grid
+    resolves; the integration goes on at the knot (before: a step-size underflow ended the run)."""
+    case = cc.load_exported_case(DATA / "m0003-steps_and_bursts-1ms.npz")
+    params = case.params
+    on = float(np.min(np.maximum(params.units["unit_threshold"], RECRUITMENT_FLOOR)))
+    dt, j, delta = 1e-3, 10, 5e-16
+    t = np.round(np.arange(31) * dt, 12)
+    path = np.full(t.shape, case.path_m[0])
+    act = np.zeros(t.shape)
+    act[j + 1 :] = (on + 1e-11) * dt / (dt - delta)  # u - on reaches +1e-11 (the event) delta before t_j+1
+    ref = reference_simulate_sampled(params, t, act, path, rtol=1e-9, atol=1e-11)
+    scipy_ref = reference_simulate(
+        params, t, cc.interpolant(t, act), cc.interpolant(t, path), knots_s=t[1:-1], rtol=1e-9, atol=1e-11
+    )
+    assert np.max(np.abs(ref.force_f0 - scipy_ref.force_f0)) < 1e-9
 
 
 def test_natural_continuous_passive_matches_the_scipy_reference():

@@ -506,7 +506,6 @@ def _segment(t, t_end, y, h, rtol, atol, U, ti, T, G, BU, BG, inp, sign, active,
     newton_tol = max(10.0 * _EPS / rtol, min(0.03, math.sqrt(rtol)))
     _rhs(t, y, f0, U, ti, T, G, BU, BG, inp, at)
     st[5] += 1
-    first = True
     rejected = False
     fresh = False  # J was computed at the current (t, y)
     while t < t_end:
@@ -524,6 +523,10 @@ def _segment(t, t_end, y, h, rtol, atol, U, ti, T, G, BU, BG, inp, sign, active,
             st[1] = 1.0
             st[0] = 0.0
             fresh = True
+        if t_end - t <= 1e-15 * max(1.0, abs(t)):
+            # a leftover below the time grid's resolution (an event within rounding of a knot): the state
+            # moves by |V| 1e-15 over it, nothing to integrate
+            return 0, t_end, h
         # equal steps to the segment's end (so that the LU factors stay valid from step to step)
         k = max(1, math.ceil((t_end - t) / h - 0.05))
         hs = (t_end - t) / k
@@ -619,7 +622,7 @@ def _segment(t, t_end, y, h, rtol, atol, U, ti, T, G, BU, BG, inp, sign, active,
             err[j] = f0[j] + ze[j]
         _arrow_solve(J, nu, fr, err)
         en = _rms_scaled(err, y, ynew, rtol, atol)
-        if en > 1.0 and (first or rejected):
+        if en > 1.0 and rejected:  # a second, better filtered estimate after a rejection (as scipy's)
             for j in range(n):
                 yi[j] = y[j] + err[j]
             _rhs(t, yi, fj, U, ti, T, G, BU, BG, inp, at)
@@ -688,7 +691,6 @@ def _segment(t, t_end, y, h, rtol, atol, U, ti, T, G, BU, BG, inp, sign, active,
         t = t_end if last else t + hs
         _rhs(t, y, f0, U, ti, T, G, BU, BG, inp, at)
         st[5] += 1
-        first = False
         rejected = False
         fresh = False
         if rate > 0.1:
@@ -779,7 +781,8 @@ def reference_simulate_sampled(
         Initial fascicle length (L0) instead of the equilibrium of ``params.initial_length_method`` on
         the first path sample (a perturbed start for conditioning studies).
     budget_s : float
-        Wall-time budget; over it, :class:`ReferenceBudgetError` is raised.
+        Wall-time budget, checked between segments (one segment at most overruns it); over it,
+        :class:`ReferenceBudgetError` is raised.
     statistics : dict, optional
         Filled with the solver's counts: steps, rejected steps, Jacobians, LU factorisations,
         right-hand-side evaluations, segments.
@@ -795,6 +798,16 @@ def reference_simulate_sampled(
     for name, arr in (("activation", act), ("path_length_m", path), ("stimulus_pps", stim)):
         if arr.shape != times.shape or not np.all(np.isfinite(arr)):
             raise ValueError(f"{name} must be finite samples at times_s ({m} values)")
+    if np.any(act < 0.0) or np.any(act > 1.0):
+        raise ValueError("activation must lie in [0, 1] (the reference does not clip it as the kernel does)")
+    if np.any(stim < 0.0):
+        raise ValueError("stimulus_pps must be >= 0")
+    if params.recruitment_mode == "fes" and stimulus_pps is None:
+        raise ValueError("recruitment mode 'fes' needs stimulus_pps")
+    if initial_length_l0_value is not None and not (
+        math.isfinite(initial_length_l0_value) and initial_length_l0_value >= FASCICLE_LENGTH_MIN_L0
+    ):
+        raise ValueError(f"initial_length_l0_value must be finite and >= {FASCICLE_LENGTH_MIN_L0} L0")
     U, ti, T, G, use_leff = _tables(params)
     n = U.shape[0]
     nt = T.shape[0]
