@@ -171,3 +171,25 @@ def test_the_kernel_converges_to_it_on_natural_continuous_muscles(name):
     coarse, fine = off(1 / 64), off(1 / 512)
     assert fine < 0.3 * coarse, (coarse, fine)
     assert fine < 2e-4, fine
+
+
+def test_the_fascicle_held_at_its_stop():
+    """A path shortened by ~0.8 L0 under activation 0.6 with the tendon slack: the fascicle reaches the
+    stop (FASCICLE_LENGTH_MIN_L0) and stays pressed against it (L and V frozen) for ~0.2 s until the
+    path lengthens again; the compiled reference and the scipy one agree through the hold and release."""
+    case = cc.load_exported_case(DATA / "m0038-isometric_step-1ms.npz")
+    params = case.params
+    g = params.globals
+    t = np.round(np.arange(401) * 1e-3, 12)
+    p0 = case.path_m[0]
+    short = p0 - (0.5 * params.l0_m + params.l0t_m * (g["lrt"] - 900 * g["kt"]))
+    path = p0 - short * np.clip(t / 0.15, 0, 1) + short * np.clip((t - 0.25) / 0.1, 0, 1)
+    act = np.where(t > 0.01, 0.6, 0.0)
+    ref = reference_simulate_sampled(params, t, act, path, rtol=1e-9, atol=1e-11)
+    assert np.sum(ref.fascicle_length_l0 == FASCICLE_LENGTH_MIN_L0) > 100
+    scipy_ref = reference_simulate(
+        params, t, cc.interpolant(t, act), cc.interpolant(t, path), knots_s=t[1:-1], rtol=1e-9, atol=1e-11
+    )
+    assert np.max(np.abs(ref.force_f0 - scipy_ref.force_f0)) < 1e-9
+    assert np.max(np.abs(ref.fascicle_length_l0 - scipy_ref.fascicle_length_l0)) < 1e-8
+    assert np.max(np.abs(ref.fascicle_velocity_l0_per_s - scipy_ref.fascicle_velocity_l0_per_s)) < 1e-7
