@@ -603,9 +603,10 @@ class ExportedCase:
     """A case exported by ``accuracy_campaign.py --export-worst``: inputs, params and reference traces.
 
     ``reference`` maps ``force_f0``, ``fascicle_length_l0``, ``fascicle_velocity_l0_per_s`` to arrays over
-    ``t``; ``reference_kind`` is "radau" (the campaign's tolerances), "radau rtol <r>" (recomputed by
-    ``rereference_cases.py``) or "sdirk2_dt/64"; ``errors`` holds the campaign's recorded
-    errors per scheme (max |dF| F0, |dL| L0, |dV| L0/s).
+    ``t``; ``reference_kind`` is "radau" (the campaign's tolerances), "radau rtol <r>" (scipy's Radau,
+    recomputed by ``rereference_cases.py``), "radau_sampled rtol <r>" (the compiled Radau,
+    vm_studio.reference.radau_sampled) or, in files of earlier campaigns, "sdirk2_dt/64"; ``errors``
+    holds the errors per scheme against that reference (max |dF| F0, |dL| L0, |dV| L0/s).
     """
 
     case_id: str

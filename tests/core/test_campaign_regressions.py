@@ -6,8 +6,8 @@ Each ``tests/core/data/*.npz`` holds one case of the accuracy campaign (``benchm
 activation is 0 throughout, so every mode is the same passive muscle): the cases with reference kind
 "radau rtol ..." carry scipy Radau references recomputed at rtol 1e-9, or the tighter
 ``info["reference_rtol"]``, by ``benchmarks/rereference_cases.py``; those of kind "radau_sampled rtol
-..." the campaign's compiled Radau reference (``vm_studio/reference/radau_sampled.py``, the same within
-1e-7 F0, tests/core/test_radau_sampled.py); natural_continuous cases "sdirk2_dt/64". Each file holds
+..." the compiled Radau reference (``vm_studio/reference/radau_sampled.py``, the same within 1e-7 F0,
+tests/core/test_radau_sampled.py; the only one for natural_continuous muscles). Each file holds
 the input samples on the user's grid (linear in between, the core's convention), the compiled
 ``BlockParameters`` and the reference traces, so that no Radau integration runs here.
 
@@ -46,42 +46,38 @@ GAPS: dict[tuple[str, float], str] = {
     ("m0048-steps_and_bursts-1ms", 1.0): "0.136 % F0, 0.0012 % L0, 0.0137 L0/s",
     ("m0056-fes_trains-2ms", 1.0): "0.152 % F0, 0.017 % L0, 0.0199 L0/s",
     ("m0072-passive_stretch-1ms", 1.0): "0.0169 % F0, 0.0016 % L0, 0.0363 L0/s",
-    ("m0086-steps_and_bursts-2ms", 1.0): "0.0681 % F0, 0.0046 % L0, 0.0308 L0/s",
     ("m0098-fast_length_changes-2ms", 1.0): "0.116 % F0, 0.0012 % L0, 0.00731 L0/s",
     ("m0099-fes_trains-1ms", 1.0): "0.108 % F0, 0.0021 % L0, 0.00843 L0/s",
     ("m0101-fast_length_changes-1ms", 1.0): "0.0337 % F0, 0.0044 % L0, 0.0475 L0/s",
-    ("m0105-passive_stretch-2ms", 1.0): "0.000747 % F0, 0.0042 % L0, 0.0435 L0/s",
-    ("m0119-passive_stretch-2ms", 1.0): "0.0959 % F0, 0.0024 % L0, 0.0338 L0/s",
-    ("m0124-fast_length_changes-1ms", 1.0): "0.0165 % F0, 0.0043 % L0, 0.044 L0/s",
+    ("m0105-passive_stretch-2ms", 1.0): "0.000748 % F0, 0.0042 % L0, 0.0435 L0/s",
+    ("m0119-passive_stretch-2ms", 1.0): "0.0937 % F0, 0.0024 % L0, 0.0327 L0/s",
+    ("m0124-fast_length_changes-1ms", 1.0): "0.0165 % F0, 0.0043 % L0, 0.0439 L0/s",
     ("m0130-fes_trains-1ms", 1.0): "0.115 % F0, 0.0025 % L0, 0.00691 L0/s",
-    ("m0140-fast_length_changes-1ms", 1.0): "0.135 % F0, 0.00055 % L0, 0.00668 L0/s",
-    ("m0140-fast_length_changes-2ms", 1.0): "0.125 % F0, 0.00051 % L0, 0.00262 L0/s",
-    ("m0140-fast_length_changes-2ms", 0.5): "0.129 % F0, 0.00055 % L0, 0.00306 L0/s",
-    ("m0140-passive_stretch-1ms", 1.0): "0.13 % F0, 0.0012 % L0, 0.02 L0/s",
+    ("m0140-passive_stretch-1ms", 1.0): "0.13 % F0, 0.0012 % L0, 0.0201 L0/s",
     ("m0160-fast_length_changes-1ms", 1.0): "0.0257 % F0, 0.0027 % L0, 0.0458 L0/s",
     ("m0161-isometric_step-2ms", 1.0): "0.131 % F0, 0.0047 % L0, 0.0153 L0/s",
-    ("m0170-passive_stretch-1ms", 1.0): "0.114 % F0, 0.0023 % L0, 0.0172 L0/s",
+    ("m0170-passive_stretch-1ms", 1.0): "0.114 % F0, 0.0023 % L0, 0.0173 L0/s",
     ("m0170-passive_stretch-1ms", 0.25): "0.108 % F0, 0.0021 % L0, 0.0162 L0/s",
     ("m0204-passive_stretch-1ms", 1.0): "0.00312 % F0, 0.0051 % L0, 0.134 L0/s",
     ("m0207-steps_and_bursts-1ms", 1.0): "0.0855 % F0, 0.0029 % L0, 0.0363 L0/s",
     ("m0210-passive_stretch-1ms", 1.0): "0.468 % F0, 0.05 % L0, 0.222 L0/s",
     ("m0210-passive_stretch-2ms", 1.0): "0.241 % F0, 0.028 % L0, 0.111 L0/s",
     ("m0210-passive_stretch-2ms", 0.5): "0.475 % F0, 0.054 % L0, 0.22 L0/s",
-    ("m0211-steps_and_bursts-1ms", 1.0): "0.227 % F0, 0.0038 % L0, 0.0493 L0/s",
+    ("m0211-steps_and_bursts-1ms", 1.0): "0.222 % F0, 0.0037 % L0, 0.0483 L0/s",
     ("m0215-passive_stretch-1ms", 1.0): "0.103 % F0, 0.017 % L0, 0.0548 L0/s",
     ("m0216-fast_length_changes-2ms", 1.0): "0.145 % F0, 0.004 % L0, 0.0141 L0/s",
     ("m0237-passive_stretch-1ms", 1.0): "0.00989 % F0, 0.007 % L0, 0.0358 L0/s",
     ("m0249-passive_stretch-1ms", 1.0): "0.00159 % F0, 0.0059 % L0, 0.0366 L0/s",
     ("m0259-passive_stretch-1ms", 1.0): "0.0211 % F0, 0.049 % L0, 0.0315 L0/s",
-    ("m0262-fast_length_changes-2ms", 1.0): "0.184 % F0, 0.00079 % L0, 0.0163 L0/s",
+    ("m0262-fast_length_changes-2ms", 1.0): "0.176 % F0, 0.00076 % L0, 0.0156 L0/s",
     ("m0268-steps_and_bursts-1ms", 1.0): "0.302 % F0, 0.0067 % L0, 0.108 L0/s",
     ("m0268-steps_and_bursts-1ms", 0.5): "0.145 % F0, 0.0032 % L0, 0.0517 L0/s",
     ("m0269-slack_reengage-2ms", 1.0): "0.0131 % F0, 0.0066 % L0, 0.0354 L0/s",
     ("m0272-fes_trains-1ms", 1.0): "0.1 % F0, 0.025 % L0, 0.0176 L0/s",
     ("m0287-fast_length_changes-2ms", 1.0): "0.042 % F0, 0.0028 % L0, 0.038 L0/s",
     ("m0293-fast_length_changes-2ms", 1.0): "0.134 % F0, 0.0012 % L0, 0.00896 L0/s",
-    ("m0294-steps_and_bursts-1ms", 1.0): "0.0478 % F0, 0.0031 % L0, 0.0325 L0/s",
-    ("m0297-fast_length_changes-1ms", 1.0): "0.0522 % F0, 0.0032 % L0, 0.0526 L0/s",
+    ("m0294-steps_and_bursts-1ms", 1.0): "0.0468 % F0, 0.0031 % L0, 0.0318 L0/s",
+    ("m0297-fast_length_changes-1ms", 1.0): "0.0521 % F0, 0.0032 % L0, 0.0525 L0/s",
 }
 
 
