@@ -73,6 +73,18 @@ def test_matches_the_scipy_reference(name):
         assert np.min(ref.fascicle_length_l0) >= FASCICLE_LENGTH_MIN_L0 - 1e-12
 
 
+def test_statistics_count_the_work():
+    case = cc.load_exported_case(DATA / "m0038-isometric_step-1ms.npz")
+    stats = {}
+    ref = reference_simulate_sampled(
+        case.params, case.t, case.activation, case.path_m, rtol=1e-9, atol=1e-11, statistics=stats
+    )
+    assert stats["segments"] == ref.n_segments >= case.t.shape[0] - 1  # a segment per sample at least
+    assert stats["rhs"] == ref.n_rhs
+    assert stats["steps"] >= stats["segments"] and 0 <= stats["rejected"] < stats["steps"]
+    assert 1 <= stats["jacobians"] <= stats["factorisations"] <= stats["steps"] + stats["rejected"]
+
+
 def test_converges_with_its_tolerance():
     case = cc.load_exported_case(DATA / "m0000-slack_builtin-1ms.npz")
     args = (case.params, case.t, case.activation, case.path_m, case.stimulus_pps)

@@ -476,8 +476,8 @@ def _segment(t, t_end, y, h, rtol, atol, U, ti, T, G, BU, BG, inp, sign, active,
     """Integrate from t to t_end (or to the first event) with fixed branches; ``y`` is updated in place.
 
     ``st`` (persistent between calls): [h of the current LU factors (0: none), Jacobian valid (0/1),
-    step of Zp (0: no extrapolation), last Newton rate, steps, rhs evaluations, Jacobians, rejected
-    steps, LU factorisations]. ``J``, the factors ``fr`` (real) and ``fc`` (complex) of
+    step of Zp (0: no extrapolation), steps, rhs evaluations, Jacobians, rejected steps (error or
+    Newton), LU factorisations]. ``J``, the factors ``fr`` (real) and ``fc`` (complex) of
     :func:`_arrow_factor` and ``Zp`` (last step's stages) are kept for the next call; the caller
     invalidates them (st[0] = st[1] = st[2] = 0) when the branches change.
     Returns (status, t, proposed next step): status 0 = reached t_end, 1 = event, -1 = step size
@@ -505,7 +505,7 @@ def _segment(t, t_end, y, h, rtol, atol, U, ti, T, G, BU, BG, inp, sign, active,
     sigma = _LAM[2]
     newton_tol = max(10.0 * _EPS / rtol, min(0.03, math.sqrt(rtol)))
     _rhs(t, y, f0, U, ti, T, G, BU, BG, inp, at)
-    st[5] += 1
+    st[4] += 1
     rejected = False
     fresh = False  # J was computed at the current (t, y)
     while t < t_end:
@@ -518,8 +518,8 @@ def _segment(t, t_end, y, h, rtol, atol, U, ti, T, G, BU, BG, inp, sign, active,
                 y[j] = yj
                 for i in range(n):
                     J[i, j] = (fj[i] - f0[i]) / d
-            st[5] += n
-            st[6] += 1
+            st[4] += n
+            st[5] += 1
             st[1] = 1.0
             st[0] = 0.0
             fresh = True
@@ -542,7 +542,7 @@ def _segment(t, t_end, y, h, rtol, atol, U, ti, T, G, BU, BG, inp, sign, active,
                 h = 0.5 * hs
                 continue
             st[0] = hs
-            st[8] += 1
+            st[7] += 1
         # starting stages: the previous step's collocation polynomial extrapolated, else zero
         if st[2] > 0.0:
             hp = st[2]
@@ -568,7 +568,7 @@ def _segment(t, t_end, y, h, rtol, atol, U, ti, T, G, BU, BG, inp, sign, active,
                 for j in range(n):
                     yi[j] = y[j] + Z[i, j]
                 _rhs(t + _C[i] * hs, yi, F[i], U, ti, T, G, BU, BG, inp, at)
-            st[5] += 3
+            st[4] += 3
             for i in range(3):
                 for j in range(n):
                     if not math.isfinite(F[i, j]):
@@ -609,6 +609,7 @@ def _segment(t, t_end, y, h, rtol, atol, U, ti, T, G, BU, BG, inp, sign, active,
             norm_old = norm
         if not converged:
             st[2] = 0.0
+            st[6] += 1
             if not fresh:  # a stale Jacobian first
                 st[1] = 0.0
             else:
@@ -626,7 +627,7 @@ def _segment(t, t_end, y, h, rtol, atol, U, ti, T, G, BU, BG, inp, sign, active,
             for j in range(n):
                 yi[j] = y[j] + err[j]
             _rhs(t, yi, fj, U, ti, T, G, BU, BG, inp, at)
-            st[5] += 1
+            st[4] += 1
             for j in range(n):
                 err[j] = fj[j] + ze[j]
             _arrow_solve(J, nu, fr, err)
@@ -639,12 +640,12 @@ def _segment(t, t_end, y, h, rtol, atol, U, ti, T, G, BU, BG, inp, sign, active,
             h = hs * max(0.2, factor)
             rejected = True
             st[2] = 0.0
-            st[7] += 1
+            st[6] += 1
             if not fresh:
                 st[1] = 0.0
             continue
         # accepted: the first switch met at a collocation point or the step's end ends the segment
-        st[4] += 1
+        st[3] += 1
         tau_lo = 0.0
         tau_hi = -1.0
         for i in range(3):
@@ -685,12 +686,11 @@ def _segment(t, t_end, y, h, rtol, atol, U, ti, T, G, BU, BG, inp, sign, active,
             for j in range(n):
                 Zp[i, j] = Z[i, j]
         st[2] = hs
-        st[3] = rate
         for j in range(n):
             y[j] = ynew[j]
         t = t_end if last else t + hs
         _rhs(t, y, f0, U, ti, T, G, BU, BG, inp, at)
-        st[5] += 1
+        st[4] += 1
         rejected = False
         fresh = False
         if rate > 0.1:
@@ -852,7 +852,7 @@ def reference_simulate_sampled(
         np.zeros(max(4, g), dtype=np.complex128),
     )
     Zp = np.zeros((3, n_state))
-    st = np.zeros(9)
+    st = np.zeros(8)
     hbuf = np.empty(n_sw)
     hahead = np.empty(n_sw)
     at = np.empty(nt)
@@ -960,11 +960,11 @@ def reference_simulate_sampled(
         out_y[j + 1] = y
     if statistics is not None:
         statistics.update(
-            steps=int(st[4]),
-            rejected=int(st[7]),
-            jacobians=int(st[6]),
-            factorisations=int(st[8]),
-            rhs=int(st[5]),
+            steps=int(st[3]),
+            rejected=int(st[6]),
+            jacobians=int(st[5]),
+            factorisations=int(st[7]),
+            rhs=int(st[4]),
             segments=segments,
         )
     g = params.globals
@@ -977,7 +977,7 @@ def reference_simulate_sampled(
         fascicle_length_l0=out_y[:, 0],
         fascicle_velocity_l0_per_s=out_y[:, 1],
         n_segments=segments,
-        n_rhs=int(st[5]),
+        n_rhs=int(st[4]),
     )
 
 
