@@ -187,10 +187,8 @@ def build_case(spec: CaseSpec):
 
 
 # =============================================================================== reference
-def reference_kind(params: BlockParameters) -> str:
-    """ "radau": the compiled Radau IIA covers every recruitment mode."""
-    del params
-    return "radau"
+#: The kind of every reference (the compiled Radau IIA covers every recruitment mode); cached with it.
+REFERENCE_KIND = "radau"
 
 
 def reference_key(params: BlockParameters, sc: cc.Scenario, kind: str, rtol: float, atol: float) -> str:
@@ -266,7 +264,7 @@ def get_reference(
     Each Radau run gets ``budget_s`` wall seconds; a run over budget fails like a Radau failure (cached,
     recomputed by a later call with a larger budget).
     """
-    kind = reference_kind(params)
+    kind = REFERENCE_KIND
     key = reference_key(params, sc, kind, rtol, atol)
     path = ref_dir / f"{key}.npz"
     rec = _load_ref(path) if path.exists() else None
@@ -458,7 +456,7 @@ def run_case(
     ref_kind = str(ref["kind"])
     # A Radau reference at which the default is over a limit is verified at VERIFY_FACTOR times the
     # tolerances: a verdict against the default must not rest on the reference's own error.
-    verify = ref["status"] == "ok" and ref_kind == "radau" and VERIFY_FACTOR < 1.0
+    verify = ref["status"] == "ok" and ref_kind == REFERENCE_KIND and VERIFY_FACTOR < 1.0
     if verify and any(r["scheme"] == "auto" and _over_any_limit(r, sens) for r in rows):
         tight = get_reference(
             params, info, sc, spec, Path(ref_dir), rtol * VERIFY_FACTOR, atol * VERIFY_FACTOR, False, budget_s
