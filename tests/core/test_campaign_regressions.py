@@ -37,47 +37,26 @@ LIMIT_F0, LIMIT_L0, LIMIT_V, LIMIT_ILL_F0 = 1e-3, 1e-3, 0.03, 5e-3
 #: (case, step as a fraction of the stored one) -> what the default gives there, for a case the default
 #: does not meet (strict xfail: the test fails as soon as one of them passes, so the list cannot go
 #: stale). These are the cases of the 300-muscle campaign where the default is over a 1 ms limit
-#: (README, "Accuracy on hard inputs"): a velocity error carried by a slack flight into a shifted impact
-#: (m0210, m0013), first-order errors of the FES trains' motor units (m0056, m0099, m0130, m0272), bursts
-#: on stiff short tendons, fast length changes at 2 ms (held here to the 1 ms limits).
+#: (README, "Accuracy on hard inputs"): velocity errors one sample after an abrupt impact of a light
+#: muscle (m0204, m0013), the slow ringing of a passive fascicle against a stiff tendon (m0140, m0170),
+#: fast length changes at 2 ms (held here to the 1 ms limits; all within the issue's 0.3 % F0 at 2 ms).
 GAPS: dict[tuple[str, float], str] = {
     ("m0013-passive_stretch-0.5ms", 1.0): "0.00846 % F0, 0.0056 % L0, 0.105 L0/s",
     ("m0013-passive_stretch-0.5ms", 0.5): "0.00263 % F0, 0.0018 % L0, 0.0345 L0/s",
-    ("m0048-steps_and_bursts-1ms", 1.0): "0.136 % F0, 0.0012 % L0, 0.0137 L0/s",
-    ("m0056-fes_trains-2ms", 1.0): "0.152 % F0, 0.017 % L0, 0.0199 L0/s",
     ("m0072-passive_stretch-1ms", 1.0): "0.0169 % F0, 0.0016 % L0, 0.0363 L0/s",
     ("m0098-fast_length_changes-2ms", 1.0): "0.116 % F0, 0.0012 % L0, 0.00731 L0/s",
-    ("m0099-fes_trains-1ms", 1.0): "0.108 % F0, 0.0021 % L0, 0.00843 L0/s",
-    ("m0101-fast_length_changes-1ms", 1.0): "0.0337 % F0, 0.0044 % L0, 0.0475 L0/s",
     ("m0105-passive_stretch-2ms", 1.0): "0.000748 % F0, 0.0042 % L0, 0.0435 L0/s",
     ("m0119-passive_stretch-2ms", 1.0): "0.0937 % F0, 0.0024 % L0, 0.0327 L0/s",
-    ("m0124-fast_length_changes-1ms", 1.0): "0.0165 % F0, 0.0043 % L0, 0.0439 L0/s",
-    ("m0130-fes_trains-1ms", 1.0): "0.115 % F0, 0.0025 % L0, 0.00691 L0/s",
-    ("m0140-passive_stretch-1ms", 1.0): "0.13 % F0, 0.0012 % L0, 0.0201 L0/s",
+    ("m0140-passive_stretch-1ms", 1.0): "0.109 % F0, 0.001 % L0, 0.0169 L0/s",
     ("m0160-fast_length_changes-1ms", 1.0): "0.0257 % F0, 0.0027 % L0, 0.0458 L0/s",
-    ("m0161-isometric_step-2ms", 1.0): "0.131 % F0, 0.0047 % L0, 0.0153 L0/s",
-    ("m0170-passive_stretch-1ms", 1.0): "0.114 % F0, 0.0023 % L0, 0.0173 L0/s",
-    ("m0170-passive_stretch-1ms", 0.25): "0.108 % F0, 0.0021 % L0, 0.0162 L0/s",
+    ("m0170-passive_stretch-1ms", 1.0): "0.109 % F0, 0.0022 % L0, 0.0166 L0/s",
+    ("m0170-passive_stretch-1ms", 0.25): "0.101 % F0, 0.002 % L0, 0.0154 L0/s",
     ("m0204-passive_stretch-1ms", 1.0): "0.00312 % F0, 0.0051 % L0, 0.134 L0/s",
-    ("m0207-steps_and_bursts-1ms", 1.0): "0.0855 % F0, 0.0029 % L0, 0.0363 L0/s",
-    ("m0210-passive_stretch-1ms", 1.0): "0.468 % F0, 0.05 % L0, 0.222 L0/s",
-    ("m0210-passive_stretch-2ms", 1.0): "0.241 % F0, 0.028 % L0, 0.111 L0/s",
-    ("m0210-passive_stretch-2ms", 0.5): "0.475 % F0, 0.054 % L0, 0.22 L0/s",
-    ("m0211-steps_and_bursts-1ms", 1.0): "0.222 % F0, 0.0037 % L0, 0.0483 L0/s",
-    ("m0215-passive_stretch-1ms", 1.0): "0.103 % F0, 0.017 % L0, 0.0548 L0/s",
     ("m0216-fast_length_changes-2ms", 1.0): "0.145 % F0, 0.004 % L0, 0.0141 L0/s",
-    ("m0237-passive_stretch-1ms", 1.0): "0.00989 % F0, 0.007 % L0, 0.0358 L0/s",
-    ("m0249-passive_stretch-1ms", 1.0): "0.00159 % F0, 0.0059 % L0, 0.0366 L0/s",
-    ("m0259-passive_stretch-1ms", 1.0): "0.0211 % F0, 0.049 % L0, 0.0315 L0/s",
     ("m0262-fast_length_changes-2ms", 1.0): "0.176 % F0, 0.00076 % L0, 0.0156 L0/s",
-    ("m0268-steps_and_bursts-1ms", 1.0): "0.302 % F0, 0.0067 % L0, 0.108 L0/s",
-    ("m0268-steps_and_bursts-1ms", 0.5): "0.145 % F0, 0.0032 % L0, 0.0517 L0/s",
-    ("m0269-slack_reengage-2ms", 1.0): "0.0131 % F0, 0.0066 % L0, 0.0354 L0/s",
-    ("m0272-fes_trains-1ms", 1.0): "0.1 % F0, 0.025 % L0, 0.0176 L0/s",
-    ("m0287-fast_length_changes-2ms", 1.0): "0.042 % F0, 0.0028 % L0, 0.038 L0/s",
+    ("m0269-slack_reengage-2ms", 1.0): "0.0137 % F0, 0.0057 % L0, 0.0309 L0/s",
+    ("m0287-fast_length_changes-2ms", 1.0): "0.04 % F0, 0.0028 % L0, 0.0358 L0/s",
     ("m0293-fast_length_changes-2ms", 1.0): "0.134 % F0, 0.0012 % L0, 0.00896 L0/s",
-    ("m0294-steps_and_bursts-1ms", 1.0): "0.0468 % F0, 0.0031 % L0, 0.0318 L0/s",
-    ("m0297-fast_length_changes-1ms", 1.0): "0.0521 % F0, 0.0032 % L0, 0.0525 L0/s",
 }
 
 

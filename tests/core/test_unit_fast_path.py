@@ -215,10 +215,20 @@ def reasons(c):
     flip = ~rest & ((x1 >= x2) != rising)
     x2_end = np.where(rest, feff, x2)
     sag = (c[:, SAGON] != 0.0) & ((feff < 0.1) != (x2_end < 0.1))
+    # the rise Tf = TF1 L^2 + TF2 f_env changes by more than CASCADE_TF_CHANGE of its smaller end
+    lb = c[:, LN] + c[:, VN] * h
+    tf_rise_a = c[:, TF1] * c[:, LN] ** 2 + c[:, TF2] * fa
+    tf_rise_b = c[:, TF1] * lb**2 + c[:, TF2] * fb
+    tf_margin = np.abs(tf_rise_b - tf_rise_a) - kernel.CASCADE_TF_CHANGE * np.minimum(tf_rise_a, tf_rise_b)
+    tf_change = ~rest & (tf_margin > 0.0)
     ambiguous = ~rest & (
-        (np.abs(x1 - x2) < 1e-9) | (np.abs(x2_end - 0.1) < 1e-9) | (np.abs(r - 0.0625) < 1e-9)
+        (np.abs(x1 - x2) < 1e-9)
+        | (np.abs(x2_end - 0.1) < 1e-9)
+        | (np.abs(r - 0.0625) < 1e-9)
+        | (np.abs(tf_margin) < 1e-12)
     )
-    return {"switch": switch, "tf_small": tf_small, "flip": flip, "sag": sag}, ambiguous, rest
+    why = {"switch": switch, "tf_small": tf_small, "flip": flip, "sag": sag, "tf_change": tf_change}
+    return why, ambiguous, rest
 
 
 _ARG_NAMES = (
@@ -286,7 +296,7 @@ def test_not_ok_cases_are_exactly_those_with_a_reason(cases, results):
     and each reason alone is frequent enough that dropping its test from ok would break the contract."""
     fast, ref, ok = results
     why, ambiguous, _ = reasons(cases)
-    any_reason = why["switch"] | why["tf_small"] | why["flip"] | why["sag"]
+    any_reason = why["switch"] | why["tf_small"] | why["flip"] | why["sag"] | why["tf_change"]
     clear = ~ambiguous
     # a reason makes the fast path refuse (else its result would be that of the wrong branch) ...
     for name, mask in why.items():

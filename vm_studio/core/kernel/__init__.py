@@ -42,6 +42,7 @@ from .constants import AUTO_TOL_F0 as AUTO_TOL_F0
 from .constants import AUTO_TOL_L0 as AUTO_TOL_L0
 from .constants import AUTO_TOL_V as AUTO_TOL_V
 from .constants import AUTO_TRIGGER as AUTO_TRIGGER
+from .constants import CASCADE_TF_CHANGE as CASCADE_TF_CHANGE
 from .constants import GAMMA as GAMMA
 from .constants import GAMMA_ROS2 as GAMMA_ROS2
 from .constants import GAMMA_ROS2_RESOLVED as GAMMA_ROS2_RESOLVED

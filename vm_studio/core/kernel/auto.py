@@ -28,6 +28,8 @@ from .constants import (
     AUTO_TOL_V_SLACK,
     AUTO_TRIGGER,
     AUTO_UNIT_LENGTH_GAIN_F0_PER_L0,
+    AUTO_UNLOADING_F0,
+    AUTO_UNLOADING_MIN_V,
     IMPLAUSIBLE_FACTOR,
     IMPLAUSIBLE_G_F0,
 )
@@ -123,8 +125,14 @@ def _tol_scale(dt: float) -> float:
 
 @jit_inline
 def _slack(m: int, mstate: NDArray[np.float64]) -> bool:
-    """True if muscle m's tendon force was below AUTO_SLACK_F0 at the start or the end of its step."""
-    return mstate[m, S_FORCE_F0] < AUTO_SLACK_F0 or mstate[m, S_SAVE + S_FORCE_F0] < AUTO_SLACK_F0  # type: ignore[no-any-return]  # an element of a float64 array is typed Any
+    """True if muscle m's tendon force was below AUTO_SLACK_F0 at the start or the end of its step, or
+    below AUTO_UNLOADING_F0 there with the fascicle faster than AUTO_UNLOADING_MIN_V at either end."""
+    f_low = min(mstate[m, S_FORCE_F0], mstate[m, S_SAVE + S_FORCE_F0])
+    if f_low < AUTO_SLACK_F0:
+        return True
+    if f_low >= AUTO_UNLOADING_F0:
+        return False
+    return max(abs(mstate[m, S_V]), abs(mstate[m, S_SAVE + S_V])) > AUTO_UNLOADING_MIN_V  # type: ignore[no-any-return]  # an element of a float64 array is typed Any
 
 
 @jit_inline

@@ -25,6 +25,18 @@ GAMMA_ROS2 = 1.0 + math.sqrt(0.5)
 #: Natural-continuous U_eff filter time constants in s (spec 6): rising, falling.
 TAU_UEFF_RISE_S, TAU_UEFF_FALL_S = 0.03, 0.15
 _MAX_SUBSTEPS = 4096
+#: Motor units of the "ros2" family (units_exp): the rise/fall cascade's pieces.
+#: The rise branch's Tf = TF1 L^2 + TF2 f_env follows f_env, which an activation step or an FES train onset
+#: ramps by up to ~2 f0.5 inside one step: with Tf frozen at the step's midpoint that put f_int 10 % off
+#: (campaign m0130, feline F at a 64.6 pps onset: Tf 12.1 -> 27.3 ms over the step), an error the slow
+#: filters kept for tens of ms. A piece over which the rise Tf changes by more than CASCADE_TF_CHANGE
+#: of its smaller end is split into equal sub-pieces below it (at most CASCADE_MAX_PIECES); the error
+#: of the frozen midpoint falls with the square of the change.
+CASCADE_TF_CHANGE = 0.1
+CASCADE_MAX_PIECES = 32
+#: Newton iterations of :func:`units_exp._crossing` (from the linear guess; a fixed count keeps the bits
+#: of plain Python and numba equal).
+CROSSING_NEWTON_ITERATIONS = 4
 #: SDIRK2 mechanics sub-stepping (see :func:`_mech_substeps`): target omega h, damping-ratio limit, cap.
 #: 0.2 brings pectoralis_major_clavicular within 0.1 % F0 at 1 ms (0.082 %; 0.172 % with 0.5).
 MECH_OMEGA_H = 0.2
@@ -56,7 +68,16 @@ AUTO_MAX_SUBSTEPS = 64
 #: in 2 ms), where the velocity one sample after it is ~400x the flight's velocity error: 0.073 L0/s
 #: with 3e-5, 0.025 with 1e-5.
 AUTO_TOL_V_SLACK = 1e-5
+#: The tendon counts as slack below AUTO_SLACK_F0 (F0), or below AUTO_UNLOADING_F0 while the fascicle moves
+#: faster than AUTO_UNLOADING_MIN_V (L0/s) at either end of the step: a fast fascicle crosses the tendon's
+#: toe in a few steps on its way to a flight, where ~1e-3 F0 still acts. With the 1e-3 F0 bound alone
+#: those steps kept AUTO_TOL_V and missed V by 5e-4 L0/s each, which the flight after them carried into
+#: the impact (campaign m0210 at 1.4 L0/s: 0.47 % F0 at 1 ms; 0.021 % with the unloading band). The
+#: velocity bound keeps slow muscles near slack out of the band: the benchmark batch's muscles pass
+#: 1.6e-3 F0 at most at 0.25 L0/s, and refining them there cost ~10 % of its speed.
 AUTO_SLACK_F0 = 1e-3
+AUTO_UNLOADING_F0 = 5e-3
+AUTO_UNLOADING_MIN_V = 0.5
 #: A step across the CE force's clip at 0 is refined when |V| exceeds this (L0/s) at either end.
 AUTO_CLIP_MIN_V = 1e-2
 #: A step refined across that clip starts from sub-steps h with h K |dG/dV| <= AUTO_CLIP_DAMPING_H (the CE

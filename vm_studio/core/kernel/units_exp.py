@@ -26,6 +26,11 @@ from .common import (
     _exp_neg_taylor,
     _stopped,
 )
+from .constants import (
+    CASCADE_MAX_PIECES,
+    CASCADE_TF_CHANGE,
+    CROSSING_NEWTON_ITERATIONS,
+)
 from .layout import (
     MODE_DIRECT,
     MODE_FES,
@@ -100,6 +105,53 @@ def _tf_branch(
     return (tf3 + tf4 * af_value) / _stopped(l_l0)
 
 
+@jit_inline
+def _crossing(
+    hp: float,
+    fa: float,
+    fb: float,
+    fint: float,
+    feff: float,
+    d_end: float,
+    l0: float,
+    lslope: float,
+    ta: float,
+    rising: bool,
+    af_mid: float,
+    tf1: float,
+    tf2: float,
+    tf3: float,
+    tf4: float,
+) -> float:
+    """Fraction of a piece hp (f_env linear from fa to fb, starting at ta) at which f_int - f_eff, on the
+    branch it starts on, reaches 0 (its value at the piece's end is d_end, of the other sign). A rise/fall
+    switch is an event of the model (spec 1.1 item 10): where f_env ramps (an activation step, an FES
+    train onset) d is far from linear in time, and the linear guess alone put f_int 4e-3 f0.5 off after
+    a train onset at 1 ms (campaign m0130), an error the fibre's slow filters kept for tens of ms. Newton
+    on d(s) of the sub-piece [ta, ta + s], Tf frozen at its midpoint as :func:`_cascade_piece` will
+    take it, d'(s) = (f_env - 2 f_int + f_eff)/Tf, started from the linear interpolation."""
+    d0 = fint - feff
+    frac = d0 / (d0 - d_end)
+    slope = (fb - fa) / hp
+    for _ in range(CROSSING_NEWTON_ITERATIONS):
+        if not (0.0 < frac < 1.0):
+            break
+        s = frac * hp
+        fs = fa + slope * s
+        lm = l0 + lslope * (ta + 0.5 * s)
+        tf = _tf_branch(rising, lm, 0.5 * (fa + fs), af_mid, tf1, tf2, tf3, tf4)
+        y1, y2 = _cascade(fint, feff, fa, fs, s, 1.0 / s, tf)
+        dd = (fs - 2.0 * y1 + y2) / tf
+        if dd == 0.0:
+            break
+        frac = frac - (y1 - y2) / (dd * hp)
+    if not frac >= 0.0:  # NaN too
+        frac = 0.0
+    elif frac > 1.0:
+        frac = 1.0
+    return frac
+
+
 # Not inlined: called only from _advance_unit_exp (see there).
 @jit
 def _cascade_piece(
@@ -120,7 +172,8 @@ def _cascade_piece(
 ) -> tuple[float, float]:
     """Advance (f_int, f_eff) over [ta, tb] (inv_hp = 1/(tb - ta)) with f_env linear from fa to fb. The
     branch is selected at the start; if f_int - f_eff changes sign over the piece, the crossing time is
-    located by linear interpolation and the rest of the piece is integrated with the other branch."""
+    located on the first branch's exact solution (:func:`_crossing`) and the rest of the piece is
+    integrated with the other branch."""
     hp = tb - ta
     if hp <= 0.0:
         return fint, feff
@@ -132,13 +185,7 @@ def _cascade_piece(
     x1, x2 = _cascade(fint, feff, fa, fb, hp, inv_hp, tf)
     if (x1 >= x2) == rising:
         return x1, x2
-    d0 = fint - feff
-    d1 = x1 - x2
-    frac = d0 / (d0 - d1)
-    if frac < 0.0:
-        frac = 0.0
-    elif frac > 1.0:
-        frac = 1.0
+    frac = _crossing(hp, fa, fb, fint, feff, x1 - x2, l0, lslope, ta, rising, af_mid, tf1, tf2, tf3, tf4)
     tc = ta + frac * hp
     fc = fa + frac * (fb - fa)
     if tc > ta:
@@ -149,6 +196,65 @@ def _cascade_piece(
         lm = l0 + lslope * (0.5 * (tc + tb))
         tf = _tf_branch(not rising, lm, 0.5 * (fc + fb), af_mid, tf1, tf2, tf3, tf4)
         fint, feff = _cascade(fint, feff, fc, fb, tb - tc, 1.0 / (tb - tc), tf)
+    return fint, feff
+
+
+@jit_inline
+def _rise_tf_steady(l0: float, lslope: float, h: float, fa: float, fb: float, tf1: float, tf2: float) -> bool:
+    """True if the rise Tf changes by at most CASCADE_TF_CHANGE of its smaller end over a step h (L from
+    l0 at slope lslope, f_env linear from fa to fb): a comparison, no division, so that the vectorised
+    unit loop may evaluate it for every unit."""
+    la = l0
+    lb = l0 + lslope * h
+    tfa = tf1 * la * la + tf2 * fa
+    tfb = tf1 * lb * lb + tf2 * fb
+    return abs(tfb - tfa) <= CASCADE_TF_CHANGE * min(tfa, tfb)
+
+
+# Not inlined: called only from _advance_unit_exp (see there).
+@jit
+def _cascade_span(
+    ta: float,
+    tb: float,
+    fa: float,
+    fb: float,
+    fint: float,
+    feff: float,
+    l0: float,
+    lslope: float,
+    af_mid: float,
+    tf1: float,
+    tf2: float,
+    tf3: float,
+    tf4: float,
+) -> tuple[float, float]:
+    """(f_int, f_eff) over [ta, tb] with f_env linear from fa to fb: :func:`_cascade_piece` over equal
+    sub-pieces, as many as keep the rise Tf's change over each within CASCADE_TF_CHANGE (one when f_env
+    and L barely move)."""
+    hp = tb - ta
+    if hp <= 0.0:
+        return fint, feff
+    la = l0 + lslope * ta
+    lb = l0 + lslope * tb
+    tfa = tf1 * la * la + tf2 * fa
+    tfb = tf1 * lb * lb + tf2 * fb
+    lo = min(tfa, tfb)
+    change = abs(tfb - tfa)
+    n = 1
+    while n < CASCADE_MAX_PIECES and change > CASCADE_TF_CHANGE * n * lo:
+        n += 1
+    if n == 1:
+        return _cascade_piece(ta, tb, 1.0 / hp, fa, fb, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4)
+    inv_n = 1.0 / n
+    hs = hp * inv_n
+    inv_hs = 1.0 / hs
+    for j in range(n):
+        sa = ta + j * hs
+        sb = tb if j == n - 1 else ta + (j + 1) * hs
+        ga = fa + (fb - fa) * (j * inv_n)
+        gb = fb if j == n - 1 else fa + (fb - fa) * ((j + 1) * inv_n)
+        inv = inv_hs if j < n - 1 else 1.0 / (sb - sa)
+        fint, feff = _cascade_piece(sa, sb, inv, ga, gb, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4)
     return fint, feff
 
 
@@ -312,7 +418,8 @@ def _advance_unit_fast(
     tgt0 = as1 if low0 else as2
     sag_new = tgt0 + (sag - tgt0) * esag
     sag = sag_new if sag_on != 0.0 else sag
-    ok = (mode != MODE_DIRECT) & (on_a == on_b) & (rest | ((not flip) & (r <= 0.0625) & tf_ok))
+    steady = _rise_tf_steady(l0, lslope, h, fa, fb, tf1, tf2)
+    ok = (mode != MODE_DIRECT) & (on_a == on_b) & (rest | ((not flip) & (r <= 0.0625) & tf_ok & steady))
     ok = ok & ((sag_on == 0.0) | (low0 == low1))
     return fint_new, feff_new, leff, sag, fb, ok
 
@@ -424,9 +531,7 @@ def _advance_unit_exp(
     else:
         on, on_a, on_b, fa, fb = _envelope_ends(mode, u0, u1, s0, s1, threshold, fslope, fmin, inv_fhalf)
         if on_a == on_b:
-            fint, feff = _cascade_piece(
-                0.0, h, inv_h, fa, fb, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4
-            )
+            fint, feff = _cascade_span(0.0, h, fa, fb, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4)
         else:
             ts_on = h * (on - u0) / (u1 - u0)
             if ts_on < 0.0:
@@ -434,15 +539,11 @@ def _advance_unit_exp(
             elif ts_on > h:
                 ts_on = h
             fs = _f_on(mode, on, s0 + (s1 - s0) * (ts_on * inv_h), threshold, fslope, fmin, inv_fhalf)
-            inv_a = 1.0 / ts_on if ts_on > 0.0 else 0.0
-            inv_b = 1.0 / (h - ts_on) if ts_on < h else 0.0
             f1a, f1b, f2a, f2b = (fa, fs, 0.0, 0.0) if on_a else (0.0, 0.0, fs, fb)
-            fint, feff = _cascade_piece(
-                0.0, ts_on, inv_a, f1a, f1b, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4
+            fint, feff = _cascade_span(
+                0.0, ts_on, f1a, f1b, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4
             )
-            fint, feff = _cascade_piece(
-                ts_on, h, inv_b, f2a, f2b, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4
-            )
+            fint, feff = _cascade_span(ts_on, h, f2a, f2b, fint, feff, l0, lslope, af_mid, tf1, tf2, tf3, tf4)
     # sag (spec 1.1 item 8): exact exponential; a switch of a_S inside the step is located linearly
     if sag_on != 0.0:
         low0 = feff0 < 0.1
