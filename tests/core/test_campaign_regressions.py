@@ -37,26 +37,16 @@ LIMIT_F0, LIMIT_L0, LIMIT_V, LIMIT_ILL_F0 = 1e-3, 1e-3, 0.03, 5e-3
 #: (case, step as a fraction of the stored one) -> what the default gives there, for a case the default
 #: does not meet (strict xfail: the test fails as soon as one of them passes, so the list cannot go
 #: stale). These are the cases of the 300-muscle campaign where the default is over a 1 ms limit
-#: (README, "Accuracy on hard inputs"): velocity errors one sample after an abrupt impact of a light
-#: muscle (m0204, m0013), the slow ringing of a passive fascicle against a stiff tendon (m0140, m0170),
-#: fast length changes at 2 ms (held here to the 1 ms limits; all within the issue's 0.3 % F0 at 2 ms).
+#: (README, "Accuracy on hard inputs"): the slow ringing of a passive fascicle against a stiff tendon
+#: (m0140, m0170) and, held here to the 1 ms limits, cases at 2 ms (within the 0.3 % F0 required there).
 GAPS: dict[tuple[str, float], str] = {
-    ("m0013-passive_stretch-0.5ms", 1.0): "0.00846 % F0, 0.0056 % L0, 0.105 L0/s",
-    ("m0013-passive_stretch-0.5ms", 0.5): "0.00263 % F0, 0.0018 % L0, 0.0345 L0/s",
-    ("m0072-passive_stretch-1ms", 1.0): "0.0169 % F0, 0.0016 % L0, 0.0363 L0/s",
     ("m0098-fast_length_changes-2ms", 1.0): "0.116 % F0, 0.0012 % L0, 0.00731 L0/s",
-    ("m0105-passive_stretch-2ms", 1.0): "0.000748 % F0, 0.0042 % L0, 0.0435 L0/s",
     ("m0119-passive_stretch-2ms", 1.0): "0.0937 % F0, 0.0024 % L0, 0.0327 L0/s",
     ("m0140-passive_stretch-1ms", 1.0): "0.109 % F0, 0.001 % L0, 0.0169 L0/s",
-    ("m0160-fast_length_changes-1ms", 1.0): "0.0257 % F0, 0.0027 % L0, 0.0458 L0/s",
     ("m0170-passive_stretch-1ms", 1.0): "0.109 % F0, 0.0022 % L0, 0.0166 L0/s",
     ("m0170-passive_stretch-1ms", 0.25): "0.101 % F0, 0.002 % L0, 0.0154 L0/s",
-    ("m0204-passive_stretch-1ms", 1.0): "0.00312 % F0, 0.0051 % L0, 0.134 L0/s",
     ("m0216-fast_length_changes-2ms", 1.0): "0.145 % F0, 0.004 % L0, 0.0141 L0/s",
     ("m0262-fast_length_changes-2ms", 1.0): "0.176 % F0, 0.00076 % L0, 0.0156 L0/s",
-    ("m0269-slack_reengage-2ms", 1.0): "0.0137 % F0, 0.0057 % L0, 0.0309 L0/s",
-    ("m0287-fast_length_changes-2ms", 1.0): "0.04 % F0, 0.0028 % L0, 0.0358 L0/s",
-    ("m0293-fast_length_changes-2ms", 1.0): "0.134 % F0, 0.0012 % L0, 0.00896 L0/s",
 }
 
 

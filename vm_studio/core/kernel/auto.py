@@ -158,6 +158,31 @@ def _clip_switch_in_motion(m: int, mstate: NDArray[np.float64]) -> bool:
 
 
 @jit_inline
+def _flight_v_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np.float64]) -> float:
+    """A second estimate (L0/s) of the velocity error of muscle m's step with the tendon slack (spec 5.3:
+    dV/dt = K G), the larger of: the step's velocity change against the trapezoidal rule on K G at its
+    two ends; and, where G keeps its sign, the trapezoidal rule against G decaying exponentially between
+    the ends (K dt times the difference of their arithmetic and logarithmic means). A fascicle flying off
+    a slack tendon feels the tendon's force fall by orders of magnitude inside one step, where the
+    embedded estimate underrates the miss: a light muscle at 1.4 L0/s, force 4e-6 -> 1e-7 F0 in 1 ms,
+    missed V by 3.4e-4 L0/s with an embedded estimate of 2.5e-5 (campaign m0204); one at 1.5 L0/s,
+    1.4e-6 -> 2.5e-7 F0, by 7.2e-5 with 5.9e-5 (m0072), as the trapezoidal rule did; each error flew on
+    into the impact. Where an active CE's FV damps the fascicle (K |dG/dV| dt >> 1) the ends' values are
+    a poor quadrature and the estimate overrates: it refines 210 instead of 115 of the 3000 steps of the
+    stored slack-tendon case, whose errors stay the same; slack phases only, so gentle inputs never pay."""
+    g0 = mstate[m, S_SAVE + S_G]
+    g1 = mstate[m, S_G]
+    k_dt = mpar[m, M_K] * dt
+    e: float = abs(mstate[m, S_V] - mstate[m, S_SAVE + S_V] - k_dt * 0.5 * (g0 + g1))
+    if g0 * g1 > 0.0 and g0 != g1:
+        log_mean = (g0 - g1) / math.log(g0 / g1)
+        e_exp = k_dt * abs(0.5 * (g0 + g1) - log_mean)
+        if e_exp > e:
+            e = e_exp
+    return e
+
+
+@jit_inline
 def _step_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np.float64]) -> float:
     """Error indicator of the step just taken by muscle m, in units of the local tolerances (above
     AUTO_TRIGGER, or NaN, the step is redone by :func:`_refine_muscle`). From the ROS2 embedded
@@ -166,7 +191,8 @@ def _step_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np
     by the start velocity), the length that extrapolation missed, |L_new - L_n - V_n dt|, times the
     units' length sensitivity (AUTO_UNIT_LENGTH_GAIN_F0_PER_L0, or the tendon stiffness if smaller);
     over AUTO_TOL_F0, AUTO_TOL_L0 (the length estimate, plus the miss while the tendon is slack) and
-    :func:`_tol_v`, each times :func:`_tol_scale`."""
+    :func:`_tol_v` (the velocity estimate, while the tendon is slack at least :func:`_flight_v_error`),
+    each times :func:`_tol_scale`."""
     if _clip_switch_in_motion(m, mstate):
         return math.inf
     l0 = mpar[m, M_L0]
@@ -179,8 +205,15 @@ def _step_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np
     e: float = (e_l * k_t + miss * k_u) / AUTO_TOL_F0
     # with the tendon slack nothing weighs the miss above (k_t ~ 0) although the units' force error then
     # accelerates a free fascicle: the miss counts as a length error there
-    e_len = (e_l + miss) / AUTO_TOL_L0 if _slack(m, mstate) else e_l / AUTO_TOL_L0
-    e_vel = mstate[m, S_ERR_V] / _tol_v(m, mstate)
+    slack = _slack(m, mstate)
+    e_len = (e_l + miss) / AUTO_TOL_L0 if slack else e_l / AUTO_TOL_L0
+    e_v = mstate[m, S_ERR_V]
+    if slack:
+        # the embedded estimate underrates a tendon force decaying by orders of magnitude inside the step
+        e_flight = _flight_v_error(m, dt, mpar, mstate)
+        if e_flight > e_v:
+            e_v = e_flight
+    e_vel = e_v / _tol_v(m, mstate)
     if e_len > e:
         e = e_len
     if e_vel > e:
