@@ -43,7 +43,7 @@ def test_slack_case_refines_a_few_steps_and_the_gentle_benchmark_few():
     params, t, act, path = _slack_case()
     n_sub = _substeps([params], t, act[:, None], path[:, None])[:, 0]
     refined = n_sub > 1
-    assert 0 < refined.sum() < 0.1 * refined.size, refined.sum()  # 210 of 3000 steps
+    assert 0 < refined.sum() < 0.15 * refined.size, refined.sum()  # 282 of 3000 steps
     assert set(np.unique(n_sub)) <= {1, 2, 4, 8, 16, 32, 64}
 
     gentle = [mixed_muscle(mass_g=80.0 + i, composition=(("S", 0.6, 5), ("F", 0.4, 5))) for i in range(3)]

@@ -37,14 +37,11 @@ LIMIT_F0, LIMIT_L0, LIMIT_V, LIMIT_ILL_F0 = 1e-3, 1e-3, 0.03, 5e-3
 #: (case, step as a fraction of the stored one) -> what the default gives there, for a case the default
 #: does not meet (strict xfail: the test fails as soon as one of them passes, so the list cannot go
 #: stale). These are the cases of the 300-muscle campaign where the default is over a 1 ms limit
-#: (README, "Accuracy on hard inputs"): the slow ringing of a passive fascicle against a stiff tendon
-#: (m0140, m0170) and, held here to the 1 ms limits, cases at 2 ms (within the 0.3 % F0 required there).
+#: (README, "Accuracy on hard inputs"), all at 2 ms and held here to the 1 ms limits (each within the
+#: 0.3 % F0 required at 2 ms).
 GAPS: dict[tuple[str, float], str] = {
-    ("m0098-fast_length_changes-2ms", 1.0): "0.116 % F0, 0.0012 % L0, 0.00731 L0/s",
+    ("m0098-fast_length_changes-2ms", 1.0): "0.115 % F0, 0.0012 % L0, 0.00718 L0/s",
     ("m0119-passive_stretch-2ms", 1.0): "0.0937 % F0, 0.0024 % L0, 0.0327 L0/s",
-    ("m0140-passive_stretch-1ms", 1.0): "0.109 % F0, 0.001 % L0, 0.0169 L0/s",
-    ("m0170-passive_stretch-1ms", 1.0): "0.109 % F0, 0.0022 % L0, 0.0166 L0/s",
-    ("m0170-passive_stretch-1ms", 0.25): "0.101 % F0, 0.002 % L0, 0.0154 L0/s",
     ("m0216-fast_length_changes-2ms", 1.0): "0.145 % F0, 0.004 % L0, 0.0141 L0/s",
     ("m0262-fast_length_changes-2ms", 1.0): "0.176 % F0, 0.00076 % L0, 0.0156 L0/s",
 }

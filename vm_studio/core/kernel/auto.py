@@ -25,6 +25,7 @@ from .constants import (
     AUTO_TOL_L0,
     AUTO_TOL_STEP_S,
     AUTO_TOL_V,
+    AUTO_TOL_V_RESOLVED,
     AUTO_TOL_V_SLACK,
     AUTO_TRIGGER,
     AUTO_UNIT_LENGTH_GAIN_F0_PER_L0,
@@ -57,6 +58,7 @@ from .layout import (
     S_STIMPREV,
     S_UPREV,
     S_V,
+    SCHEME_AUTO_RESOLVED,
     SCHEME_AUTO_ROS2,
     SCHEME_ROS2,
     X_AF,
@@ -72,6 +74,12 @@ from .ros2 import (
 @jit_inline
 def _is_auto(code: int) -> bool:
     return code >= SCHEME_AUTO_ROS2  # SCHEME_AUTO_ROS2 or SCHEME_AUTO_RESOLVED
+
+
+@jit_inline
+def _is_resolved(code: int) -> bool:
+    """True for a muscle that "auto" runs with "ros2_resolved" (its velocity tolerance, :func:`_tol_v`)."""
+    return code == SCHEME_AUTO_RESOLVED
 
 
 @jit
@@ -136,11 +144,14 @@ def _slack(m: int, mstate: NDArray[np.float64]) -> bool:
 
 
 @jit_inline
-def _tol_v(m: int, mstate: NDArray[np.float64]) -> float:
-    """The velocity tolerance of muscle m's step: AUTO_TOL_V, or AUTO_TOL_V_SLACK when the tendon force at
-    the start or the end of the single step is below AUTO_SLACK_F0. With the tendon slack, nothing pulls a
-    velocity error back: a free flight carries it into a length error and a shifted tendon impact."""
-    return AUTO_TOL_V_SLACK if _slack(m, mstate) else AUTO_TOL_V
+def _tol_v(m: int, mstate: NDArray[np.float64], resolved: bool) -> float:
+    """The velocity tolerance of muscle m's step: AUTO_TOL_V (AUTO_TOL_V_RESOLVED for a muscle that "auto"
+    runs with "ros2_resolved"), or AUTO_TOL_V_SLACK when the tendon is slack (:func:`_slack`). With the
+    tendon slack, nothing pulls a velocity error back: a free flight carries it into a length error and a
+    shifted tendon impact."""
+    if _slack(m, mstate):
+        return AUTO_TOL_V_SLACK
+    return AUTO_TOL_V_RESOLVED if resolved else AUTO_TOL_V
 
 
 @jit_inline
@@ -183,7 +194,9 @@ def _flight_v_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArra
 
 
 @jit_inline
-def _step_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np.float64]) -> float:
+def _step_error(
+    m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np.float64], resolved: bool
+) -> float:
     """Error indicator of the step just taken by muscle m, in units of the local tolerances (above
     AUTO_TRIGGER, or NaN, the step is redone by :func:`_refine_muscle`). From the ROS2 embedded
     estimates S_ERR_L (L0) and S_ERR_V (L0/s), the force error that the length error makes through
@@ -191,8 +204,8 @@ def _step_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np
     by the start velocity), the length that extrapolation missed, |L_new - L_n - V_n dt|, times the
     units' length sensitivity (AUTO_UNIT_LENGTH_GAIN_F0_PER_L0, or the tendon stiffness if smaller);
     over AUTO_TOL_F0, AUTO_TOL_L0 (the length estimate, plus the miss while the tendon is slack) and
-    :func:`_tol_v` (the velocity estimate, while the tendon is slack at least :func:`_flight_v_error`),
-    each times :func:`_tol_scale`."""
+    :func:`_tol_v` (the velocity estimate, while the tendon is slack at least :func:`_flight_v_error`;
+    ``resolved``: the muscle runs as "auto" on "ros2_resolved"), each times :func:`_tol_scale`."""
     if _clip_switch_in_motion(m, mstate):
         return math.inf
     l0 = mpar[m, M_L0]
@@ -213,7 +226,7 @@ def _step_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np
         e_flight = _flight_v_error(m, dt, mpar, mstate)
         if e_flight > e_v:
             e_v = e_flight
-    e_vel = e_v / _tol_v(m, mstate)
+    e_vel = e_v / _tol_v(m, mstate, resolved)
     if e_len > e:
         e = e_len
     if e_vel > e:
@@ -273,7 +286,7 @@ def _refine_muscle(
     scale = _tol_scale(dt)
     tol_f = AUTO_TOL_F0 * scale
     tol_l = AUTO_TOL_L0 * scale
-    tol_v = _tol_v(m, mstate) * scale
+    tol_v = _tol_v(m, mstate, _is_resolved(schemes[m])) * scale
     u0 = mstate[m, S_SAVE + S_UPREV]
     p0 = mstate[m, S_SAVE + S_PPREV]
     s0 = mstate[m, S_SAVE + S_STIMPREV]
@@ -363,7 +376,7 @@ def _advance_ros2_family(
             continue
         if _is_auto(schemes[m]):
             mstate[m, S_NSUB] = 1.0
-            redo = not _step_error(m, dt, mpar, mstate) <= AUTO_TRIGGER  # NaN too
+            redo = not _step_error(m, dt, mpar, mstate, _is_resolved(schemes[m])) <= AUTO_TRIGGER  # NaN too
         else:
             redo = False
         if redo or _implausible(m, dt, mpar, mstate):

@@ -51,6 +51,13 @@ MECH_MAX_SUBSTEPS = 64
 AUTO_TOL_F0 = 5e-5
 AUTO_TOL_L0 = 2e-5
 AUTO_TOL_V = 5e-4
+#: The velocity tolerance of a taut muscle that "auto" runs with "ros2_resolved" (a tendon stiffer than
+#: AUTO_ROS2_MAX_TENDON_STIFFNESS_F0_PER_L0): a passive fascicle ringing against such a tendon, lightly
+#: damped for ~40 cycles after a release, carried the velocity errors of the accepted steps (estimates of
+#: 3-6 tolerances) into a phase error and a late impact 0.109 % F0 off, at 1, 0.5 and 0.25 ms alike
+#: (campaign m0140, m0170: 0.056 % and 0.041 % with this). Halving the trigger instead refined 29 % of
+#: pectoralis_major_clavicular's steps on the arm benchmark (its units' miss) and halved that batch's speed.
+AUTO_TOL_V_RESOLVED = 2.5e-4
 AUTO_TRIGGER = 6.0
 #: "auto": the weight (F0/L0) of the motor units' length miss |L_new - L_n - V_n dt| in the force error,
 #: used instead of the tendon stiffness where that is larger. The miss reaches the force through Af's nf
@@ -66,8 +73,10 @@ AUTO_MAX_SUBSTEPS = 64
 #: passive-stretch case, impact 0.24 s after the release: 0.11 L0/s off at 1 ms with AUTO_TOL_V, 0.02 with
 #: 3e-5). Light muscles decelerate sharply at the impact (campaign m0037, 44 g, F0 471 N: 1.5 L0/s to 0
 #: in 2 ms), where the velocity one sample after it is ~400x the flight's velocity error: 0.073 L0/s
-#: with 3e-5, 0.025 with 1e-5.
-AUTO_TOL_V_SLACK = 1e-5
+#: with 3e-5, 0.025 with 1e-5. A fascicle flying off its tendon onto a stiff one (campaign m0140, 500 F0/L0)
+#: picked up 4.8e-5 and 2.1e-5 L0/s in two accepted steps (estimates 4.4 and 1.8 tolerances) and met the
+#: tendon 0.11 s later 0.109 % F0 off; 0.056 % with 5e-6.
+AUTO_TOL_V_SLACK = 5e-6
 #: The tendon counts as slack below AUTO_SLACK_F0 (F0), or below AUTO_UNLOADING_F0 while the fascicle moves
 #: faster than AUTO_UNLOADING_MIN_V (L0/s) at either end of the step: a fast fascicle crosses the tendon's
 #: toe in a few steps on its way to a flight, where ~1e-3 F0 still acts. With the 1e-3 F0 bound alone
