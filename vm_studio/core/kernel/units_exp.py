@@ -200,14 +200,18 @@ def _cascade_piece(
 
 
 @jit_inline
+def _rise_tf_ends(la: float, lb: float, fa: float, fb: float, tf1: float, tf2: float) -> tuple[float, float]:
+    """The rise branch's Tf = TF1 L^2 + TF2 f_env (spec 1.1 item 10) at the two ends of a piece (L la -> lb,
+    f_env fa -> fb)."""
+    return tf1 * la * la + tf2 * fa, tf1 * lb * lb + tf2 * fb
+
+
+@jit_inline
 def _rise_tf_steady(l0: float, lslope: float, h: float, fa: float, fb: float, tf1: float, tf2: float) -> bool:
     """True if the rise Tf changes by at most CASCADE_TF_CHANGE of its smaller end over a step h (L from
-    l0 at slope lslope, f_env linear from fa to fb): a comparison, no division, so that the vectorised
-    unit loop may evaluate it for every unit."""
-    la = l0
-    lb = l0 + lslope * h
-    tfa = tf1 * la * la + tf2 * fa
-    tfb = tf1 * lb * lb + tf2 * fb
+    l0 at slope lslope, f_env linear from fa to fb), i.e. :func:`_cascade_span` takes one piece: a
+    comparison, no division, so that the vectorised unit loop may evaluate it for every unit."""
+    tfa, tfb = _rise_tf_ends(l0, l0 + lslope * h, fa, fb, tf1, tf2)
     return abs(tfb - tfa) <= CASCADE_TF_CHANGE * min(tfa, tfb)
 
 
@@ -234,10 +238,7 @@ def _cascade_span(
     hp = tb - ta
     if hp <= 0.0:
         return fint, feff
-    la = l0 + lslope * ta
-    lb = l0 + lslope * tb
-    tfa = tf1 * la * la + tf2 * fa
-    tfb = tf1 * lb * lb + tf2 * fb
+    tfa, tfb = _rise_tf_ends(l0 + lslope * ta, l0 + lslope * tb, fa, fb, tf1, tf2)
     lo = min(tfa, tfb)
     change = abs(tfb - tfa)
     n = 1
