@@ -14,7 +14,10 @@ cases, see ``benchmarks/accuracy_campaign.py``). The floor checked at the end: t
 ("auto") at >= 8,000 MU-s per wall s for 8x10 and >= 9x free-running OpenSim.
 
     python benchmarks/throughput.py [--duration 10] [--schemes auto,ros2,ros2_resolved,sdirk2]
-        [--cases tests/core/data]
+        [--cases tests/core/data] [--repeats 3]
+
+Each case runs ``--repeats`` times (the numba cache loaded first) and the fastest run is reported, for
+the VM core and OpenSim alike: the minimum is the estimator least disturbed by the machine's other load.
 
 Measured figures are in the README ("Speed").
 """
@@ -45,7 +48,18 @@ def path_m(t):
     return 0.30 + 0.01 * np.sin(3 * np.pi * t)
 
 
-def vm_case(n_muscles: int, n_units: int, duration_s: float, scheme: str = "auto") -> dict:
+def _best_wall(run, repeats: int) -> float:
+    """The shortest of ``repeats`` wall times of ``run()`` (s): the estimator least disturbed by the
+    machine's other load (as ``timeit`` reports it)."""
+    best = math.inf
+    for _ in range(max(1, repeats)):
+        start = time.perf_counter()
+        run()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def vm_case(n_muscles: int, n_units: int, duration_s: float, scheme: str = "auto", repeats: int = 1) -> dict:
     if n_units == 1:
         composition = (("S", 1.0, 1),)
     else:
@@ -54,9 +68,8 @@ def vm_case(n_muscles: int, n_units: int, duration_s: float, scheme: str = "auto
     t = np.round(np.arange(0.0, duration_s + 5e-4, 1e-3), 12)
     batch = MuscleBatch(params, dt=1e-3, scheme=scheme)
     batch.simulate(t[:5], activation(t[:5]), path_m(t[:5]))  # compile / load the numba cache
-    start = time.perf_counter()
-    batch.simulate(t, activation(t), path_m(t))
-    wall = time.perf_counter() - start
+    act, path = activation(t), path_m(t)
+    wall = _best_wall(lambda: batch.simulate(t, act, path), repeats)
     mu_s = n_muscles * n_units * duration_s / wall
     return {
         "case": f"VM core {n_muscles}x{n_units} (1 ms, {scheme})",
@@ -67,7 +80,7 @@ def vm_case(n_muscles: int, n_units: int, duration_s: float, scheme: str = "auto
     }
 
 
-def arm_case(duration_s: float, scheme: str = "auto") -> dict:
+def arm_case(duration_s: float, scheme: str = "auto", repeats: int = 1) -> dict:
     """The 12 muscles of the shipped databases/human_arm.yaml in one batch (a whole-arm model; "auto"
     integrates pectoralis_major_clavicular with ros2_resolved), each near its optimal length:
     path = 0.98 L0T + L0 + 0.05 L0 sin(3 pi t), the same activation as above."""
@@ -82,9 +95,8 @@ def arm_case(duration_s: float, scheme: str = "auto") -> dict:
     paths = np.column_stack([0.98 * p.l0t_m + p.l0_m + 0.05 * p.l0_m * np.sin(3 * np.pi * t) for p in params])
     batch = MuscleBatch(params, dt=1e-3, scheme=scheme)
     batch.simulate(t[:5], activation(t[:5]), paths[:5])  # compile / load the numba cache
-    start = time.perf_counter()
-    batch.simulate(t, activation(t), paths)
-    wall = time.perf_counter() - start
+    act = activation(t)
+    wall = _best_wall(lambda: batch.simulate(t, act, paths), repeats)
     n_units = sum(p.n_units for p in params)
     return {
         "case": f"VM human_arm {len(params)} muscles/{n_units} units ({scheme})",
@@ -95,7 +107,7 @@ def arm_case(duration_s: float, scheme: str = "auto") -> dict:
     }
 
 
-def opensim_cases(duration_s: float) -> list[dict]:
+def opensim_cases(duration_s: float, repeats: int = 1) -> list[dict]:
     try:
         import opensim as osim
     except Exception as exc:  # pragma: no cover - optional dependency
@@ -130,39 +142,33 @@ def opensim_cases(duration_s: float) -> list[dict]:
         model.equilibrateMuscles(state)
         return model, state
 
+    def timed(integrate) -> float:
+        """The shortest wall time of ``integrate(manager)`` over ``repeats`` runs, each from a freshly
+        built and equilibrated model (not timed)."""
+        best = math.inf
+        for _ in range(max(1, repeats)):
+            model, state = build()
+            manager = osim.Manager(model)
+            state.setTime(0.0)
+            manager.initialize(state)
+            start = time.perf_counter()
+            integrate(manager)
+            best = min(best, time.perf_counter() - start)
+        return best
+
+    def chunks(manager) -> None:
+        for k in range(1, round(duration_s / 1e-3) + 1):
+            manager.integrate(k * 1e-3)
+
     results = []
-    model, state = build()
-    manager = osim.Manager(model)
-    state.setTime(0.0)
-    manager.initialize(state)
-    start = time.perf_counter()
-    manager.integrate(duration_s)
-    wall = time.perf_counter() - start
-    results.append(
-        {
-            "case": "OpenSim 8 Millard, free-running",
-            "wall_s": wall,
-            "x_real_time": duration_s / wall,
-            "mu_s_per_s": float("nan"),
-        }
-    )
-    model, state = build()
-    manager = osim.Manager(model)
-    state.setTime(0.0)
-    manager.initialize(state)
-    n_steps = round(duration_s / 1e-3)
-    start = time.perf_counter()
-    for k in range(1, n_steps + 1):
-        manager.integrate(k * 1e-3)
-    wall = time.perf_counter() - start
-    results.append(
-        {
-            "case": "OpenSim 8 Millard, 1 ms chunks",
-            "wall_s": wall,
-            "x_real_time": duration_s / wall,
-            "mu_s_per_s": float("nan"),
-        }
-    )
+    for case, integrate in (
+        ("OpenSim 8 Millard, free-running", lambda manager: manager.integrate(duration_s)),
+        ("OpenSim 8 Millard, 1 ms chunks", chunks),
+    ):
+        wall = timed(integrate)
+        results.append(
+            {"case": case, "wall_s": wall, "x_real_time": duration_s / wall, "mu_s_per_s": float("nan")}
+        )
     return results
 
 
@@ -199,14 +205,23 @@ def main(argv=None) -> None:
     parser.add_argument(
         "--cases", type=Path, default=REPO / "tests" / "core" / "data", help="folder of hard cases (*.npz)"
     )
+    parser.add_argument(
+        "--repeats",
+        type=int,
+        default=3,
+        help="runs per case, the fastest reported (default 3; VM and OpenSim alike)",
+    )
     args = parser.parse_args(argv)
     schemes = [s for s in args.schemes.split(",") if s]
     accuracy = {scheme: hard_case_errors(args.cases, scheme) for scheme in schemes}
     vm_rows = []
     for scheme in schemes:
-        vm_rows += [vm_case(n_m, n_u, args.duration, scheme) for n_m, n_u in ((1, 1), (8, 10), (100, 10))]
-    arm_rows = [arm_case(args.duration, scheme) for scheme in schemes]
-    osim_rows = opensim_cases(args.duration)
+        vm_rows += [
+            vm_case(n_m, n_u, args.duration, scheme, args.repeats)
+            for n_m, n_u in ((1, 1), (8, 10), (100, 10))
+        ]
+    arm_rows = [arm_case(args.duration, scheme, args.repeats) for scheme in schemes]
+    osim_rows = opensim_cases(args.duration, args.repeats)
     rows = vm_rows + arm_rows + osim_rows
     print(f"{'case':40s} {'wall s':>9s} {'x real time':>12s} {'MU-s / wall s':>14s}   worst on hard cases")
     for r in rows:
