@@ -112,7 +112,7 @@ def test_ctrl_c_writes_the_best_point_and_exits_130(tmp_path):
     out = tmp_path / "out"
     process = subprocess.Popen(
         [sys.executable, str(tmp_path / "driver.py"), "fit", str(fit.path), "--output", str(out)]
-        + ["--workers", "2", "--starts", "500"],
+        + ["--workers", "2", "--starts", "5000"],  # far more than fit before the Ctrl-C below
         start_new_session=True,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

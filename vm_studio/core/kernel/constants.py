@@ -82,11 +82,13 @@ AUTO_TOL_V_SLACK = 5e-6
 #: toe in a few steps on its way to a flight, where ~1e-3 F0 still acts. With the 1e-3 F0 bound alone
 #: those steps kept AUTO_TOL_V and missed V by 5e-4 L0/s each, which the flight after them carried into
 #: the impact (campaign m0210 at 1.4 L0/s: 0.47 % F0 at 1 ms; 0.021 % with the unloading band). The
-#: velocity bound keeps slow muscles near slack out of the band: the benchmark batch's muscles pass
-#: 1.6e-3 F0 at most at 0.25 L0/s, and refining them there cost ~10 % of its speed.
+#: velocity bound keeps muscles that merely pass near slack out of the band: the benchmark batch's muscles
+#: pass 1.6e-3 F0 at 0.25 L0/s (10 units each; at 1.07 L0/s with 4 units, whose steps a bound of 0.5 L0/s
+#: refined 1.5x over for nothing), while the campaign's releases fly off at 1.1-1.9 L0/s; refining the
+#: benchmark muscles there cost ~10 % of its speed.
 AUTO_SLACK_F0 = 1e-3
 AUTO_UNLOADING_F0 = 5e-3
-AUTO_UNLOADING_MIN_V = 0.5
+AUTO_UNLOADING_MIN_V = 1.0
 #: A step across the CE force's clip at 0 is refined when |V| exceeds this (L0/s) at either end.
 AUTO_CLIP_MIN_V = 1e-2
 #: A step refined across that clip starts from sub-steps h with h K |dG/dV| <= AUTO_CLIP_DAMPING_H (the CE

@@ -431,55 +431,106 @@ def _advance_units_vectorised(
 ) -> None:
     """Every unit ku_lo..ku_hi-1 with X_IN_STEP set (inputs broadcast to the X_IN_* columns): the common
     case (:func:`_advance_unit_fast`) for all of them in one loop over contiguous columns, stored where it
-    applies; X_SLOW is set (and the state left as it was) where the unit must take _advance_unit_exp."""
-    for ku in range(ku_lo, ku_hi):
-        step = ustate[ku, X_IN_STEP] != 0.0
-        mode = ustate[ku, X_IN_MODE]
+    applies; X_SLOW is set (and the state left as it was) where the unit must take _advance_unit_exp.
+
+    The columns are taken as 1-D views of the Fortran-ordered arrays (rows of their transposes) and the
+    loop runs from 0: indexed as ``ustate[ku, col]``, LLVM could not tell the columns apart across
+    iterations ("unsafe dependent memory operations") and compiled the loop scalar."""
+    ut = ustate.T
+    pt = upar.T
+    n = ku_hi - ku_lo
+    if n <= 0:
+        return
+    c_step = ut[X_IN_STEP, ku_lo:ku_hi]
+    c_mode = ut[X_IN_MODE, ku_lo:ku_hi]
+    c_fint = ut[X_FINT, ku_lo:ku_hi]
+    c_feff = ut[X_FEFF, ku_lo:ku_hi]
+    c_leff = ut[X_LEFF, ku_lo:ku_hi]
+    c_sag = ut[X_SAG, ku_lo:ku_hi]
+    c_af = ut[X_AF, ku_lo:ku_hi]
+    c_afprev = ut[X_AFPREV, ku_lo:ku_hi]
+    c_fenv = ut[X_FENV, ku_lo:ku_hi]
+    c_yield = ut[X_YIELD, ku_lo:ku_hi]
+    c_slow = ut[X_SLOW, ku_lo:ku_hi]
+    c_l = ut[X_IN_L, ku_lo:ku_hi]
+    c_v = ut[X_IN_V, ku_lo:ku_hi]
+    c_u0 = ut[X_IN_U0, ku_lo:ku_hi]
+    c_u1 = ut[X_IN_U1, ku_lo:ku_hi]
+    c_s0 = ut[X_IN_S0, ku_lo:ku_hi]
+    c_s1 = ut[X_IN_S1, ku_lo:ku_hi]
+    c_esag = ut[X_IN_ESAG, ku_lo:ku_hi]
+    c_yend = ut[X_IN_YEND, ku_lo:ku_hi]
+    p_thr = pt[U_THRESHOLD, ku_lo:ku_hi]
+    p_fslope = pt[U_FSLOPE, ku_lo:ku_hi]
+    p_tf1 = pt[U_TF1, ku_lo:ku_hi]
+    p_tf2 = pt[U_TF2, ku_lo:ku_hi]
+    p_tf3 = pt[U_TF3, ku_lo:ku_hi]
+    p_tf4 = pt[U_TF4, ku_lo:ku_hi]
+    p_fmin = pt[U_FMIN, ku_lo:ku_hi]
+    p_inv_fhalf = pt[U_INV_FHALF, ku_lo:ku_hi]
+    p_tl = pt[U_TL, ku_lo:ku_hi]
+    p_as1 = pt[U_AS1, ku_lo:ku_hi]
+    p_as2 = pt[U_AS2, ku_lo:ku_hi]
+    p_ts = pt[U_TS, ku_lo:ku_hi]
+    p_sag_on = pt[U_SAG_ON, ku_lo:ku_hi]
+    for j in range(n):
+        step = c_step[j] != 0.0
+        mode = c_mode[j]
         use_leff = (mode == MODE_NATURAL) | (mode == MODE_FES)
-        fint0 = ustate[ku, X_FINT]
-        feff0 = ustate[ku, X_FEFF]
-        leff0 = ustate[ku, X_LEFF]
-        sag0 = ustate[ku, X_SAG]
-        af_n = ustate[ku, X_AF]
+        fint0 = c_fint[j]
+        feff0 = c_feff[j]
+        leff0 = c_leff[j]
+        sag0 = c_sag[j]
+        af_n = c_af[j]
         # a unit of a muscle not stepped here has stale inputs (0 after a reset): L = 1 keeps Tf finite
-        l_n = ustate[ku, X_IN_L] if step else 1.0
-        v_n = ustate[ku, X_IN_V]
+        l_n = c_l[j] if step else 1.0
+        v_n = c_v[j]
         fint, feff, leff, sag, f_end, ok = _advance_unit_fast(
-            h, inv_h, mode, ustate[ku, X_IN_U0], ustate[ku, X_IN_U1], ustate[ku, X_IN_S0],
-            ustate[ku, X_IN_S1], upar[ku, U_THRESHOLD], upar[ku, U_FSLOPE], l_n, v_n, use_leff,
-            fint0, feff0, leff0, sag0, af_n, ustate[ku, X_AFPREV], ustate[ku, X_IN_ESAG],
-            upar[ku, U_TF1], upar[ku, U_TF2], upar[ku, U_TF3], upar[ku, U_TF4], upar[ku, U_FMIN],
-            upar[ku, U_INV_FHALF], upar[ku, U_TL], upar[ku, U_AS1], upar[ku, U_AS2], upar[ku, U_TS],
-            upar[ku, U_SAG_ON],
+            h, inv_h, mode, c_u0[j], c_u1[j], c_s0[j], c_s1[j], p_thr[j], p_fslope[j], l_n, v_n,
+            use_leff, fint0, feff0, leff0, sag0, af_n, c_afprev[j], c_esag[j], p_tf1[j], p_tf2[j],
+            p_tf3[j], p_tf4[j], p_fmin[j], p_inv_fhalf[j], p_tl[j], p_as1[j], p_as2[j], p_ts[j],
+            p_sag_on[j],
         )  # fmt: skip
         # VM 4.0 modes: nf uses the predicted end-of-step fascicle length (spec 6), at least the stop
         leff = leff if use_leff else _stopped(l_n + v_n * h)
         put = step & ok
         # every operand loaded unconditionally: a load inside one arm of a select stops the vectoriser
-        af_prev0 = ustate[ku, X_AFPREV]
-        fenv0 = ustate[ku, X_FENV]
-        y0 = ustate[ku, X_YIELD]
-        y_end = ustate[ku, X_IN_YEND]
-        ustate[ku, X_FINT] = fint if put else fint0
-        ustate[ku, X_FEFF] = feff if put else feff0
-        ustate[ku, X_LEFF] = leff if put else leff0
-        ustate[ku, X_SAG] = sag if put else sag0
-        ustate[ku, X_AFPREV] = af_n if put else af_prev0
-        ustate[ku, X_FENV] = f_end if put else fenv0
-        ustate[ku, X_YIELD] = y_end if put else y0
-        ustate[ku, X_SLOW] = 1.0 if step & (not ok) else 0.0
+        af_prev0 = c_afprev[j]
+        fenv0 = c_fenv[j]
+        y0 = c_yield[j]
+        y_end = c_yend[j]
+        c_fint[j] = fint if put else fint0
+        c_feff[j] = feff if put else feff0
+        c_leff[j] = leff if put else leff0
+        c_sag[j] = sag if put else sag0
+        c_afprev[j] = af_n if put else af_prev0
+        c_fenv[j] = f_end if put else fenv0
+        c_yield[j] = y_end if put else y0
+        c_slow[j] = 1.0 if step & (not ok) else 0.0
 
 
 @jit
 def _af_vectorised(upar: NDArray[np.float64], ustate: NDArray[np.float64], ku_lo: int, ku_hi: int) -> None:
-    """Af (:func:`_af_value`) of every unit ku_lo..ku_hi-1 with X_IN_STEP set, in one vectorisable loop."""
-    for ku in range(ku_lo, ku_hi):
-        af_value = _af_value(
-            ustate[ku, X_FEFF], ustate[ku, X_LEFF], ustate[ku, X_YIELD], ustate[ku, X_SAG],
-            upar[ku, U_AF], upar[ku, U_NF0], upar[ku, U_NF1],
-        )  # fmt: skip
-        af_old = ustate[ku, X_AF]  # loaded unconditionally (see _advance_units_vectorised)
-        ustate[ku, X_AF] = af_value if ustate[ku, X_IN_STEP] != 0.0 else af_old
+    """Af (:func:`_af_value`) of every unit ku_lo..ku_hi-1 with X_IN_STEP set, in one vectorisable loop
+    (over column views, see :func:`_advance_units_vectorised`)."""
+    ut = ustate.T
+    pt = upar.T
+    n = ku_hi - ku_lo
+    if n <= 0:
+        return
+    c_feff = ut[X_FEFF, ku_lo:ku_hi]
+    c_leff = ut[X_LEFF, ku_lo:ku_hi]
+    c_yield = ut[X_YIELD, ku_lo:ku_hi]
+    c_sag = ut[X_SAG, ku_lo:ku_hi]
+    c_af = ut[X_AF, ku_lo:ku_hi]
+    c_step = ut[X_IN_STEP, ku_lo:ku_hi]
+    p_af = pt[U_AF, ku_lo:ku_hi]
+    p_nf0 = pt[U_NF0, ku_lo:ku_hi]
+    p_nf1 = pt[U_NF1, ku_lo:ku_hi]
+    for j in range(n):
+        af_value = _af_value(c_feff[j], c_leff[j], c_yield[j], c_sag[j], p_af[j], p_nf0[j], p_nf1[j])
+        af_old = c_af[j]  # loaded unconditionally (see _advance_units_vectorised)
+        c_af[j] = af_value if c_step[j] != 0.0 else af_old
 
 
 # Compiled as its own function, not inlined: it is the slow path (a unit whose step the fast path
