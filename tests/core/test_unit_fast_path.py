@@ -183,7 +183,8 @@ def make_cases(n=N_CASES, seed=1234):
 def reasons(c):
     """Why each case is not the common case, computed from the inputs alone (numpy): recruitment switch,
     Tf < 16 h, rise/fall flip and sag switch inside the step (the last two from the exact single-branch
-    cascade); ``ambiguous`` marks cases within rounding of a flip or sag decision."""
+    cascade), a rise Tf that changes by more than CASCADE_TF_CHANGE over the step; ``ambiguous`` marks
+    cases within rounding of a flip, sag or Tf-change decision."""
     mode = c[:, MODE]
     fes = mode == kernel.MODE_FES
     on = np.where(fes, c[:, THR], np.maximum(c[:, THR], 0.001))
@@ -292,11 +293,11 @@ def test_fast_path_equals_exp_path_whenever_ok(cases, results):
 
 
 def test_not_ok_cases_are_exactly_those_with_a_reason(cases, results):
-    """ok is refused exactly for the four documented reasons (classified independently from the inputs),
+    """ok is refused exactly for the five documented reasons (classified independently from the inputs),
     and each reason alone is frequent enough that dropping its test from ok would break the contract."""
     fast, ref, ok = results
     why, ambiguous, _ = reasons(cases)
-    any_reason = why["switch"] | why["tf_small"] | why["flip"] | why["sag"] | why["tf_change"]
+    any_reason = np.logical_or.reduce(list(why.values()))
     clear = ~ambiguous
     # a reason makes the fast path refuse (else its result would be that of the wrong branch) ...
     for name, mask in why.items():

@@ -144,12 +144,12 @@ def _slack(m: int, mstate: NDArray[np.float64]) -> bool:
 
 
 @jit_inline
-def _tol_v(m: int, mstate: NDArray[np.float64], resolved: bool) -> float:
-    """The velocity tolerance of muscle m's step: AUTO_TOL_V (AUTO_TOL_V_RESOLVED for a muscle that "auto"
-    runs with "ros2_resolved"), or AUTO_TOL_V_SLACK when the tendon is slack (:func:`_slack`). With the
+def _tol_v(slack: bool, resolved: bool) -> float:
+    """The velocity tolerance of a step: AUTO_TOL_V (AUTO_TOL_V_RESOLVED for a muscle that "auto" runs with
+    "ros2_resolved"), or AUTO_TOL_V_SLACK when the tendon is slack (``slack``: :func:`_slack`). With the
     tendon slack, nothing pulls a velocity error back: a free flight carries it into a length error and a
     shifted tendon impact."""
-    if _slack(m, mstate):
+    if slack:
         return AUTO_TOL_V_SLACK
     return AUTO_TOL_V_RESOLVED if resolved else AUTO_TOL_V
 
@@ -226,7 +226,7 @@ def _step_error(
         e_flight = _flight_v_error(m, dt, mpar, mstate)
         if e_flight > e_v:
             e_v = e_flight
-    e_vel = e_v / _tol_v(m, mstate, resolved)
+    e_vel = e_v / _tol_v(slack, resolved)
     if e_len > e:
         e = e_len
     if e_vel > e:
@@ -286,7 +286,7 @@ def _refine_muscle(
     scale = _tol_scale(dt)
     tol_f = AUTO_TOL_F0 * scale
     tol_l = AUTO_TOL_L0 * scale
-    tol_v = _tol_v(m, mstate, _is_resolved(schemes[m])) * scale
+    tol_v = _tol_v(_slack(m, mstate), _is_resolved(schemes[m])) * scale
     u0 = mstate[m, S_SAVE + S_UPREV]
     p0 = mstate[m, S_SAVE + S_PPREV]
     s0 = mstate[m, S_SAVE + S_STIMPREV]

@@ -391,9 +391,10 @@ def _advance_unit_fast(
 ) -> tuple[float, float, float, float, float, bool]:
     """The common case of :func:`_advance_unit_exp` with selects only (no data-dependent exit), so that
     the loop over all units vectorises: no recruitment switch, no rise/fall flip and no sag switch
-    inside the step, Tf >= 16 h, and not MODE_DIRECT. Returns (f_int, f_eff, L_eff, S, f_env at the end,
-    ok); when ok the first five are bit for bit those of _advance_unit_exp (same operations), otherwise
-    the unit must take _advance_unit_exp."""
+    inside the step, Tf >= 16 h, a rise Tf that changes by at most CASCADE_TF_CHANGE over the step
+    (:func:`_rise_tf_steady`: one cascade piece), and not MODE_DIRECT. Returns (f_int, f_eff, L_eff, S,
+    f_env at the end, ok); when ok the first five are bit for bit those of _advance_unit_exp (same
+    operations), otherwise the unit must take _advance_unit_exp."""
     af_mid = _af_mid(af_n, af_prev)
     # the loop evaluates this for every unit, so no division may trap or warn where the result is not
     # used: TL may be 0 in the no-L_eff modes, Tf 0 for a resting unit with TF1 = 0
