@@ -24,7 +24,7 @@ from .auto import _implausible as _implausible
 from .auto import _is_auto as _is_auto
 from .auto import _refine_muscle as _refine_muscle
 from .auto import _restore_muscle as _restore_muscle
-from .auto import _save_muscle as _save_muscle
+from .auto import _save_batch as _save_batch
 from .auto import _step_error as _step_error
 from .common import _continuous_activations as _continuous_activations
 from .common import _exp_neg as _exp_neg

@@ -83,21 +83,29 @@ def _is_resolved(code: int) -> bool:
 
 
 @jit
-def _save_muscle(
-    m: int,
+def _save_batch(
     tstart: NDArray[np.int64],
     ustart: NDArray[np.int64],
     mstate: NDArray[np.float64],
     ustate: NDArray[np.float64],
     tstate: NDArray[np.float64],
 ) -> None:
-    """Copy muscle m's state (and caches) into its save columns."""
-    for j in range(N_MSTATE_SAVED):
-        mstate[m, S_SAVE + j] = mstate[m, j]
+    """Copy every muscle's state (and caches) into its save columns, whatever its scheme (only the
+    Rosenbrock family reads them back, :func:`_restore_muscle`). The unit columns are copied as whole
+    contiguous columns over all units (rows of the transposed Fortran array), which compiles to vector
+    copies; per muscle, a copy ran over ~10 units at a time (8 % of an 8 x 10 "auto" step)."""
+    n_m = mstate.shape[0]
+    for m in range(n_m):
+        for j in range(N_MSTATE_SAVED):
+            mstate[m, S_SAVE + j] = mstate[m, j]
+    ut = ustate.T
+    ku_hi = ustart[n_m]
     for j in range(N_USTATE):
-        for ku in range(ustart[m], ustart[m + 1]):
-            ustate[ku, X_SAVE + j] = ustate[ku, j]
-    for ti in range(tstart[m], tstart[m + 1]):
+        src = ut[j, 0:ku_hi]
+        dst = ut[X_SAVE + j, 0:ku_hi]
+        for i in range(ku_hi):
+            dst[i] = src[i]
+    for ti in range(tstart[n_m]):
         for j in range(N_TSTATE_SAVED):
             tstate[ti, Y_SAVE + j] = tstate[ti, j]
 
@@ -111,7 +119,7 @@ def _restore_muscle(
     ustate: NDArray[np.float64],
     tstate: NDArray[np.float64],
 ) -> None:
-    """Muscle m's state (and caches) back from its save columns (:func:`_save_muscle`)."""
+    """Muscle m's state (and caches) back from its save columns (:func:`_save_batch`)."""
     for j in range(N_MSTATE_SAVED):
         mstate[m, j] = mstate[m, S_SAVE + j]
     for j in range(N_USTATE):
@@ -364,9 +372,7 @@ def _advance_ros2_family(
     :func:`_implausible`, is redone by :func:`_refine_muscle`. Each muscle's result depends on its own
     inputs and state only (batch = single, bit for bit)."""
     n_m = mpar.shape[0]
-    for m in range(n_m):
-        if schemes[m] >= SCHEME_ROS2:
-            _save_muscle(m, tstart, ustart, mstate, ustate, tstate)
+    _save_batch(tstart, ustart, mstate, ustate, tstate)
     _ros2_step(
         n, dt, act, path, stim, False, schemes, 0, n_m,
         mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
