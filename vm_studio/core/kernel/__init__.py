@@ -101,6 +101,7 @@ from .layout import S_ERR_L as S_ERR_L
 from .layout import S_ERR_V as S_ERR_V
 from .layout import S_FCE_F0 as S_FCE_F0
 from .layout import S_FORCE_F0 as S_FORCE_F0
+from .layout import S_FSE_LT as S_FSE_LT
 from .layout import S_G as S_G
 from .layout import S_GL as S_GL
 from .layout import S_GP as S_GP

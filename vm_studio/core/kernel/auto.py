@@ -13,9 +13,6 @@ from .._jit import (
     jit,
     jit_inline,
 )
-from ..elements import (
-    fse_slope,
-)
 from .constants import (
     AUTO_CLIP_DAMPING_H,
     AUTO_CLIP_MIN_V,
@@ -35,12 +32,9 @@ from .constants import (
     IMPLAUSIBLE_G_F0,
 )
 from .layout import (
-    M_CT,
     M_K,
-    M_KT,
     M_L0,
     M_L0T,
-    M_LRT,
     N_MSTATE_SAVED,
     N_TSTATE_SAVED,
     N_USTATE,
@@ -48,6 +42,7 @@ from .layout import (
     S_ERR_V,
     S_FCE_F0,
     S_FORCE_F0,
+    S_FSE_LT,
     S_G,
     S_GV,
     S_L,
@@ -140,15 +135,15 @@ def _tol_scale(dt: float) -> float:
 
 
 @jit_inline
-def _slack(m: int, mstate: NDArray[np.float64]) -> bool:
-    """True if muscle m's tendon force was below AUTO_SLACK_F0 at the start or the end of its step, or
-    below AUTO_UNLOADING_F0 there with the fascicle faster than AUTO_UNLOADING_MIN_V at either end."""
-    f_low = min(mstate[m, S_FORCE_F0], mstate[m, S_SAVE + S_FORCE_F0])
+def _slack(f_new: float, f_start: float, v_new: float, v_start: float) -> bool:
+    """True if the tendon force (F0) was below AUTO_SLACK_F0 at the start or the end of the step, or below
+    AUTO_UNLOADING_F0 there with the fascicle faster than AUTO_UNLOADING_MIN_V (L0/s) at either end."""
+    f_low = min(f_new, f_start)
     if f_low < AUTO_SLACK_F0:
         return True
     if f_low >= AUTO_UNLOADING_F0:
         return False
-    return max(abs(mstate[m, S_V]), abs(mstate[m, S_SAVE + S_V])) > AUTO_UNLOADING_MIN_V  # type: ignore[no-any-return]  # an element of a float64 array is typed Any
+    return max(abs(v_new), abs(v_start)) > AUTO_UNLOADING_MIN_V
 
 
 @jit_inline
@@ -163,36 +158,37 @@ def _tol_v(slack: bool, resolved: bool) -> float:
 
 
 @jit_inline
-def _clip_switch_in_motion(m: int, mstate: NDArray[np.float64]) -> bool:
-    """True if the CE force's clip at 0 (F_CE = max(0, ...), spec 1.2) engaged or released inside muscle m's
-    step while the fascicle was moving (|V| above AUTO_CLIP_MIN_V at either end): a kink in the forces
-    that the embedded estimate does not see. On a free fascicle (tendon slack) a 1 ms step across it
-    missed V by 2e-3 L0/s, which the free flight after it kept; with the tendon barely taut (campaign
-    m0026, 0.002 F0 at the switch) a 1 ms step missed V by 1.3e-3 L0/s and the impact 34 ms later by
-    0.16 % F0 (0.053 % with the switch refined). At rest the switch changes nothing that matters, and
-    the switch is rare on a moving fascicle: the benchmark batches run at the same speed."""
-    if (mstate[m, S_FCE_F0] > 0.0) == (mstate[m, S_SAVE + S_FCE_F0] > 0.0):
+def _clip_switch_in_motion(fce_new: float, fce_start: float, v_new: float, v_start: float) -> bool:
+    """True if the CE force's clip at 0 (F_CE = max(0, ...), spec 1.2) engaged or released inside the step
+    (CE force fce_start -> fce_new, F0) while the fascicle was moving (|V| above AUTO_CLIP_MIN_V at either
+    end): a kink in the forces that the embedded estimate does not see. On a free fascicle (tendon slack)
+    a 1 ms step across it missed V by 2e-3 L0/s, which the free flight after it kept; with the tendon
+    barely taut (campaign m0026, 0.002 F0 at the switch) a 1 ms step missed V by 1.3e-3 L0/s and the
+    impact 34 ms later by 0.16 % F0 (0.053 % with the switch refined). At rest the switch changes nothing
+    that matters, and the switch is rare on a moving fascicle: the benchmark batches run at the same
+    speed."""
+    if (fce_new > 0.0) == (fce_start > 0.0):
         return False
-    return abs(mstate[m, S_V]) > AUTO_CLIP_MIN_V or abs(mstate[m, S_SAVE + S_V]) > AUTO_CLIP_MIN_V  # type: ignore[no-any-return]  # an element of a float64 array is typed Any
+    return abs(v_new) > AUTO_CLIP_MIN_V or abs(v_start) > AUTO_CLIP_MIN_V
 
 
 @jit_inline
-def _flight_v_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np.float64]) -> float:
-    """A second estimate (L0/s) of the velocity error of muscle m's step with the tendon slack (spec 5.3:
-    dV/dt = K G), the larger of: the step's velocity change against the trapezoidal rule on K G at its
-    two ends; and, where G keeps its sign, the trapezoidal rule against G decaying exponentially between
-    the ends (K dt times the difference of their arithmetic and logarithmic means). A fascicle flying off
-    a slack tendon feels the tendon's force fall by orders of magnitude inside one step, where the
-    embedded estimate underrates the miss: a light muscle at 1.4 L0/s, force 4e-6 -> 1e-7 F0 in 1 ms,
-    missed V by 3.4e-4 L0/s with an embedded estimate of 2.5e-5 (campaign m0204); one at 1.5 L0/s,
-    1.4e-6 -> 2.5e-7 F0, by 7.2e-5 with 5.9e-5 (m0072), as the trapezoidal rule did; each error flew on
-    into the impact. Where an active CE's FV damps the fascicle (K |dG/dV| dt >> 1) the ends' values are
-    a poor quadrature and the estimate overrates: it refines 210 instead of 115 of the 3000 steps of the
-    stored slack-tendon case, whose errors stay the same; slack phases only, so gentle inputs never pay."""
-    g0 = mstate[m, S_SAVE + S_G]
-    g1 = mstate[m, S_G]
-    k_dt = mpar[m, M_K] * dt
-    e: float = abs(mstate[m, S_V] - mstate[m, S_SAVE + S_V] - k_dt * 0.5 * (g0 + g1))
+def _flight_v_error(k_dt: float, g_start: float, g_new: float, v_new: float, v_start: float) -> float:
+    """A second estimate (L0/s) of the velocity error of a step with the tendon slack (spec 5.3: dV/dt =
+    K G; ``k_dt`` = K dt, G from g_start to g_new, F0), the larger of: the step's velocity change against
+    the trapezoidal rule on K G at its two ends; and, where G keeps its sign, the trapezoidal rule
+    against G decaying exponentially between the ends (K dt times the difference of their arithmetic and
+    logarithmic means). A fascicle flying off a slack tendon feels the tendon's force fall by orders of
+    magnitude inside one step, where the embedded estimate underrates the miss: a light muscle at 1.4
+    L0/s, force 4e-6 -> 1e-7 F0 in 1 ms, missed V by 3.4e-4 L0/s with an embedded estimate of 2.5e-5
+    (campaign m0204); one at 1.5 L0/s, 1.4e-6 -> 2.5e-7 F0, by 7.2e-5 with 5.9e-5 (m0072), as the
+    trapezoidal rule did; each error flew on into the impact. Where an active CE's FV damps the fascicle
+    (K |dG/dV| dt >> 1) the ends' values are a poor quadrature and the estimate overrates: it refines 210
+    instead of 115 of the 3000 steps of the stored slack-tendon case, whose errors stay the same; slack
+    phases only, so gentle inputs never pay."""
+    g0 = g_start
+    g1 = g_new
+    e: float = abs(v_new - v_start - k_dt * 0.5 * (g0 + g1))
     if g0 * g1 > 0.0 and g0 != g1:
         log_mean = (g0 - g1) / math.log(g0 / g1)
         e_exp = k_dt * abs(0.5 * (g0 + g1) - log_mean)
@@ -203,37 +199,34 @@ def _flight_v_error(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArra
 
 @jit_inline
 def _step_error(
-    m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np.float64], resolved: bool
+    dt: float,
+    resolved: bool,
+    slack: bool,
+    k_t: float,
+    err_l: float,
+    err_v: float,
+    miss: float,
+    e_flight: float,
 ) -> float:
-    """Error indicator of the step just taken by muscle m, in units of the local tolerances (above
-    AUTO_TRIGGER, or NaN, the step is redone by :func:`_refine_muscle`). From the ROS2 embedded
-    estimates S_ERR_L (L0) and S_ERR_V (L0/s), the force error that the length error makes through
-    the tendon (its stiffness at the new state) and, for the motor units (advanced with L extrapolated
-    by the start velocity), the length that extrapolation missed, |L_new - L_n - V_n dt|, times the
-    units' length sensitivity (AUTO_UNIT_LENGTH_GAIN_F0_PER_L0, or the tendon stiffness if smaller);
-    over AUTO_TOL_F0, AUTO_TOL_L0 (the length estimate, plus the miss while the tendon is slack) and
-    :func:`_tol_v` (the velocity estimate, while the tendon is slack at least :func:`_flight_v_error`;
-    ``resolved``: the muscle runs as "auto" on "ros2_resolved"), each times :func:`_tol_scale`."""
-    if _clip_switch_in_motion(m, mstate):
-        return math.inf
-    l0 = mpar[m, M_L0]
-    l0t = mpar[m, M_L0T]
-    lt = (mstate[m, S_PPREV] - mstate[m, S_L] * l0) / l0t
-    k_t = fse_slope(lt, mpar[m, M_CT], mpar[m, M_KT], mpar[m, M_LRT]) * l0 / l0t  # F0 per L0
-    miss = abs(mstate[m, S_L] - mstate[m, S_SAVE + S_L] - mstate[m, S_SAVE + S_V] * dt)
-    e_l = mstate[m, S_ERR_L]
+    """Error indicator of a step just taken, in units of the local tolerances (above AUTO_TRIGGER, or NaN,
+    the step is redone by :func:`_refine_muscle`). From the ROS2 embedded estimates ``err_l`` (L0) and
+    ``err_v`` (L0/s), the force error that the length error makes through the tendon (``k_t``: its
+    stiffness at the new state, F0 per L0) and, for the motor units (advanced with L extrapolated by the
+    start velocity), the length that extrapolation missed (``miss`` = |L_new - L_n - V_n dt|, L0), times
+    the units' length sensitivity (AUTO_UNIT_LENGTH_GAIN_F0_PER_L0, or the tendon stiffness if smaller);
+    over AUTO_TOL_F0, AUTO_TOL_L0 (the length estimate, plus the miss while the tendon is ``slack``,
+    :func:`_slack`) and :func:`_tol_v` (the velocity estimate, while the tendon is slack at least
+    ``e_flight``, :func:`_flight_v_error`; ``resolved``: the muscle runs as "auto" on "ros2_resolved"),
+    each times :func:`_tol_scale`."""
     k_u = k_t if k_t < AUTO_UNIT_LENGTH_GAIN_F0_PER_L0 else AUTO_UNIT_LENGTH_GAIN_F0_PER_L0
-    e: float = (e_l * k_t + miss * k_u) / AUTO_TOL_F0
+    e: float = (err_l * k_t + miss * k_u) / AUTO_TOL_F0
     # with the tendon slack nothing weighs the miss above (k_t ~ 0) although the units' force error then
     # accelerates a free fascicle: the miss counts as a length error there
-    slack = _slack(m, mstate)
-    e_len = (e_l + miss) / AUTO_TOL_L0 if slack else e_l / AUTO_TOL_L0
-    e_v = mstate[m, S_ERR_V]
-    if slack:
-        # the embedded estimate underrates a tendon force decaying by orders of magnitude inside the step
-        e_flight = _flight_v_error(m, dt, mpar, mstate)
-        if e_flight > e_v:
-            e_v = e_flight
+    e_len = (err_l + miss) / AUTO_TOL_L0 if slack else err_l / AUTO_TOL_L0
+    e_v = err_v
+    # the embedded estimate underrates a tendon force decaying by orders of magnitude inside the step
+    if slack and e_flight > e_v:
+        e_v = e_flight
     e_vel = e_v / _tol_v(slack, resolved)
     if e_len > e:
         e = e_len
@@ -243,21 +236,27 @@ def _step_error(
 
 
 @jit_inline
-def _implausible(m: int, dt: float, mpar: NDArray[np.float64], mstate: NDArray[np.float64]) -> bool:
-    """True if the step muscle m just took (from its saved start state) cannot be a solution: a
-    non-finite force, length or velocity, or a velocity change that the forces at the two ends of the
-    step cannot have made, |V_new - V_n| > IMPLAUSIBLE_FACTOR K dt (|G_n| + |G_new| + IMPLAUSIBLE_G_F0)
-    (spec 5.3: dV/dt = K G). A Rosenbrock step whose path moves the tendon from taut to far past slack
-    inside the step (a path jump of a large fraction of L0T) linearises FSE across its knee and can end
-    there, thousands of L0/s off; such a step is redone in sub-steps (:func:`_refine_muscle`) whatever
-    the scheme. Never the case in a step of the normal regime (the stored hard cases, every scheme)."""
-    f = mstate[m, S_FORCE_F0]
-    length = mstate[m, S_L]
-    v = mstate[m, S_V]
-    if not (f - f == 0.0 and length - length == 0.0 and v - v == 0.0):  # NaN or infinite
+def _implausible(
+    dt: float,
+    k: float,
+    f_new: float,
+    l_new: float,
+    v_new: float,
+    v_start: float,
+    g_start: float,
+    g_new: float,
+) -> bool:
+    """True if a step just taken cannot be a solution: a non-finite force, length or velocity, or a
+    velocity change that the forces at the two ends of the step cannot have made, |V_new - V_n| >
+    IMPLAUSIBLE_FACTOR K dt (|G_n| + |G_new| + IMPLAUSIBLE_G_F0) (spec 5.3: dV/dt = K G). A Rosenbrock
+    step whose path moves the tendon from taut to far past slack inside the step (a path jump of a large
+    fraction of L0T) linearises FSE across its knee and can end there, thousands of L0/s off; such a
+    step is redone in sub-steps (:func:`_refine_muscle`) whatever the scheme. Never the case in a step
+    of the normal regime (the stored hard cases, every scheme)."""
+    if not (f_new - f_new == 0.0 and l_new - l_new == 0.0 and v_new - v_new == 0.0):  # NaN or infinite
         return True
-    g_span = abs(mstate[m, S_SAVE + S_G]) + abs(mstate[m, S_G]) + IMPLAUSIBLE_G_F0
-    return abs(v - mstate[m, S_SAVE + S_V]) > IMPLAUSIBLE_FACTOR * mpar[m, M_K] * dt * g_span  # type: ignore[no-any-return]  # an element of a float64 array is typed Any
+    g_span = abs(g_start) + abs(g_new) + IMPLAUSIBLE_G_F0
+    return abs(v_new - v_start) > IMPLAUSIBLE_FACTOR * k * dt * g_span
 
 
 @jit
@@ -294,7 +293,8 @@ def _refine_muscle(
     scale = _tol_scale(dt)
     tol_f = AUTO_TOL_F0 * scale
     tol_l = AUTO_TOL_L0 * scale
-    tol_v = _tol_v(_slack(m, mstate), _is_resolved(schemes[m])) * scale
+    slack = _slack(mstate[m, S_FORCE_F0], mstate[m, S_SAVE + S_FORCE_F0], v_prev, mstate[m, S_SAVE + S_V])
+    tol_v = _tol_v(slack, _is_resolved(schemes[m])) * scale
     u0 = mstate[m, S_SAVE + S_UPREV]
     p0 = mstate[m, S_SAVE + S_PPREV]
     s0 = mstate[m, S_SAVE + S_STIMPREV]
@@ -303,7 +303,9 @@ def _refine_muscle(
     n_sub = 2 * int(mstate[m, S_NMECH])
     if n_sub < 2:
         n_sub = 2
-    if _clip_switch_in_motion(m, mstate):
+    if _clip_switch_in_motion(
+        mstate[m, S_FCE_F0], mstate[m, S_SAVE + S_FCE_F0], v_prev, mstate[m, S_SAVE + S_V]
+    ):
         # The CE's damping K dG/dV (viscosity, FV) vanishes at the clip: an L-stable step that damps it with
         # the start's Jacobian misses V by an amount that does not shrink while h K |dG/dV| >> 1, so two
         # such refinements agree while both are wrong. The sub-steps start from the resolved rate.
@@ -347,6 +349,45 @@ def _refine_muscle(
     mstate[m, S_NSUB] = n_sub
 
 
+# Compiled as its own function, not inlined: inlined into the loop over muscles, the array-taking
+# helpers it calls cost ~10 reference-count atomics per muscle and step, which a function without calls
+# drops at compile time.
+@jit
+def _wants_refinement(
+    m: int, dt: float, schemes: NDArray[np.int64], mpar: NDArray[np.float64], mstate: NDArray[np.float64]
+) -> bool:
+    """True if muscle m's step just taken is to be redone by :func:`_refine_muscle`: an "auto" muscle
+    whose error indicator (:func:`_step_error`) exceeds AUTO_TRIGGER (or is NaN), or a muscle of any
+    Rosenbrock-family scheme whose step is :func:`_implausible`; False for other schemes. Sets S_NSUB to
+    1 (not refined) on an "auto" muscle."""
+    code = schemes[m]
+    if code < SCHEME_ROS2:
+        return False
+    f_new = mstate[m, S_FORCE_F0]
+    l_new = mstate[m, S_L]
+    v_new = mstate[m, S_V]
+    g_new = mstate[m, S_G]
+    v_start = mstate[m, S_SAVE + S_V]
+    g_start = mstate[m, S_SAVE + S_G]
+    k = mpar[m, M_K]
+    if _is_auto(code):
+        mstate[m, S_NSUB] = 1.0
+        if _clip_switch_in_motion(mstate[m, S_FCE_F0], mstate[m, S_SAVE + S_FCE_F0], v_new, v_start):
+            return True
+        slack = _slack(f_new, mstate[m, S_SAVE + S_FORCE_F0], v_new, v_start)
+        # the tendon stiffness at the new state, F0 per L0: dFSE/dLT as the step's end evaluated it (the
+        # value elements.fse_slope gives there, the same operations)
+        k_t = mstate[m, S_FSE_LT] * mpar[m, M_L0] / mpar[m, M_L0T]
+        miss = abs(l_new - mstate[m, S_SAVE + S_L] - v_start * dt)
+        e_flight = _flight_v_error(k * dt, g_start, g_new, v_new, v_start) if slack else 0.0
+        e = _step_error(
+            dt, _is_resolved(code), slack, k_t, mstate[m, S_ERR_L], mstate[m, S_ERR_V], miss, e_flight
+        )
+        if not e <= AUTO_TRIGGER:  # NaN too
+            return True
+    return _implausible(dt, k, f_new, l_new, v_new, v_start, g_start, g_new)
+
+
 @jit
 def _advance_ros2_family(
     n: int,
@@ -378,14 +419,7 @@ def _advance_ros2_family(
         mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
     )  # fmt: skip
     for m in range(n_m):
-        if schemes[m] < SCHEME_ROS2:
-            continue
-        if _is_auto(schemes[m]):
-            mstate[m, S_NSUB] = 1.0
-            redo = not _step_error(m, dt, mpar, mstate, _is_resolved(schemes[m])) <= AUTO_TRIGGER  # NaN too
-        else:
-            redo = False
-        if redo or _implausible(m, dt, mpar, mstate):
+        if _wants_refinement(m, dt, schemes, mpar, mstate):
             _refine_muscle(
                 m, dt, act[n, m], path[n, m], stim[n, m], schemes, sub_in,
                 mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,

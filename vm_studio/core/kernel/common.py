@@ -82,6 +82,16 @@ def _softplus_logistic(x: float) -> tuple[float, float]:
 
 
 @jit_inline
+def _logistic(x: float) -> float:
+    """logistic(x) = 1 / (1 + e^-x), as elements.logistic (same operations), inlined: a call from the
+    step's loop over muscles costs more than the function."""
+    if x >= 0.0:
+        return 1.0 / (1.0 + math.exp(-x))
+    e = math.exp(x)
+    return e / (1.0 + e)
+
+
+@jit_inline
 def _softplus(x: float) -> float:
     """softplus(x) = ln(1 + e^x), as elements.softplus (same operations)."""
     if x > 0.0:

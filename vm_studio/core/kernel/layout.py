@@ -84,6 +84,7 @@ TABLE = (
         ("ERR_V", "", "ROS2 embedded error estimate of the last step in V (L0/s)"),
         ("NSUB", "", "sub-steps of the last step (auto: 1 = not refined; else: 0, or redone as implausible)"),
         ("NMECH", "", "mechanics sub-steps of the last Rosenbrock call (1 = one step)"),
+        ("FSE_LT", "", "dFSE/dLT at the end of the last Rosenbrock call (F0 per L0T; for auto)"),
         ("SAVE", "", "copy of the saved columns at the start of the step (error control)"),
     )),
     ("ustate", "X", "unit state (ustate[u, :], Fortran-ordered: a column is contiguous over the units)", (
@@ -267,8 +268,9 @@ S_ERR_L = 15  # ROS2 embedded error estimate of the last step in L (L0; sum over
 S_ERR_V = 16  # ROS2 embedded error estimate of the last step in V (L0/s)
 S_NSUB = 17  # sub-steps of the last step (auto: 1 = not refined; else: 0, or redone as implausible)
 S_NMECH = 18  # mechanics sub-steps of the last Rosenbrock call (1 = one step)
-S_SAVE = 19  # copy of the saved columns at the start of the step (error control)
-N_MSTATE = 34
+S_FSE_LT = 19  # dFSE/dLT at the end of the last Rosenbrock call (F0 per L0T; for auto)
+S_SAVE = 20  # copy of the saved columns at the start of the step (error control)
+N_MSTATE = 35
 
 # unit state (ustate[u, :], Fortran-ordered: a column is contiguous over the units)
 X_FINT = 0  # f_int

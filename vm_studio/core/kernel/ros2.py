@@ -13,9 +13,6 @@ from .._jit import (
     jit,
     jit_inline,
 )
-from ..elements import (
-    fse_slope,
-)
 from ..ranges import (
     FASCICLE_LENGTH_MIN_L0,
 )
@@ -25,6 +22,7 @@ from ..vmath import (
 from .common import (
     _continuous_activations,
     _f_env,
+    _logistic,
     _softplus,
     _softplus_logistic,
     _stop_fascicle,
@@ -61,6 +59,7 @@ from .layout import (
     S_ERR_V,
     S_FCE_F0,
     S_FORCE_F0,
+    S_FSE_LT,
     S_G,
     S_GL,
     S_GP,
@@ -306,13 +305,26 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
             if mode == MODE_CONTINUOUS:
                 _continuous_activations(m, mstate[m, S_UEFF], upar, utype, ustart, ustate, tstate)
             else:
+                # A_t = sum of PCSA x Af over the type's units, in unit order, accumulated in a register
+                # over each run of units of one type (the same additions as one += per unit; through
+                # memory, each unit waited for the last one's store)
+                ti_run = -1
+                a_run = 0.0
                 for ku in range(ustart[m], ustart[m + 1]):
-                    tstate[utype[ku], Y_ANEW] += upar[ku, U_PCSA] * ustate[ku, X_AF]
+                    ti = utype[ku]
+                    if ti != ti_run:
+                        if ti_run >= 0:
+                            tstate[ti_run, Y_ANEW] = a_run
+                        ti_run = ti
+                        a_run = tstate[ti, Y_ANEW]
+                    a_run += upar[ku, U_PCSA] * ustate[ku, X_AF]
+                if ti_run >= 0:
+                    tstate[ti_run, Y_ANEW] = a_run
             l_end = l_n + v_n * dt
             # Sub-steps: an underdamped, unresolved tendon-mass mode (the sub-stepping criterion of
             # "sdirk2" with omega h <= ROS2_OMEGA_H, and the tendon stiffness at the predicted step end if
             # stiffer) gets n_mech ROS2 sub-steps instead of one step (whose error constant is large there).
-            jl_pred = -k * fse_slope((p1_m - l_end * l0) / l0t, ct, kt, lrt) * l0
+            jl_pred = -k * (ct * _logistic(((p1_m - l_end * l0) / l0t - lrt) / kt)) * l0  # = fse_slope
             jl_pred /= l0t
             jl_prev = k * mstate[m, S_GL]
             jl_min = jl_prev if jl_prev < jl_pred else jl_pred
@@ -340,6 +352,7 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
         l_new = l_n
         v_new = v_n
         f_se = 0.0
+        f_se_lt = 0.0
         raw = 0.0
         err_l = 0.0
         err_v = 0.0
@@ -493,6 +506,7 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
         mstate[m, S_PPREV] = p1_m
         mstate[m, S_STIMPREV] = s1_pps
         mstate[m, S_FORCE_F0] = f_se
+        mstate[m, S_FSE_LT] = f_se_lt
         mstate[m, S_FCE_F0] = raw
         mstate[m, S_ERR_L] = err_l
         mstate[m, S_ERR_V] = err_v

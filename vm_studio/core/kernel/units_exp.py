@@ -426,7 +426,7 @@ def _advance_unit_fast(
     return fint_new, feff_new, leff, sag, fb, ok
 
 
-@jit
+@jit_inline
 def _advance_units_vectorised(
     h: float, inv_h: float, upar: NDArray[np.float64], ustate: NDArray[np.float64], ku_lo: int, ku_hi: int
 ) -> None:
@@ -510,7 +510,7 @@ def _advance_units_vectorised(
         c_slow[j] = 1.0 if step & (not ok) else 0.0
 
 
-@jit
+@jit_inline
 def _af_vectorised(upar: NDArray[np.float64], ustate: NDArray[np.float64], ku_lo: int, ku_hi: int) -> None:
     """Af (:func:`_af_value`) of every unit ku_lo..ku_hi-1 with X_IN_STEP set, in one vectorisable loop
     (over column views, see :func:`_advance_units_vectorised`)."""
