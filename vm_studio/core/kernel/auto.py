@@ -65,6 +65,10 @@ from .ros2 import (
     _ros2_step,
 )
 
+#: S_NSUB of a muscle whose step :func:`_mark_refinements` found is to be redone (until
+#: :func:`_refine_muscle` sets it to its sub-step count).
+REFINE_PENDING = -1.0
+
 
 @jit_inline
 def _is_auto(code: int) -> bool:
@@ -349,43 +353,46 @@ def _refine_muscle(
     mstate[m, S_NSUB] = n_sub
 
 
-# Compiled as its own function, not inlined: inlined into the loop over muscles, the array-taking
-# helpers it calls cost ~10 reference-count atomics per muscle and step, which a function without calls
-# drops at compile time.
+# One call per step, no calls inside and scalar helpers only: numba then drops the reference counts of
+# its array arguments (each costs an atomic operation; per muscle they were ~7 % of an 8 x 10 step).
 @jit
-def _wants_refinement(
-    m: int, dt: float, schemes: NDArray[np.int64], mpar: NDArray[np.float64], mstate: NDArray[np.float64]
-) -> bool:
-    """True if muscle m's step just taken is to be redone by :func:`_refine_muscle`: an "auto" muscle
-    whose error indicator (:func:`_step_error`) exceeds AUTO_TRIGGER (or is NaN), or a muscle of any
-    Rosenbrock-family scheme whose step is :func:`_implausible`; False for other schemes. Sets S_NSUB to
-    1 (not refined) on an "auto" muscle."""
-    code = schemes[m]
-    if code < SCHEME_ROS2:
-        return False
-    f_new = mstate[m, S_FORCE_F0]
-    l_new = mstate[m, S_L]
-    v_new = mstate[m, S_V]
-    g_new = mstate[m, S_G]
-    v_start = mstate[m, S_SAVE + S_V]
-    g_start = mstate[m, S_SAVE + S_G]
-    k = mpar[m, M_K]
-    if _is_auto(code):
-        mstate[m, S_NSUB] = 1.0
-        if _clip_switch_in_motion(mstate[m, S_FCE_F0], mstate[m, S_SAVE + S_FCE_F0], v_new, v_start):
-            return True
-        slack = _slack(f_new, mstate[m, S_SAVE + S_FORCE_F0], v_new, v_start)
-        # the tendon stiffness at the new state, F0 per L0: dFSE/dLT as the step's end evaluated it (the
-        # value elements.fse_slope gives there, the same operations)
-        k_t = mstate[m, S_FSE_LT] * mpar[m, M_L0] / mpar[m, M_L0T]
-        miss = abs(l_new - mstate[m, S_SAVE + S_L] - v_start * dt)
-        e_flight = _flight_v_error(k * dt, g_start, g_new, v_new, v_start) if slack else 0.0
-        e = _step_error(
-            dt, _is_resolved(code), slack, k_t, mstate[m, S_ERR_L], mstate[m, S_ERR_V], miss, e_flight
-        )
-        if not e <= AUTO_TRIGGER:  # NaN too
-            return True
-    return _implausible(dt, k, f_new, l_new, v_new, v_start, g_start, g_new)
+def _mark_refinements(
+    dt: float, schemes: NDArray[np.int64], mpar: NDArray[np.float64], mstate: NDArray[np.float64]
+) -> None:
+    """Set S_NSUB to REFINE_PENDING on every muscle whose step just taken is to be redone by
+    :func:`_refine_muscle`: an "auto" muscle whose error indicator (:func:`_step_error`) exceeds
+    AUTO_TRIGGER (or is NaN), or a muscle of any Rosenbrock-family scheme whose step is
+    :func:`_implausible`. An "auto" muscle that is not redone gets S_NSUB = 1; other muscles keep it."""
+    for m in range(mstate.shape[0]):
+        code = schemes[m]
+        if code < SCHEME_ROS2:
+            continue
+        f_new = mstate[m, S_FORCE_F0]
+        l_new = mstate[m, S_L]
+        v_new = mstate[m, S_V]
+        g_new = mstate[m, S_G]
+        v_start = mstate[m, S_SAVE + S_V]
+        g_start = mstate[m, S_SAVE + S_G]
+        k = mpar[m, M_K]
+        if _is_auto(code):
+            mstate[m, S_NSUB] = 1.0
+            if _clip_switch_in_motion(mstate[m, S_FCE_F0], mstate[m, S_SAVE + S_FCE_F0], v_new, v_start):
+                mstate[m, S_NSUB] = REFINE_PENDING
+                continue
+            slack = _slack(f_new, mstate[m, S_SAVE + S_FORCE_F0], v_new, v_start)
+            # the tendon stiffness at the new state, F0 per L0: dFSE/dLT as the step's end evaluated it
+            # (the value elements.fse_slope gives there, the same operations)
+            k_t = mstate[m, S_FSE_LT] * mpar[m, M_L0] / mpar[m, M_L0T]
+            miss = abs(l_new - mstate[m, S_SAVE + S_L] - v_start * dt)
+            e_flight = _flight_v_error(k * dt, g_start, g_new, v_new, v_start) if slack else 0.0
+            e = _step_error(
+                dt, _is_resolved(code), slack, k_t, mstate[m, S_ERR_L], mstate[m, S_ERR_V], miss, e_flight
+            )
+            if not e <= AUTO_TRIGGER:  # NaN too
+                mstate[m, S_NSUB] = REFINE_PENDING
+                continue
+        if _implausible(dt, k, f_new, l_new, v_new, v_start, g_start, g_new):
+            mstate[m, S_NSUB] = REFINE_PENDING
 
 
 @jit
@@ -418,8 +425,9 @@ def _advance_ros2_family(
         n, dt, act, path, stim, False, schemes, 0, n_m,
         mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
     )  # fmt: skip
+    _mark_refinements(dt, schemes, mpar, mstate)
     for m in range(n_m):
-        if _wants_refinement(m, dt, schemes, mpar, mstate):
+        if mstate[m, S_NSUB] == REFINE_PENDING:
             _refine_muscle(
                 m, dt, act[n, m], path[n, m], stim[n, m], schemes, sub_in,
                 mpar, tpar, upar, utype, tstart, ustart, mstate, ustate, tstate,
