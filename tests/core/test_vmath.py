@@ -206,3 +206,47 @@ def test_compiled_and_plain_python_bit_identical(inputs, tmp_path, run_python):
             f"{name}: {mismatch.size} differences, first at x = {xs[mismatch[0]]!r}: "
             f"in process {got[mismatch[0]]!r}, plain Python {ref[mismatch[0]]!r}"
         )
+
+
+@pytest.mark.skipif(not _jit.HAVE_NUMBA, reason="numba is not installed")
+def test_compiled_libm_calls_equal_python_math():
+    """The kernel's scalar math.exp / math.log / math.log1p, compiled (numba binds them to its helper
+    library's C functions), give the bits of CPython's ``math`` on fixed-seed random arguments over the
+    kernel's ranges and the edge values (numba = plain Python rests on it wherever the mechanics calls
+    them)."""
+    import numba
+
+    @numba.njit(cache=False)
+    def compiled(x, out):
+        for i in range(x.shape[0]):
+            out[0, i] = math.exp(x[i])
+            out[1, i] = math.log(x[i]) if x[i] > 0.0 else 0.0
+            out[2, i] = math.log1p(x[i]) if x[i] > -1.0 else 0.0
+
+    rng = np.random.default_rng(20261218)
+    x = np.concatenate(
+        [
+            rng.uniform(-745.0, 710.0, 20000),
+            rng.uniform(-1.0, 1.0, 20000),
+            np.exp(rng.uniform(-700, 700, 20000)),
+            EDGE,
+        ]
+    )
+    x = x[np.isfinite(x)]
+    out = np.empty((3, x.shape[0]))
+    compiled(x, out)
+
+    def exp_or_inf(v):
+        try:
+            return math.exp(v)
+        except OverflowError:  # CPython raises where the C function returns inf
+            return math.inf
+
+    want = np.array(
+        [
+            [exp_or_inf(v) for v in x],
+            [math.log(v) if v > 0.0 else 0.0 for v in x],
+            [math.log1p(v) if v > -1.0 else 0.0 for v in x],
+        ]
+    )
+    assert np.array_equal(out.view(np.int64), want.view(np.int64))
