@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
+from ._jit import jit
 from .elements import fpe1, fse
 from .ranges import FASCICLE_LENGTH_MIN_L0
 
@@ -34,16 +35,34 @@ def equilibrium_length_l0(
     if not math.isfinite(path_m) or path_m <= 0.0:
         raise ValueError(f"initial path length must be a positive number of metres, got {path_m!r}")
 
-    def net(l_l0: float) -> float:
-        tendon = fse((path_m - l_l0 * l0_m) / l0t_m, g["ct"], g["kt"], g["lrt"])
-        return fpe1(l_l0, 0.0, lmax_l0, g["c1"], g["k1"], g["lr1"], 0.0) - tendon
+    return _bisect_equilibrium(
+        path_m, l0_m, l0t_m, lmax_l0, g["c1"], g["k1"], g["lr1"], g["ct"], g["kt"], g["lrt"]
+    )
 
-    lo, hi = 0.0, path_m / l0_m
+
+@jit
+def _bisect_equilibrium(
+    path_m: float,
+    l0_m: float,
+    l0t_m: float,
+    lmax_l0: float,
+    c1: float,
+    k1: float,
+    lr1: float,
+    ct: float,
+    kt: float,
+    lrt: float,
+) -> float:
+    """The root of FPE1(L, 0) - FSE((P - L L0)/L0T) in (0, P/L0), by bisection to the last bit (compiled:
+    the ~54 evaluations of the two elements from Python took ~0.25 ms per muscle and reset)."""
+    lo = 0.0
+    hi = path_m / l0_m
     for _ in range(200):
         mid = 0.5 * (lo + hi)
         if mid in (lo, hi):
             break
-        if net(mid) > 0.0:
+        tendon = fse((path_m - mid * l0_m) / l0t_m, ct, kt, lrt)
+        if fpe1(mid, 0.0, lmax_l0, c1, k1, lr1, 0.0) - tendon > 0.0:
             hi = mid
         else:
             lo = mid
