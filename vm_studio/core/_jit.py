@@ -11,7 +11,7 @@ import os
 from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
-__all__ = ["HAVE_NUMBA", "jit", "jit_inline"]
+__all__ = ["HAVE_NUMBA", "jit", "jit_inline", "unowned"]
 
 _F = TypeVar("_F", bound=Callable[..., Any])
 
@@ -56,3 +56,34 @@ def jit_inline(func: _F) -> _F:
     if HAVE_NUMBA:
         return cast(_F, _numba.njit(cache=True, fastmath=False, error_model="numpy", inline="always")(func))
     return func
+
+
+if HAVE_NUMBA:  # pragma: no cover - depends on the environment
+    from numba import types as _types
+    from numba.core import cgutils as _cgutils
+    from numba.extending import intrinsic as _intrinsic
+
+    @_intrinsic
+    def unowned(typingctx: Any, arr: Any) -> Any:
+        """A view of the array ``arr`` that holds no reference to it (compiled code only; the identity
+        in plain Python): the same data, shape and strides, with a null meminfo, so that passing it to
+        a compiled function costs no reference counting. numba counts a reference to every array
+        argument on entry to a function that calls others and again on exit, with an atomic operation
+        each (~28 per 8 x 10 "auto" step, ~5 % of its time). The caller must keep ``arr`` alive while
+        the view is used: the kernel's entry points use it for their own arguments only."""
+        if not isinstance(arr, _types.Array):
+            return None
+
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            ary = context.make_array(signature.args[0])(context, builder, value=args[0])
+            ary.meminfo = _cgutils.get_null_value(ary.meminfo.type)
+            ary.parent = _cgutils.get_null_value(ary.parent.type)
+            return ary._getvalue()
+
+        return arr(arr), codegen
+
+else:
+
+    def unowned(arr: _F) -> _F:
+        """The identity (see the compiled version)."""
+        return arr

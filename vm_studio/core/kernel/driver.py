@@ -9,6 +9,7 @@ from numpy.typing import NDArray
 
 from .._jit import (
     jit,
+    unowned,
 )
 from .auto import (
     _advance_ros2_family,
@@ -77,6 +78,11 @@ def step_batch(
     """Advance every muscle of the batch by dt (inputs are per-muscle arrays at the end of the step);
     muscle m with the scheme code schemes[m]."""
     _check_shapes(upar, ustate, mstate, tstate)
+    # the arrays the step takes, as views without reference counting (the caller holds the arrays)
+    schemes = unowned(schemes)
+    mpar, tpar, upar, utype = unowned(mpar), unowned(tpar), unowned(upar), unowned(utype)
+    tstart, ustart = unowned(tstart), unowned(ustart)
+    mstate, ustate, tstate = unowned(mstate), unowned(ustate), unowned(tstate)
     n_m = mpar.shape[0]
     any_ros2 = False
     for m in range(n_m):
@@ -123,6 +129,14 @@ def run_batch(
     times_s[n - 1] (:func:`jump_inputs`) before that step, so the step holds them; elsewhere the inputs
     are linear from row n - 1 to row n over the step."""
     _check_shapes(upar, ustate, mstate, tstate)
+    # the arrays the steps take, as views without reference counting (the caller holds the arrays)
+    activation = unowned(activation)
+    path_m = unowned(path_m)
+    stimulus_pps = unowned(stimulus_pps)
+    schemes = unowned(schemes)
+    mpar, tpar, upar, utype = unowned(mpar), unowned(tpar), unowned(upar), unowned(utype)
+    tstart, ustart = unowned(tstart), unowned(ustart)
+    mstate, ustate, tstate = unowned(mstate), unowned(ustate), unowned(tstate)
     n_m = mpar.shape[0]
     any_ros2 = False
     for m in range(n_m):
