@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from typing import Any, TypeVar, cast
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 __all__ = ["HAVE_NUMBA", "jit", "jit_inline", "unowned"]
 
@@ -58,13 +58,21 @@ def jit_inline(func: _F) -> _F:
     return func
 
 
-if HAVE_NUMBA:  # pragma: no cover - depends on the environment
+_A = TypeVar("_A")
+
+if TYPE_CHECKING:
+
+    def unowned(arr: _A) -> _A:
+        """A view of the array ``arr`` that holds no reference to it (see below)."""
+        ...
+
+elif HAVE_NUMBA:  # pragma: no cover - depends on the environment
     from numba import types as _types
     from numba.core import cgutils as _cgutils
     from numba.extending import intrinsic as _intrinsic
 
     @_intrinsic
-    def unowned(typingctx: Any, arr: Any) -> Any:
+    def unowned(typingctx, arr):
         """A view of the array ``arr`` that holds no reference to it (compiled code only; the identity
         in plain Python): the same data, shape and strides, with a null meminfo, so that passing it to
         a compiled function costs no reference counting. numba counts a reference to every array
@@ -74,7 +82,7 @@ if HAVE_NUMBA:  # pragma: no cover - depends on the environment
         if not isinstance(arr, _types.Array):
             return None
 
-        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        def codegen(context, builder, signature, args):
             ary = context.make_array(signature.args[0])(context, builder, value=args[0])
             ary.meminfo = _cgutils.get_null_value(ary.meminfo.type)
             ary.parent = _cgutils.get_null_value(ary.parent.type)
@@ -84,6 +92,6 @@ if HAVE_NUMBA:  # pragma: no cover - depends on the environment
 
 else:
 
-    def unowned(arr: _F) -> _F:
-        """The identity (see the compiled version)."""
+    def unowned(arr: _A) -> _A:
+        """The identity (the compiled version: a view that holds no reference)."""
         return arr

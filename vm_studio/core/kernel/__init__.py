@@ -19,9 +19,11 @@ Every name of the modules is available here (``kernel.S_L``, ``kernel.step_batch
 
 from __future__ import annotations
 
+from .auto import REFINE_PENDING as REFINE_PENDING
 from .auto import _advance_ros2_family as _advance_ros2_family
 from .auto import _implausible as _implausible
 from .auto import _is_auto as _is_auto
+from .auto import _mark_refinements as _mark_refinements
 from .auto import _refine_muscle as _refine_muscle
 from .auto import _restore_muscle as _restore_muscle
 from .auto import _save_batch as _save_batch
@@ -30,6 +32,7 @@ from .common import _continuous_activations as _continuous_activations
 from .common import _exp_neg as _exp_neg
 from .common import _exp_neg_taylor as _exp_neg_taylor
 from .common import _f_env as _f_env
+from .common import _logistic as _logistic
 from .common import _softplus as _softplus
 from .common import _softplus_logistic as _softplus_logistic
 from .common import _stop_fascicle as _stop_fascicle

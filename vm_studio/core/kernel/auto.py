@@ -92,7 +92,7 @@ def _save_batch(
     """Copy every muscle's state (and caches) into its save columns, whatever its scheme (only the
     Rosenbrock family reads them back, :func:`_restore_muscle`). The unit columns are copied as whole
     contiguous columns over all units (rows of the transposed Fortran array), which compiles to vector
-    copies; per muscle, a copy ran over ~10 units at a time (8 % of an 8 x 10 "auto" step)."""
+    copies (a copy per muscle runs over ~10 units at a time: 8 % of an 8 x 10 "auto" step, measured)."""
     n_m = mstate.shape[0]
     for m in range(n_m):
         for j in range(N_MSTATE_SAVED):
@@ -190,12 +190,10 @@ def _flight_v_error(k_dt: float, g_start: float, g_new: float, v_new: float, v_s
     (K |dG/dV| dt >> 1) the ends' values are a poor quadrature and the estimate overrates: it refines 210
     instead of 115 of the 3000 steps of the stored slack-tendon case, whose errors stay the same; slack
     phases only, so gentle inputs never pay."""
-    g0 = g_start
-    g1 = g_new
-    e: float = abs(v_new - v_start - k_dt * 0.5 * (g0 + g1))
-    if g0 * g1 > 0.0 and g0 != g1:
-        log_mean = (g0 - g1) / math.log(g0 / g1)
-        e_exp = k_dt * abs(0.5 * (g0 + g1) - log_mean)
+    e: float = abs(v_new - v_start - k_dt * 0.5 * (g_start + g_new))
+    if g_start * g_new > 0.0 and g_start != g_new:
+        log_mean = (g_start - g_new) / math.log(g_start / g_new)
+        e_exp = k_dt * abs(0.5 * (g_start + g_new) - log_mean)
         if e_exp > e:
             e = e_exp
     return e
@@ -354,7 +352,8 @@ def _refine_muscle(
 
 
 # One call per step, no calls inside and scalar helpers only: numba then drops the reference counts of
-# its array arguments (each costs an atomic operation; per muscle they were ~7 % of an 8 x 10 step).
+# its array arguments (each an atomic operation; a call per muscle with array-taking helpers inlined
+# costs ~10 per muscle and step, ~7 % of an 8 x 10 step, measured).
 @jit
 def _mark_refinements(
     dt: float, schemes: NDArray[np.int64], mpar: NDArray[np.float64], mstate: NDArray[np.float64]
@@ -414,11 +413,13 @@ def _advance_ros2_family(
     ustate: NDArray[np.float64],
     tstate: NDArray[np.float64],
 ) -> None:
-    """One step dt of every muscle of the Rosenbrock family, inputs in row n: one vectorised
-    :func:`_ros2_step` for all of them; then each "auto" muscle whose error indicator
-    (:func:`_step_error`) exceeds AUTO_TRIGGER, and each muscle of any of these schemes whose step is
-    :func:`_implausible`, is redone by :func:`_refine_muscle`. Each muscle's result depends on its own
-    inputs and state only (batch = single, bit for bit)."""
+    """One step dt of every muscle of the Rosenbrock family, inputs in row n: the start state saved
+    (:func:`_save_batch`), one vectorised :func:`_ros2_step` for all of them; then each muscle that
+    :func:`_mark_refinements` marks (an "auto" muscle whose error indicator :func:`_step_error` exceeds
+    AUTO_TRIGGER, or whose CE clip switched in motion; a muscle of any of these schemes whose step is
+    :func:`_implausible`) is redone by :func:`_refine_muscle`. Each muscle's result depends on its own
+    inputs and state only (batch = single, bit for bit). run_batch and step_batch pass it views that
+    hold no references (_jit.unowned)."""
     n_m = mpar.shape[0]
     _save_batch(tstart, ustart, mstate, ustate, tstate)
     _ros2_step(

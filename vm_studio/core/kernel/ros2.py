@@ -306,8 +306,8 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
                 _continuous_activations(m, mstate[m, S_UEFF], upar, utype, ustart, ustate, tstate)
             else:
                 # A_t = sum of PCSA x Af over the type's units, in unit order, accumulated in a register
-                # over each run of units of one type (the same additions as one += per unit; through
-                # memory, each unit waited for the last one's store)
+                # over each run of units of one type: the same additions as one += per unit, without a
+                # store-to-load chain through memory from each unit to the next
                 ti_run = -1
                 a_run = 0.0
                 for ku in range(ustart[m], ustart[m + 1]):
