@@ -35,6 +35,14 @@ ARM26_VALUES = {
     "BRA": (987.26, 0.0858, 0.0535, 0.0),
 }
 RATIO = 0.9521019400080287  # tendon length (L0T) at 1 % F0 with the human globals (test_mapping)
+#: BIClong's maximal length lies in arm26's wrap-artefact band near shoulder elevation -78.4 deg (the path
+#: jumps round a wrapping surface within a fraction of a degree; vm_studio.osim.path_lmax, step 5): the
+#: filtered maximum there moves with the floating-point details of OpenSim's wrapping on the CPU, 45.362
+#: cm on an Intel Rocket Lake, 45.342 cm on an AMD EPYC (Zen 2), 0.04 %. Its checks allow that band (cm),
+#: and 0.002 L0 on the fascicle Lmax derived from it ((path - L0T) / L0: 1.555 and 1.5537); every other
+#: muscle is held to 0.001.
+BICLONG_WRAP_BAND_CM = 0.03
+BICLONG_WRAP_BAND_L0 = 0.002
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +88,8 @@ def test_l0t_and_path_lmax_agree_with_human_arm(arm26_import, human_arm):
         ours, theirs = imported(arm26_import, name), human_arm.muscle(row)
         assert ours.l0t_cm == pytest.approx(ARM26_VALUES[name][2] * 100.0 / RATIO, rel=1e-11)
         assert theirs.l0t_cm == pytest.approx(ours.l0t_cm, abs=0.005), row
-        assert theirs.path_lmax_cm == pytest.approx(ours.path_lmax_cm, abs=0.005), row
+        band = BICLONG_WRAP_BAND_CM if name == "BIClong" else 0.005
+        assert theirs.path_lmax_cm == pytest.approx(ours.path_lmax_cm, abs=band), row
         assert f"OpenSim muscle: {name}" in theirs.comments
 
 
@@ -95,6 +104,7 @@ def test_path_lmax_values(arm26_import):
         "BRA": 14.735,
     }
     got = {m.name: m.path_lmax_cm for m in arm26_import.db.muscles}
+    assert got.pop("BIClong") == pytest.approx(expected.pop("BIClong"), abs=BICLONG_WRAP_BAND_CM)
     assert got == pytest.approx(expected, abs=0.001)
 
 
@@ -175,15 +185,9 @@ def test_validation_warnings_are_the_model_s_fascicle_lmax(arm26_import):
     assert flagged == {name: "fascicle_lmax_l0" for name in ("TRIlong", "TRImed", "BICshort")}
     assert all(i.severity == "warning" for i in arm26_import.issues)
     lmax = {m.name: derived.fascicle_lmax_l0(m, arm26_import.db.fiber_db) for m in arm26_import.db.muscles}
+    assert lmax.pop("BIClong") == pytest.approx(1.555, abs=BICLONG_WRAP_BAND_L0)
     assert lmax == pytest.approx(
-        {
-            "TRIlong": 1.799,
-            "TRIlat": 1.025,
-            "TRImed": 0.980,
-            "BIClong": 1.555,
-            "BICshort": 1.626,
-            "BRA": 1.091,
-        },
+        {"TRIlong": 1.799, "TRIlat": 1.025, "TRImed": 0.980, "BICshort": 1.626, "BRA": 1.091},
         abs=0.001,
     )
 
