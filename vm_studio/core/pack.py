@@ -74,7 +74,7 @@ class Packed:
         self.tpar = np.ascontiguousarray(np.concatenate(tpars))
         n_units = int(self.ustart[-1])
         # columns contiguous (kernel.UNIT_TYPE_COLUMNS); kernel.unit_rows rows, the padding zero
-        self.upar = np.zeros((kern.unit_rows(n_units), kern.N_UPAR), order="F")
+        self.upar = np.zeros((kern.unit_rows(n_units, int(self.tstart[-1])), kern.N_UPAR), order="F")
         self.upar[:n_units] = np.concatenate(upars)
         self.utype = np.ascontiguousarray(np.concatenate(utypes)).astype(np.int64)
         self.n_muscles = n_m

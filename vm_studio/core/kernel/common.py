@@ -72,16 +72,6 @@ def _stop_fascicle(l_l0: float, v: float) -> tuple[float, float]:
 
 # ----------------------------------------------------------------------------------------------------
 @jit_inline
-def _softplus_logistic(x: float) -> tuple[float, float]:
-    """(softplus(x), logistic(x)) with one exp and one log1p."""
-    if x > 0.0:
-        e = math.exp(-x)
-        return x + math.log1p(e), 1.0 / (1.0 + e)
-    e = math.exp(x)
-    return math.log1p(e), e / (1.0 + e)
-
-
-@jit_inline
 def _logistic(x: float) -> float:
     """logistic(x) = 1 / (1 + e^-x), as elements.logistic (same operations), inlined: a call from the
     step's loop over muscles costs more than the function."""

@@ -56,6 +56,8 @@ def _check_shapes(
         raise ValueError("kernel: mstate needs N_MSTATE columns and tstate N_TSTATE (see empty_state)")
     if upar.shape[0] != ustate.shape[0]:
         raise ValueError("kernel: upar and ustate need one row per motor unit")
+    if ustate.shape[0] < mstate.shape[0] or ustate.shape[0] < tstate.shape[0]:
+        raise ValueError("kernel: ustate needs unit_rows rows, at least one per muscle and per fibre type")
 
 
 @jit
@@ -180,13 +182,16 @@ def auto_scheme_codes(mpar: NDArray[np.float64]) -> NDArray[np.int64]:
 
 #: Rows of the unit arrays (upar, ustate) at least: a one-row Fortran-ordered array is also C-contiguous,
 #: numba types it as a C array and would compile the kernel a second time for one-unit batches. The
-#: padding rows belong to no muscle (outside every ustart range) and are never read.
+#: padding rows belong to no muscle (outside every ustart range) and the unit loops never read them.
 MIN_UNIT_ROWS = 2
 
 
-def unit_rows(n_units: int) -> int:
-    """Rows of the unit arrays of a batch of ``n_units`` motor units (see MIN_UNIT_ROWS)."""
-    return n_units if n_units > MIN_UNIT_ROWS else MIN_UNIT_ROWS
+def unit_rows(n_units: int, n_types: int) -> int:
+    """Rows of the unit arrays of a batch of ``n_units`` motor units and ``n_types`` fibre-type rows: at
+    least MIN_UNIT_ROWS, and at least n_types, since the mechanics lanes of ustate (X_ML_*, X_TL_*) are
+    indexed by muscle and by type (every muscle has a unit, so n_units >= the number of muscles; a type
+    may have none)."""
+    return max(n_units, n_types, MIN_UNIT_ROWS)
 
 
 def empty_state(
@@ -196,6 +201,6 @@ def empty_state(
     columns 0..N_USTATE-1 then scratch, Fortran-ordered, :func:`unit_rows` rows)."""
     return (
         np.zeros((n_muscles, N_MSTATE)),
-        np.zeros((unit_rows(n_units), N_USTATE_ALL), order="F"),
+        np.zeros((unit_rows(n_units, n_types), N_USTATE_ALL), order="F"),
         np.zeros((n_types, N_TSTATE)),
     )

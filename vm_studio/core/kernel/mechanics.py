@@ -22,6 +22,10 @@ from ..elements import (
     fse_slope,
     fv_slopes,
 )
+from ..vmath import (
+    vexp,
+    vlog,
+)
 from .common import (
     _stopped,
 )
@@ -227,16 +231,31 @@ def _fpe2_pair(l_l0: float, c2: float, k2: float, lr2: float) -> tuple[float, fl
 
 
 @jit_inline
-def _fl_pair(l_l0: float, log_l: float, omega: float, beta: float, rho: float) -> tuple[float, float]:
-    """(FL, dFL/dL) of spec 1.1 item 4 with L^beta = exp(beta ln L) and |x|^rho = exp(rho ln |x|)
-    (ln L shared by the fibre types of a muscle)."""
-    lb = math.exp(beta * log_l)
+def _vfl_pair(l_l0: float, omega: float, beta: float, rho: float) -> tuple[float, float]:
+    """(FL, dFL/dL) of spec 1.1 item 4 with L^beta = exp(beta ln L) and |x|^rho = exp(rho ln |x|), in
+    vmath's exp and log with selects only, so that a loop over fibre types vectorises; L > 0."""
+    lb = vexp(beta * vlog(l_l0))
     x = (lb - 1.0) / omega
-    if x == 0.0:
-        return 1.0, 0.0
-    axr = math.exp(rho * math.log(abs(x)))
-    f_l = math.exp(-axr)
-    return f_l, -f_l * rho * axr / x * beta * lb / (l_l0 * omega)
+    flat = x == 0.0  # L = 1 exactly: FL = 1 at its maximum
+    xs = 1.0 if flat else x
+    axr = vexp(rho * vlog(abs(xs)))
+    f_l = vexp(-axr)
+    f_l_l = -(f_l * rho * axr * beta * lb) / (xs * l_l0 * omega)
+    return (1.0 if flat else f_l), (0.0 if flat else f_l_l)
+
+
+@jit_inline
+def _vsoftplus_logistic(x: float) -> tuple[float, float]:
+    """(softplus(x), logistic(x)) = (ln(1 + e^x), 1 / (1 + e^-x)) in vmath's exp and log with selects
+    only, so that a loop over muscles vectorises. With e = e^-|x| and u = 1 + e rounded,
+    ln(1 + e) = ln u + (e - (u - 1)) / u (u - 1 is exact; the correction restores the rounding of u, so
+    the result keeps ~1 ulp also where e << 1 and u = 1)."""
+    e = vexp(-abs(x))
+    u = 1.0 + e
+    inv = 1.0 / u
+    l1p = vlog(u) + (e - (u - 1.0)) * inv
+    pos = x > 0.0
+    return (x + l1p if pos else l1p), (inv if pos else e * inv)
 
 
 @jit_inline

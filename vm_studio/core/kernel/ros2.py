@@ -23,8 +23,6 @@ from .common import (
     _continuous_activations,
     _f_env,
     _logistic,
-    _softplus,
-    _softplus_logistic,
     _stop_fascicle,
     _stopped,
     _ueff_rk4,
@@ -121,8 +119,29 @@ from .layout import (
     X_IN_V,
     X_IN_YEND,
     X_LEFF,
+    X_ML_DL,
+    X_ML_DV,
+    X_ML_FT,
+    X_ML_L,
+    X_ML_LG,
+    X_ML_LG1,
+    X_ML_ON,
+    X_ML_PRE,
+    X_ML_SP,
+    X_ML_SP1,
+    X_ML_SP2,
+    X_ML_V,
+    X_ML_X1,
+    X_ML_XSE,
+    X_ML_XSE2,
     X_SAG,
     X_SLOW,
+    X_TL_BETA,
+    X_TL_FL,
+    X_TL_FLL,
+    X_TL_L,
+    X_TL_OMEGA,
+    X_TL_RHO,
     X_YIELD,
     Y_A,
     Y_ANEW,
@@ -137,12 +156,13 @@ from .layout import (
     Y_YIELD,
 )
 from .mechanics import (
-    _fl_pair,
     _fpe2_pair,
     _fv_branch,
     _fv_slopes,
     _mech_substeps,
     _mech_substeps_resolved,
+    _vfl_pair,
+    _vsoftplus_logistic,
 )
 from .units_exp import (
     _advance_unit_exp,
@@ -158,6 +178,214 @@ from .units_exp import (
 def _yield_target(v_l0_per_s: float, cy: float, vy: float) -> float:
     """The yield target 1 - cY (1 - exp(-|V|/VY)) (spec 1.1 item 9) with the libm-free exp (vmath)."""
     return 1.0 - cy * (1.0 - vexp(-abs(v_l0_per_s) / vy))
+
+
+@jit_inline
+def _substep_start(tstate: NDArray[np.float64], t_lo: int, t_hi: int, last: bool, frac: float) -> float:
+    """A_t at the end of a mechanics sub-step into Y_ASUB (linear over the step from Y_A to Y_ANEW, frac
+    of the way; exactly Y_ANEW on the last), and sum over the types of Y_GA (Y_ANEW - Y_A), the CE force's
+    change with A_t over the step at fixed (L, V) (F0)."""
+    ga_dot = 0.0
+    for ti in range(t_lo, t_hi):
+        a_0 = tstate[ti, Y_A]
+        a_1 = tstate[ti, Y_ANEW]
+        tstate[ti, Y_ASUB] = a_1 if last else a_0 + frac * (a_1 - a_0)
+        ga_dot += tstate[ti, Y_GA] * (a_1 - a_0)
+    return ga_dot
+
+
+@jit_inline
+def _ros2_stage1(
+    h: float, gh: float, ft: float, k_g_n: float, jl: float, jv: float, l_s: float, v_s: float
+) -> tuple[float, float, float, float, float]:
+    """The first ROS2 stage of a mechanics sub-step h from (l_s, v_s): W = I - gamma h J,
+    J = [[0, 1], [jl, jv]] (gh = gamma h), K G = k_g_n and d(K G)/dt = ft at the start. Returns
+    (1/det W, k1 in V, k1 in L, and the second stage's point L2 = l_s + h k1l, V2 = v_s + h k1v)."""
+    inv_det = 1.0 / (1.0 - gh * jv - gh * gh * jl)
+    k1v = (k_g_n + gh * ft + gh * jl * v_s) * inv_det
+    k1l = v_s + gh * k1v
+    return inv_det, k1v, k1l, l_s + h * k1l, v_s + h * k1v
+
+
+@jit_inline
+def _ros2_stage2(
+    h: float,
+    gh: float,
+    ft: float,
+    jl: float,
+    l_s: float,
+    v_s: float,
+    lengthening: bool,
+    inv_det: float,
+    k1v: float,
+    k1l: float,
+    l2: float,
+    v2: float,
+    sp2: float,
+    m: int,
+    mpar: NDArray[np.float64],
+    mstate: NDArray[np.float64],
+    tpar: NDArray[np.float64],
+    tstate: NDArray[np.float64],
+    t_lo: int,
+    t_hi: int,
+) -> tuple[float, float, float, float, bool]:
+    """The second ROS2 stage of muscle m after :func:`_ros2_stage1`, and the sub-step's result. The stage
+    is at the END of the sub-step (path p_end, A_t = Y_ASUB) with FV on the branch ``lengthening``; there
+    FSE (cT kT sp2, sp2 the softplus of its argument at L2 and p_end), FPE2 and FV are exact, FL (linear)
+    and FPE1 (quadratic) Taylor-expanded about the cached length S_L (|dL| ~ |V| h; error below O(h^3)).
+    Returns (L, V) at the sub-step's end (the fascicle's hard stop applied), the embedded error
+    estimate (ROS2 minus y_s + h k1) in L and V, and whether the CE force was positive at the stage."""
+    k = mpar[m, M_K]
+    f_se2 = mpar[m, M_CT] * mpar[m, M_KT] * sp2
+    dl = l2 - mstate[m, S_L]
+    raw2 = mstate[m, S_P1] + dl * (mstate[m, S_P1L] + 0.5 * dl * mstate[m, S_P1LL]) + mpar[m, M_ETA] * v2
+    p2s, _p2s_l = _fpe2_pair(_stopped(l2), mpar[m, M_C2], mpar[m, M_K2], mpar[m, M_LR2])  # may pass the stop
+    for ti in range(t_lo, t_hi):
+        a = tstate[ti, Y_ASUB]
+        if a == 0.0:
+            continue
+        f_v = _fv_branch(
+            lengthening, v2, l2, tpar[ti, T_VMAX], tpar[ti, T_CV0], tpar[ti, T_CV1],
+            tpar[ti, T_AV0], tpar[ti, T_AV1], tpar[ti, T_AV2], tpar[ti, T_BV],
+        )  # fmt: skip
+        raw2 += a * ((tstate[ti, Y_FL] + tstate[ti, Y_FLL] * dl) * f_v + p2s)
+    stage_on = raw2 > 0.0
+    if raw2 < 0.0:
+        raw2 = 0.0
+    r_l = v2 - 2.0 * k1l
+    k2v = (k * (f_se2 - raw2) - 2.0 * k1v - gh * ft + gh * jl * r_l) * inv_det
+    k2l = r_l + gh * k2v
+    l_new = l_s + h * (1.5 * k1l + 0.5 * k2l)
+    v_new = v_s + h * (1.5 * k1v + 0.5 * k2v)
+    d_l = 0.5 * h * (k1l + k2l)  # ROS2 minus the embedded y_s + h k1
+    d_v = 0.5 * h * (k1v + k2v)
+    if l_new < FASCICLE_LENGTH_MIN_L0:  # the fascicle's hard stop (_stop_fascicle)
+        l_new, v_new = _stop_fascicle(l_new, v_new)
+    return l_new, v_new, d_l, d_v, stage_on
+
+
+@jit_inline
+def _se_argument(p_m: float, l_l0: float, m: int, mpar: NDArray[np.float64]) -> float:
+    """FSE's softplus argument (LT - LrT) / kT at path p_m (m) and fascicle length l_l0 (L0) of muscle m
+    (spec 1.1 item 1, LT = (P - L L0) / L0T)."""
+    return ((p_m - l_l0 * mpar[m, M_L0]) / mpar[m, M_L0T] - mpar[m, M_LRT]) / mpar[m, M_KT]
+
+
+@jit_inline
+def _ros2_stages(
+    h: float,
+    gh: float,
+    ft: float,
+    k_g_n: float,
+    jl: float,
+    jv: float,
+    l_s: float,
+    v_s: float,
+    lengthening: bool,
+    p_end: float,
+    m: int,
+    mpar: NDArray[np.float64],
+    mstate: NDArray[np.float64],
+    tpar: NDArray[np.float64],
+    tstate: NDArray[np.float64],
+    t_lo: int,
+    t_hi: int,
+) -> tuple[float, float, float, float, bool]:
+    """Both ROS2 stages of a mechanics sub-step (:func:`_ros2_stage1`, :func:`_ros2_stage2`), the FSE
+    softplus of the second evaluated in place (bit for bit its lane value)."""
+    inv_det, k1v, k1l, l2, v2 = _ros2_stage1(h, gh, ft, k_g_n, jl, jv, l_s, v_s)
+    sp2, _lg2 = _vsoftplus_logistic(_se_argument(p_end, l2, m, mpar))
+    return _ros2_stage2(
+        h, gh, ft, jl, l_s, v_s, lengthening, inv_det, k1v, k1l, l2, v2, sp2, m, mpar, mstate, tpar, tstate,
+        t_lo, t_hi,
+    )  # fmt: skip
+
+
+# The rare paths of pass (4) (a redone attempt, mechanics sub-steps, priming) call these compiled
+# functions instead of inlining them a second time: the step's code stays smaller.
+@jit
+def _ros2_stages_call(
+    h: float,
+    gh: float,
+    ft: float,
+    k_g_n: float,
+    jl: float,
+    jv: float,
+    l_s: float,
+    v_s: float,
+    lengthening: bool,
+    p_end: float,
+    m: int,
+    mpar: NDArray[np.float64],
+    mstate: NDArray[np.float64],
+    tpar: NDArray[np.float64],
+    tstate: NDArray[np.float64],
+    t_lo: int,
+    t_hi: int,
+) -> tuple[float, float, float, float, bool]:
+    """:func:`_ros2_stages` as a call."""
+    return _ros2_stages(
+        h, gh, ft, k_g_n, jl, jv, l_s, v_s, lengthening, p_end, m, mpar, mstate, tpar, tstate, t_lo, t_hi
+    )
+
+
+@jit
+def _end_softplus_call(x_se: float, x1: float) -> tuple[float, float, float, float]:
+    """:func:`_vsoftplus_logistic` of the FSE and FPE1 arguments at an end point, as a call."""
+    sp, lg = _vsoftplus_logistic(x_se)
+    sp1, lg1 = _vsoftplus_logistic(x1)
+    return sp, lg, sp1, lg1
+
+
+@jit
+def _vfl_pair_call(l_l0: float, omega: float, beta: float, rho: float) -> tuple[float, float]:
+    """:func:`mechanics._vfl_pair` as a call."""
+    return _vfl_pair(l_l0, omega, beta, rho)
+
+
+@jit_inline
+def _stage_lanes(ustate: NDArray[np.float64], m_lo: int, m_hi: int) -> None:
+    """The second stage's FSE softplus of the lanes (see :func:`_ros2_step`): X_ML_SP2 from X_ML_XSE2
+    for the muscle rows m_lo..m_hi-1, in a loop over contiguous columns that vectorises."""
+    ut = ustate.T
+    c_x = ut[X_ML_XSE2, m_lo:m_hi]
+    c_sp = ut[X_ML_SP2, m_lo:m_hi]
+    for j in range(m_hi - m_lo):
+        sp, _lg = _vsoftplus_logistic(c_x[j])
+        c_sp[j] = sp
+
+
+@jit_inline
+def _end_lanes(ustate: NDArray[np.float64], m_lo: int, m_hi: int, ty_lo: int, ty_hi: int) -> None:
+    """The end-point transcendentals of the lanes (see :func:`_ros2_step`): softplus and logistic of
+    X_ML_XSE and X_ML_X1 for the muscle rows m_lo..m_hi-1, FL and its slope at X_TL_L for the type rows
+    ty_lo..ty_hi-1, in loops over contiguous columns (1-D views of the Fortran-ordered ustate, as in
+    :func:`units_exp._advance_units_vectorised`) that vectorise."""
+    ut = ustate.T
+    c_xse = ut[X_ML_XSE, m_lo:m_hi]
+    c_x1 = ut[X_ML_X1, m_lo:m_hi]
+    c_sp = ut[X_ML_SP, m_lo:m_hi]
+    c_lg = ut[X_ML_LG, m_lo:m_hi]
+    c_sp1 = ut[X_ML_SP1, m_lo:m_hi]
+    c_lg1 = ut[X_ML_LG1, m_lo:m_hi]
+    for j in range(m_hi - m_lo):
+        sp, lg = _vsoftplus_logistic(c_xse[j])
+        sp1, lg1 = _vsoftplus_logistic(c_x1[j])
+        c_sp[j] = sp
+        c_lg[j] = lg
+        c_sp1[j] = sp1
+        c_lg1[j] = lg1
+    c_l = ut[X_TL_L, ty_lo:ty_hi]
+    c_om = ut[X_TL_OMEGA, ty_lo:ty_hi]
+    c_be = ut[X_TL_BETA, ty_lo:ty_hi]
+    c_rh = ut[X_TL_RHO, ty_lo:ty_hi]
+    c_fl = ut[X_TL_FL, ty_lo:ty_hi]
+    c_fll = ut[X_TL_FLL, ty_lo:ty_hi]
+    for j in range(ty_hi - ty_lo):
+        f_l, f_l_l = _vfl_pair(c_l[j], c_om[j], c_be[j], c_rh[j])
+        c_fl[j] = f_l
+        c_fll[j] = f_l_l
 
 
 @jit
@@ -271,6 +499,120 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
             ustate[ku, X_FENV] = f_end
             ustate[ku, X_YIELD] = ustate[ku, X_IN_YEND]
         _af_vectorised(upar, ustate, ku_lo, ku_hi)
+    # Mechanics in four passes, so that the transcendentals of the end-of-step evaluation run in loops
+    # over contiguous lanes (ustate's X_ML_* rows are muscles, X_TL_* rows fibre types): (1) per muscle,
+    # A_t at the step end, the sub-step count and, for a muscle advanced in one sub-step, the two ROS2
+    # stages of its first attempt, whose end point goes to the lanes; (2) over the muscles' lanes,
+    # softplus and logistic of FSE and FPE1 there; (3) over the types' lanes, FL and its slope; (4) per
+    # muscle, the rest (FV, G and its partials, the caches, the error estimate) and everything the
+    # lanes do not hold (a redone attempt, mechanics sub-steps, priming) with the same functions
+    # evaluated in place: each value is bit for bit the one its lane would give.
+    for m in range(m_lo, m_hi):
+        t_lo = tstart[m]
+        t_hi = tstart[m + 1]
+        ustate[m, X_ML_PRE] = 0.0
+        ustate[m, X_ML_XSE2] = 0.0
+        ustate[m, X_ML_XSE] = 0.0
+        ustate[m, X_ML_X1] = 0.0
+        for ti in range(t_lo, t_hi):
+            ustate[ti, X_TL_L] = 1.0
+            ustate[ti, X_TL_OMEGA] = tpar[ti, T_OMEGA]
+            ustate[ti, X_TL_BETA] = tpar[ti, T_BETA]
+            ustate[ti, X_TL_RHO] = tpar[ti, T_RHO]
+        if prime:
+            v_n = mstate[m, S_V]
+            for ti in range(t_lo, t_hi):
+                tstate[ti, Y_ANEW] = tstate[ti, Y_A]
+                on_y = tpar[ti, T_YIELD_ON] != 0.0
+                tstate[ti, Y_TARGET] = _yield_target(v_n, tpar[ti, T_CY], tpar[ti, T_VY]) if on_y else 1.0
+            continue
+        if schemes[m] < SCHEME_ROS2:
+            continue
+        resolved = schemes[m] == SCHEME_ROS2_RESOLVED or schemes[m] == SCHEME_AUTO_RESOLVED
+        l_n = mstate[m, S_L]
+        v_n = mstate[m, S_V]
+        p0 = mstate[m, S_PPREV]
+        k = mpar[m, M_K]
+        l0 = mpar[m, M_L0]
+        l0t = mpar[m, M_L0T]
+        ct = mpar[m, M_CT]
+        kt = mpar[m, M_KT]
+        lrt = mpar[m, M_LRT]
+        p1_m = path[n, m]
+        mode = int(mpar[m, M_MODE])
+        if mode == MODE_CONTINUOUS:
+            _continuous_activations(m, mstate[m, S_UEFF], upar, utype, ustart, ustate, tstate)
+        else:
+            # A_t = sum of PCSA x Af over the type's units, in unit order, accumulated in a register
+            # over each run of units of one type: the same additions as one += per unit, without a
+            # store-to-load chain through memory from each unit to the next
+            ti_run = -1
+            a_run = 0.0
+            for ku in range(ustart[m], ustart[m + 1]):
+                ti = utype[ku]
+                if ti != ti_run:
+                    if ti_run >= 0:
+                        tstate[ti_run, Y_ANEW] = a_run
+                    ti_run = ti
+                    a_run = tstate[ti, Y_ANEW]
+                a_run += upar[ku, U_PCSA] * ustate[ku, X_AF]
+            if ti_run >= 0:
+                tstate[ti_run, Y_ANEW] = a_run
+        l_end = l_n + v_n * dt
+        # Sub-steps: an underdamped, unresolved tendon-mass mode (the sub-stepping criterion of
+        # "sdirk2" with omega h <= ROS2_OMEGA_H, and the tendon stiffness at the predicted step end if
+        # stiffer) gets n_mech ROS2 sub-steps instead of one step (whose error constant is large there).
+        jl_pred = -k * (ct * _logistic(((p1_m - l_end * l0) / l0t - lrt) / kt)) * l0  # = fse_slope
+        jl_pred /= l0t
+        jl_prev = k * mstate[m, S_GL]
+        jl_min = jl_prev if jl_prev < jl_pred else jl_pred
+        if resolved:
+            n_mech = _mech_substeps_resolved(dt, jl_min, k * mstate[m, S_GV], ROS2_RESOLVED_OMEGA_H)
+        else:
+            n_mech = _mech_substeps(dt, jl_min, k * mstate[m, S_GV], ROS2_OMEGA_H, MECH_ZETA_MAX)
+        n_sub = n_mech if n_mech > 1 else 1
+        mstate[m, S_NMECH] = n_sub
+        if n_sub > 1:
+            continue
+        ga_dot = _substep_start(tstate, t_lo, t_hi, True, 1.0)
+        ft = k * (mstate[m, S_GP] * (p1_m - p0) - ga_dot) * inv_dt
+        gh = (GAMMA_ROS2_RESOLVED if resolved else GAMMA_ROS2) * dt
+        _i, _k1v, _k1l, l2, _v2 = _ros2_stage1(
+            dt, gh, ft, k * mstate[m, S_G], k * mstate[m, S_GL], k * mstate[m, S_GV], l_n, v_n
+        )
+        ustate[m, X_ML_PRE] = 1.0
+        ustate[m, X_ML_FT] = ft
+        ustate[m, X_ML_XSE2] = _se_argument(p1_m, l2, m, mpar)
+    _stage_lanes(ustate, m_lo, m_hi)
+    for m in range(m_lo, m_hi):
+        if ustate[m, X_ML_PRE] == 0.0:
+            continue
+        resolved = schemes[m] == SCHEME_ROS2_RESOLVED or schemes[m] == SCHEME_AUTO_RESOLVED
+        t_lo = tstart[m]
+        t_hi = tstart[m + 1]
+        l_n = mstate[m, S_L]
+        v_n = mstate[m, S_V]
+        k = mpar[m, M_K]
+        p1_m = path[n, m]
+        ft = ustate[m, X_ML_FT]
+        gh = (GAMMA_ROS2_RESOLVED if resolved else GAMMA_ROS2) * dt
+        jl = k * mstate[m, S_GL]
+        jv = k * mstate[m, S_GV]
+        inv_det, k1v, k1l, l2, v2 = _ros2_stage1(dt, gh, ft, k * mstate[m, S_G], jl, jv, l_n, v_n)
+        l_new, v_new, d_l, d_v, stage_on = _ros2_stage2(
+            dt, gh, ft, jl, l_n, v_n, v_n > 0.0, inv_det, k1v, k1l, l2, v2, ustate[m, X_ML_SP2], m, mpar,
+            mstate, tpar, tstate, t_lo, t_hi,
+        )  # fmt: skip
+        ustate[m, X_ML_L] = l_new
+        ustate[m, X_ML_V] = v_new
+        ustate[m, X_ML_DL] = d_l
+        ustate[m, X_ML_DV] = d_v
+        ustate[m, X_ML_ON] = 1.0 if stage_on else 0.0
+        ustate[m, X_ML_XSE] = _se_argument(p1_m, l_new, m, mpar)
+        ustate[m, X_ML_X1] = (l_new / mpar[m, M_LMAX] - mpar[m, M_LR1]) / mpar[m, M_K1]
+        for ti in range(t_lo, t_hi):
+            ustate[ti, X_TL_L] = l_new
+    _end_lanes(ustate, m_lo, m_hi, tstart[m_lo], tstart[m_hi])
     for m in range(m_lo, m_hi):
         resolved = schemes[m] == SCHEME_ROS2_RESOLVED or schemes[m] == SCHEME_AUTO_RESOLVED
         if not prime and schemes[m] < SCHEME_ROS2:
@@ -285,53 +627,19 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
         k = mpar[m, M_K]
         l0 = mpar[m, M_L0]
         l0t = mpar[m, M_L0T]
-        ct = mpar[m, M_CT]
         kt = mpar[m, M_KT]
         lrt = mpar[m, M_LRT]
         if prime:
             u1 = u0
             p1_m = p0
             s1_pps = s0
-            for ti in range(t_lo, t_hi):
-                tstate[ti, Y_ANEW] = tstate[ti, Y_A]
-                on_y = tpar[ti, T_YIELD_ON] != 0.0
-                tstate[ti, Y_TARGET] = _yield_target(v_n, tpar[ti, T_CY], tpar[ti, T_VY]) if on_y else 1.0
-            n_mech = 0
+            n_sub = 1
         else:
             u1 = act[n, m]
             p1_m = path[n, m]
             s1_pps = stim[n, m]
-            mode = int(mpar[m, M_MODE])
-            if mode == MODE_CONTINUOUS:
-                _continuous_activations(m, mstate[m, S_UEFF], upar, utype, ustart, ustate, tstate)
-            else:
-                # A_t = sum of PCSA x Af over the type's units, in unit order, accumulated in a register
-                # over each run of units of one type: the same additions as one += per unit, without a
-                # store-to-load chain through memory from each unit to the next
-                ti_run = -1
-                a_run = 0.0
-                for ku in range(ustart[m], ustart[m + 1]):
-                    ti = utype[ku]
-                    if ti != ti_run:
-                        if ti_run >= 0:
-                            tstate[ti_run, Y_ANEW] = a_run
-                        ti_run = ti
-                        a_run = tstate[ti, Y_ANEW]
-                    a_run += upar[ku, U_PCSA] * ustate[ku, X_AF]
-                if ti_run >= 0:
-                    tstate[ti_run, Y_ANEW] = a_run
-            l_end = l_n + v_n * dt
-            # Sub-steps: an underdamped, unresolved tendon-mass mode (the sub-stepping criterion of
-            # "sdirk2" with omega h <= ROS2_OMEGA_H, and the tendon stiffness at the predicted step end if
-            # stiffer) gets n_mech ROS2 sub-steps instead of one step (whose error constant is large there).
-            jl_pred = -k * (ct * _logistic(((p1_m - l_end * l0) / l0t - lrt) / kt)) * l0  # = fse_slope
-            jl_pred /= l0t
-            jl_prev = k * mstate[m, S_GL]
-            jl_min = jl_prev if jl_prev < jl_pred else jl_pred
-            if resolved:
-                n_mech = _mech_substeps_resolved(dt, jl_min, k * mstate[m, S_GV], ROS2_RESOLVED_OMEGA_H)
-            else:
-                n_mech = _mech_substeps(dt, jl_min, k * mstate[m, S_GV], ROS2_OMEGA_H, MECH_ZETA_MAX)
+            n_sub = int(mstate[m, S_NMECH])
+        pre = ustate[m, X_ML_PRE] != 0.0
         # mechanics: ROS2 on y = (L, V), y' = (V, K G(L, V, P(t), A(t))) in n_sub equal sub-steps (1 unless
         # the tendon-mass mode is underdamped and unresolved, see above), path and A_t linear over the step;
         # the exact Jacobian and G at a sub-step start are those of the last full evaluation (cached), the
@@ -344,9 +652,7 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
         c2 = mpar[m, M_C2]
         k2 = mpar[m, M_K2]
         lr2 = mpar[m, M_LR2]
-        n_sub = n_mech if n_mech > 1 else 1
-        if not prime:
-            mstate[m, S_NMECH] = n_sub
+        ct = mpar[m, M_CT]
         h = dt / n_sub
         gh = (GAMMA_ROS2_RESOLVED if resolved else GAMMA_ROS2) * h
         l_new = l_n
@@ -361,12 +667,7 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
             last = j == n_sub - 1
             frac = (j + 1.0) / n_sub
             p_end = p1_m if last else p0 + frac * (p1_m - p0)
-            ga_dot = 0.0
-            for ti in range(t_lo, t_hi):
-                a_0 = tstate[ti, Y_A]
-                a_1 = tstate[ti, Y_ANEW]
-                tstate[ti, Y_ASUB] = a_1 if last else a_0 + frac * (a_1 - a_0)
-                ga_dot += tstate[ti, Y_GA] * (a_1 - a_0)
+            ga_dot = _substep_start(tstate, t_lo, t_hi, last, frac)
             ft = k * (mstate[m, S_GP] * (p1_m - p0) - ga_dot) * inv_dt  # d(K G)/dt at fixed (L, V)
             k_g_n = k * mstate[m, S_G]
             jl = k * mstate[m, S_GL]
@@ -378,47 +679,32 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
             d_v = 0.0
             stage_on = False
             for attempt in range(2):
-                if not prime:
-                    # the two ROS2 stages, W = I - gamma h J, J = [[0, 1], [jl, jv]]
-                    inv_det = 1.0 / (1.0 - gh * jv - gh * gh * jl)
-                    k1v = (k_g_n + gh * ft + gh * jl * v_s) * inv_det
-                    k1l = v_s + gh * k1v
-                    l2 = l_s + h * k1l
-                    v2 = v_s + h * k1v
-                    # G at the second stage (END of the sub-step: path p_end, A_t = Y_ASUB) with FV on the
-                    # branch ``lengthening``; FSE, FPE2, FV exact, FL (linear) and FPE1 (quadratic)
-                    # Taylor-expanded about the cached length S_L (|dL| ~ |V| h; error below O(h^3))
-                    f_se2 = ct * kt * _softplus(((p_end - l2 * l0) / l0t - lrt) / kt)
-                    dl = l2 - mstate[m, S_L]
-                    raw2 = mstate[m, S_P1] + dl * (mstate[m, S_P1L] + 0.5 * dl * mstate[m, S_P1LL]) + eta * v2
-                    p2s, _p2s_l = _fpe2_pair(_stopped(l2), c2, k2, lr2)  # stage value: may pass the stop
-                    for ti in range(t_lo, t_hi):
-                        a = tstate[ti, Y_ASUB]
-                        if a == 0.0:
-                            continue
-                        f_v = _fv_branch(
-                            lengthening, v2, l2, tpar[ti, T_VMAX], tpar[ti, T_CV0], tpar[ti, T_CV1],
-                            tpar[ti, T_AV0], tpar[ti, T_AV1], tpar[ti, T_AV2], tpar[ti, T_BV],
+                # the first attempt of a one-sub-step muscle was staged in pass (1), its transcendentals
+                # evaluated in passes (2)-(3)
+                lanes = pre and attempt == 0
+                if lanes:
+                    l_new = ustate[m, X_ML_L]
+                    v_new = ustate[m, X_ML_V]
+                    d_l = ustate[m, X_ML_DL]
+                    d_v = ustate[m, X_ML_DV]
+                    stage_on = ustate[m, X_ML_ON] != 0.0
+                    sp = ustate[m, X_ML_SP]
+                    lg = ustate[m, X_ML_LG]
+                    sp1 = ustate[m, X_ML_SP1]
+                    lg1 = ustate[m, X_ML_LG1]
+                else:
+                    if not prime:
+                        l_new, v_new, d_l, d_v, stage_on = _ros2_stages_call(
+                            h, gh, ft, k_g_n, jl, jv, l_s, v_s, lengthening, p_end, m, mpar, mstate, tpar,
+                            tstate, t_lo, t_hi,
                         )  # fmt: skip
-                        raw2 += a * ((tstate[ti, Y_FL] + tstate[ti, Y_FLL] * dl) * f_v + p2s)
-                    stage_on = raw2 > 0.0
-                    if raw2 < 0.0:
-                        raw2 = 0.0
-                    r_l = v2 - 2.0 * k1l
-                    k2v = (k * (f_se2 - raw2) - 2.0 * k1v - gh * ft + gh * jl * r_l) * inv_det
-                    k2l = r_l + gh * k2v
-                    l_new = l_s + h * (1.5 * k1l + 0.5 * k2l)
-                    v_new = v_s + h * (1.5 * k1v + 0.5 * k2v)
-                    d_l = 0.5 * h * (k1l + k2l)  # ROS2 minus the embedded y_s + h k1
-                    d_v = 0.5 * h * (k1v + k2v)
-                    if l_new < FASCICLE_LENGTH_MIN_L0:  # the fascicle's hard stop (_stop_fascicle)
-                        l_new, v_new = _stop_fascicle(l_new, v_new)
+                    sp, lg, sp1, lg1 = _end_softplus_call(
+                        _se_argument(p_end, l_new, m, mpar), (l_new / lmax - lr1) / k1
+                    )
                 # G = FSE - FCE and its partials at the new state (path p_end, A_t = Y_ASUB); caches the
                 # Taylor data of FPE1 (elastic part) and FL, and dFCE/dA_t = FL FV + FPE2 (0 if FCE clipped)
-                sp, lg = _softplus_logistic(((p_end - l_new * l0) / l0t - lrt) / kt)
                 f_se = ct * kt * sp
                 f_se_lt = ct * lg
-                sp1, lg1 = _softplus_logistic((l_new / lmax - lr1) / k1)
                 raw = c1 * k1 * sp1
                 raw_l = c1 * lg1 / lmax
                 mstate[m, S_P1] = raw
@@ -428,9 +714,14 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
                 raw += eta * v_new
                 raw_v = eta
                 p2, p2_l = _fpe2_pair(l_new, c2, k2, lr2)
-                log_l = math.log(l_new)
                 for ti in range(t_lo, t_hi):
-                    f_l, f_l_l = _fl_pair(l_new, log_l, tpar[ti, T_OMEGA], tpar[ti, T_BETA], tpar[ti, T_RHO])
+                    if lanes:
+                        f_l = ustate[ti, X_TL_FL]
+                        f_l_l = ustate[ti, X_TL_FLL]
+                    else:
+                        f_l, f_l_l = _vfl_pair_call(
+                            l_new, tpar[ti, T_OMEGA], tpar[ti, T_BETA], tpar[ti, T_RHO]
+                        )
                     f_v, f_v_v, f_v_l = _fv_slopes(
                         v_new, l_new, tpar[ti, T_VMAX], tpar[ti, T_CV0], tpar[ti, T_CV1], tpar[ti, T_AV0],
                         tpar[ti, T_AV1], tpar[ti, T_AV2], tpar[ti, T_BV],
