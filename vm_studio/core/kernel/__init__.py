@@ -188,12 +188,14 @@ from .layout import X_IN_U1 as X_IN_U1
 from .layout import X_IN_V as X_IN_V
 from .layout import X_IN_YEND as X_IN_YEND
 from .layout import X_LEFF as X_LEFF
+from .layout import X_ML_CLIP as X_ML_CLIP
 from .layout import X_ML_DL as X_ML_DL
 from .layout import X_ML_DV as X_ML_DV
 from .layout import X_ML_FT as X_ML_FT
 from .layout import X_ML_L as X_ML_L
 from .layout import X_ML_LG as X_ML_LG
 from .layout import X_ML_LG1 as X_ML_LG1
+from .layout import X_ML_NSUB as X_ML_NSUB
 from .layout import X_ML_ON as X_ML_ON
 from .layout import X_ML_PRE as X_ML_PRE
 from .layout import X_ML_SP as X_ML_SP

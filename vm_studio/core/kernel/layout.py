@@ -104,14 +104,16 @@ TABLE = (
         # "ros2" mechanics lanes: rows indexed by MUSCLE (ML_*) or by fibre TYPE (TL_*), not by unit, so
         # that the step's transcendentals run in loops over contiguous columns (unit_rows gives ustate at
         # least as many rows as muscles and types)
-        ("ML_PRE", "", "muscle lane: 1.0 if the first attempt's end point is in the lanes"),
+        ("ML_NSUB", "", "muscle lane: mechanics sub-steps of the step (0: not advanced in this call)"),
+        ("ML_PRE", "", "muscle lane: 1.0 if the muscle takes part in the current round (a sub-step)"),
+        ("ML_CLIP", "", "muscle lane: 1.0 if F_CE is clipped at 0 at the current sub-step's start"),
         ("ML_FT", "", "muscle lane: d(K G)/dt at fixed (L, V) over the step (L0/s^3)"),
         ("ML_XSE2", "", "muscle lane: FSE's softplus argument at the second stage"),
         ("ML_SP2", "", "muscle lane: softplus of ML_XSE2"),
-        ("ML_L", "", "muscle lane: L at the first attempt's end (L0)"),
-        ("ML_V", "", "muscle lane: V at the first attempt's end (L0/s)"),
-        ("ML_DL", "", "muscle lane: embedded error in L of the first attempt (L0)"),
-        ("ML_DV", "", "muscle lane: embedded error in V of the first attempt (L0/s)"),
+        ("ML_L", "", "muscle lane: L at the sub-step's end point (L0)"),
+        ("ML_V", "", "muscle lane: V at the sub-step's end point (L0/s)"),
+        ("ML_DL", "", "muscle lane: embedded error in L of the sub-step (L0)"),
+        ("ML_DV", "", "muscle lane: embedded error in V of the sub-step (L0/s)"),
         ("ML_ON", "", "muscle lane: 1.0 if the CE force is positive at the second stage"),
         ("ML_XSE", "", "muscle lane: FSE's softplus argument at the end point"),
         ("ML_X1", "", "muscle lane: FPE1's softplus argument at the end point"),
@@ -313,29 +315,31 @@ X_IN_STEP = 15  # scratch: 1.0 if the unit is advanced in this call
 X_IN_ESAG = 16  # scratch: the type's sag factor of the step
 X_IN_YEND = 17  # scratch: the type's end-of-step yield
 X_SLOW = 18  # scratch: 1.0 where the unit takes the full exact update
-X_ML_PRE = 19  # muscle lane: 1.0 if the first attempt's end point is in the lanes
-X_ML_FT = 20  # muscle lane: d(K G)/dt at fixed (L, V) over the step (L0/s^3)
-X_ML_XSE2 = 21  # muscle lane: FSE's softplus argument at the second stage
-X_ML_SP2 = 22  # muscle lane: softplus of ML_XSE2
-X_ML_L = 23  # muscle lane: L at the first attempt's end (L0)
-X_ML_V = 24  # muscle lane: V at the first attempt's end (L0/s)
-X_ML_DL = 25  # muscle lane: embedded error in L of the first attempt (L0)
-X_ML_DV = 26  # muscle lane: embedded error in V of the first attempt (L0/s)
-X_ML_ON = 27  # muscle lane: 1.0 if the CE force is positive at the second stage
-X_ML_XSE = 28  # muscle lane: FSE's softplus argument at the end point
-X_ML_X1 = 29  # muscle lane: FPE1's softplus argument at the end point
-X_ML_SP = 30  # muscle lane: softplus of ML_XSE
-X_ML_LG = 31  # muscle lane: logistic of ML_XSE
-X_ML_SP1 = 32  # muscle lane: softplus of ML_X1
-X_ML_LG1 = 33  # muscle lane: logistic of ML_X1
-X_TL_L = 34  # type lane: L at the end point of the type's muscle (L0)
-X_TL_OMEGA = 35  # type lane: copy of omega
-X_TL_BETA = 36  # type lane: copy of beta
-X_TL_RHO = 37  # type lane: copy of rho
-X_TL_FL = 38  # type lane: FL at TL_L
-X_TL_FLL = 39  # type lane: dFL/dL at TL_L
-X_SAVE = 40  # copy of the saved columns at the start of the step (error control)
-N_USTATE_ALL = 48
+X_ML_NSUB = 19  # muscle lane: mechanics sub-steps of the step (0: not advanced in this call)
+X_ML_PRE = 20  # muscle lane: 1.0 if the muscle takes part in the current round (a sub-step)
+X_ML_CLIP = 21  # muscle lane: 1.0 if F_CE is clipped at 0 at the current sub-step's start
+X_ML_FT = 22  # muscle lane: d(K G)/dt at fixed (L, V) over the step (L0/s^3)
+X_ML_XSE2 = 23  # muscle lane: FSE's softplus argument at the second stage
+X_ML_SP2 = 24  # muscle lane: softplus of ML_XSE2
+X_ML_L = 25  # muscle lane: L at the sub-step's end point (L0)
+X_ML_V = 26  # muscle lane: V at the sub-step's end point (L0/s)
+X_ML_DL = 27  # muscle lane: embedded error in L of the sub-step (L0)
+X_ML_DV = 28  # muscle lane: embedded error in V of the sub-step (L0/s)
+X_ML_ON = 29  # muscle lane: 1.0 if the CE force is positive at the second stage
+X_ML_XSE = 30  # muscle lane: FSE's softplus argument at the end point
+X_ML_X1 = 31  # muscle lane: FPE1's softplus argument at the end point
+X_ML_SP = 32  # muscle lane: softplus of ML_XSE
+X_ML_LG = 33  # muscle lane: logistic of ML_XSE
+X_ML_SP1 = 34  # muscle lane: softplus of ML_X1
+X_ML_LG1 = 35  # muscle lane: logistic of ML_X1
+X_TL_L = 36  # type lane: L at the end point of the type's muscle (L0)
+X_TL_OMEGA = 37  # type lane: copy of omega
+X_TL_BETA = 38  # type lane: copy of beta
+X_TL_RHO = 39  # type lane: copy of rho
+X_TL_FL = 40  # type lane: FL at TL_L
+X_TL_FLL = 41  # type lane: dFL/dL at TL_L
+X_SAVE = 42  # copy of the saved columns at the start of the step (error control)
+N_USTATE_ALL = 50
 
 # fibre-type state and scratch (tstate[t, :])
 Y_YIELD = 0  # yield Y of the type

@@ -119,12 +119,14 @@ from .layout import (
     X_IN_V,
     X_IN_YEND,
     X_LEFF,
+    X_ML_CLIP,
     X_ML_DL,
     X_ML_DV,
     X_ML_FT,
     X_ML_L,
     X_ML_LG,
     X_ML_LG1,
+    X_ML_NSUB,
     X_ML_ON,
     X_ML_PRE,
     X_ML_SP,
@@ -499,18 +501,24 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
             ustate[ku, X_FENV] = f_end
             ustate[ku, X_YIELD] = ustate[ku, X_IN_YEND]
         _af_vectorised(upar, ustate, ku_lo, ku_hi)
-    # Mechanics in four passes, so that the transcendentals of the end-of-step evaluation run in loops
-    # over contiguous lanes (ustate's X_ML_* rows are muscles, X_TL_* rows fibre types): (1) per muscle,
-    # A_t at the step end, the sub-step count and, for a muscle advanced in one sub-step, the two ROS2
-    # stages of its first attempt, whose end point goes to the lanes; (2) over the muscles' lanes,
-    # softplus and logistic of FSE and FPE1 there; (3) over the types' lanes, FL and its slope; (4) per
-    # muscle, the rest (FV, G and its partials, the caches, the error estimate) and everything the
-    # lanes do not hold (a redone attempt, mechanics sub-steps, priming) with the same functions
-    # evaluated in place: each value is bit for bit the one its lane would give.
+    # Mechanics, in rounds over the mechanics sub-steps so that the transcendentals of the stages and
+    # end points run in loops over contiguous lanes (ustate's X_ML_* rows are muscles, X_TL_* rows fibre
+    # types). Pass (1), per muscle: A_t at the step end, the sub-step count n_sub (lane X_ML_NSUB; 0: the
+    # muscle is not advanced here). Then round j = 0, 1, ... for the muscles with n_sub > j: (a) per
+    # muscle, the first ROS2 stage of sub-step j; (b) over the lanes, the second stage's FSE softplus;
+    # (c) per muscle, the second stage and the sub-step's end point; (d) over the lanes, the end point's
+    # FSE / FPE1 softplus and logistic and each type's FL and slope; (e) per muscle, the rest of the end
+    # evaluation (FV, G and its partials, the caches, the error estimate), a redone attempt (its values
+    # evaluated in place, bit for bit those a lane would give) and, after the last sub-step, the step's
+    # end. Priming is one round of (d)-(e) at the current state.
+    n_rounds = 1 if prime else 0
     for m in range(m_lo, m_hi):
         t_lo = tstart[m]
         t_hi = tstart[m + 1]
         ustate[m, X_ML_PRE] = 0.0
+        ustate[m, X_ML_NSUB] = 0.0
+        # every lane computed in a round holds a valid argument (finite; L > 0), also for a muscle
+        # that takes no part in it: plain Python would raise on a division by zero
         ustate[m, X_ML_XSE2] = 0.0
         ustate[m, X_ML_XSE] = 0.0
         ustate[m, X_ML_X1] = 0.0
@@ -525,19 +533,17 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
                 tstate[ti, Y_ANEW] = tstate[ti, Y_A]
                 on_y = tpar[ti, T_YIELD_ON] != 0.0
                 tstate[ti, Y_TARGET] = _yield_target(v_n, tpar[ti, T_CY], tpar[ti, T_VY]) if on_y else 1.0
+            ustate[m, X_ML_NSUB] = 1.0
+            ustate[m, X_ML_CLIP] = 1.0 if mstate[m, S_FCE_F0] <= 0.0 else 0.0
             continue
         if schemes[m] < SCHEME_ROS2:
             continue
         resolved = schemes[m] == SCHEME_ROS2_RESOLVED or schemes[m] == SCHEME_AUTO_RESOLVED
         l_n = mstate[m, S_L]
         v_n = mstate[m, S_V]
-        p0 = mstate[m, S_PPREV]
         k = mpar[m, M_K]
         l0 = mpar[m, M_L0]
         l0t = mpar[m, M_L0T]
-        ct = mpar[m, M_CT]
-        kt = mpar[m, M_KT]
-        lrt = mpar[m, M_LRT]
         p1_m = path[n, m]
         mode = int(mpar[m, M_MODE])
         if mode == MODE_CONTINUOUS:
@@ -562,7 +568,7 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
         # Sub-steps: an underdamped, unresolved tendon-mass mode (the sub-stepping criterion of
         # "sdirk2" with omega h <= ROS2_OMEGA_H, and the tendon stiffness at the predicted step end if
         # stiffer) gets n_mech ROS2 sub-steps instead of one step (whose error constant is large there).
-        jl_pred = -k * (ct * _logistic(((p1_m - l_end * l0) / l0t - lrt) / kt)) * l0  # = fse_slope
+        jl_pred = -k * (mpar[m, M_CT] * _logistic(_se_argument(p1_m, l_end, m, mpar))) * l0  # = fse_slope
         jl_pred /= l0t
         jl_prev = k * mstate[m, S_GL]
         jl_min = jl_prev if jl_prev < jl_pred else jl_pred
@@ -572,117 +578,134 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
             n_mech = _mech_substeps(dt, jl_min, k * mstate[m, S_GV], ROS2_OMEGA_H, MECH_ZETA_MAX)
         n_sub = n_mech if n_mech > 1 else 1
         mstate[m, S_NMECH] = n_sub
-        if n_sub > 1:
-            continue
-        ga_dot = _substep_start(tstate, t_lo, t_hi, True, 1.0)
-        ft = k * (mstate[m, S_GP] * (p1_m - p0) - ga_dot) * inv_dt
-        gh = (GAMMA_ROS2_RESOLVED if resolved else GAMMA_ROS2) * dt
-        _i, _k1v, _k1l, l2, _v2 = _ros2_stage1(
-            dt, gh, ft, k * mstate[m, S_G], k * mstate[m, S_GL], k * mstate[m, S_GV], l_n, v_n
-        )
-        ustate[m, X_ML_PRE] = 1.0
-        ustate[m, X_ML_FT] = ft
-        ustate[m, X_ML_XSE2] = _se_argument(p1_m, l2, m, mpar)
-    _stage_lanes(ustate, m_lo, m_hi)
-    for m in range(m_lo, m_hi):
-        if ustate[m, X_ML_PRE] == 0.0:
-            continue
-        resolved = schemes[m] == SCHEME_ROS2_RESOLVED or schemes[m] == SCHEME_AUTO_RESOLVED
-        t_lo = tstart[m]
-        t_hi = tstart[m + 1]
-        l_n = mstate[m, S_L]
-        v_n = mstate[m, S_V]
-        k = mpar[m, M_K]
-        p1_m = path[n, m]
-        ft = ustate[m, X_ML_FT]
-        gh = (GAMMA_ROS2_RESOLVED if resolved else GAMMA_ROS2) * dt
-        jl = k * mstate[m, S_GL]
-        jv = k * mstate[m, S_GV]
-        inv_det, k1v, k1l, l2, v2 = _ros2_stage1(dt, gh, ft, k * mstate[m, S_G], jl, jv, l_n, v_n)
-        l_new, v_new, d_l, d_v, stage_on = _ros2_stage2(
-            dt, gh, ft, jl, l_n, v_n, v_n > 0.0, inv_det, k1v, k1l, l2, v2, ustate[m, X_ML_SP2], m, mpar,
-            mstate, tpar, tstate, t_lo, t_hi,
-        )  # fmt: skip
-        ustate[m, X_ML_L] = l_new
-        ustate[m, X_ML_V] = v_new
-        ustate[m, X_ML_DL] = d_l
-        ustate[m, X_ML_DV] = d_v
-        ustate[m, X_ML_ON] = 1.0 if stage_on else 0.0
-        ustate[m, X_ML_XSE] = _se_argument(p1_m, l_new, m, mpar)
-        ustate[m, X_ML_X1] = (l_new / mpar[m, M_LMAX] - mpar[m, M_LR1]) / mpar[m, M_K1]
-        for ti in range(t_lo, t_hi):
-            ustate[ti, X_TL_L] = l_new
-    _end_lanes(ustate, m_lo, m_hi, tstart[m_lo], tstart[m_hi])
-    for m in range(m_lo, m_hi):
-        resolved = schemes[m] == SCHEME_ROS2_RESOLVED or schemes[m] == SCHEME_AUTO_RESOLVED
-        if not prime and schemes[m] < SCHEME_ROS2:
-            continue
-        l_n = mstate[m, S_L]
-        v_n = mstate[m, S_V]
-        u0 = mstate[m, S_UPREV]
-        p0 = mstate[m, S_PPREV]
-        s0 = mstate[m, S_STIMPREV]
-        t_lo = tstart[m]
-        t_hi = tstart[m + 1]
-        k = mpar[m, M_K]
-        l0 = mpar[m, M_L0]
-        l0t = mpar[m, M_L0T]
-        kt = mpar[m, M_KT]
-        lrt = mpar[m, M_LRT]
-        if prime:
-            u1 = u0
-            p1_m = p0
-            s1_pps = s0
-            n_sub = 1
-        else:
-            u1 = act[n, m]
+        ustate[m, X_ML_NSUB] = n_sub
+        ustate[m, X_ML_CLIP] = 1.0 if mstate[m, S_FCE_F0] <= 0.0 else 0.0  # F_CE clipped at 0 at the start
+        mstate[m, S_ERR_L] = 0.0
+        mstate[m, S_ERR_V] = 0.0
+        if n_sub > n_rounds:
+            n_rounds = n_sub
+    for j in range(n_rounds):
+        # (a) the first stage; muscles without a sub-step j keep their lanes' values (ignored)
+        for m in range(m_lo, m_hi):
+            n_sub = int(ustate[m, X_ML_NSUB])
+            ustate[m, X_ML_PRE] = 1.0 if j < n_sub else 0.0
+            if j >= n_sub:
+                continue
+            if prime:  # the caches at A_t = Y_A (= Y_ANEW, pass 1)
+                _substep_start(tstate, tstart[m], tstart[m + 1], True, 1.0)
+                continue
+            resolved = schemes[m] == SCHEME_ROS2_RESOLVED or schemes[m] == SCHEME_AUTO_RESOLVED
+            k = mpar[m, M_K]
+            p0 = mstate[m, S_PPREV]
             p1_m = path[n, m]
-            s1_pps = stim[n, m]
-            n_sub = int(mstate[m, S_NMECH])
-        pre = ustate[m, X_ML_PRE] != 0.0
-        # mechanics: ROS2 on y = (L, V), y' = (V, K G(L, V, P(t), A(t))) in n_sub equal sub-steps (1 unless
-        # the tendon-mass mode is underdamped and unresolved, see above), path and A_t linear over the step;
-        # the exact Jacobian and G at a sub-step start are those of the last full evaluation (cached), the
-        # second stage is at the END of the sub-step
-        eta = mpar[m, M_ETA]
-        lmax = mpar[m, M_LMAX]
-        c1 = mpar[m, M_C1]
-        k1 = mpar[m, M_K1]
-        lr1 = mpar[m, M_LR1]
-        c2 = mpar[m, M_C2]
-        k2 = mpar[m, M_K2]
-        lr2 = mpar[m, M_LR2]
-        ct = mpar[m, M_CT]
-        h = dt / n_sub
-        gh = (GAMMA_ROS2_RESOLVED if resolved else GAMMA_ROS2) * h
-        l_new = l_n
-        v_new = v_n
-        f_se = 0.0
-        f_se_lt = 0.0
-        raw = 0.0
-        err_l = 0.0
-        err_v = 0.0
-        clipped = mstate[m, S_FCE_F0] <= 0.0  # F_CE clipped at 0 at the sub-step's start
-        for j in range(n_sub):
             last = j == n_sub - 1
             frac = (j + 1.0) / n_sub
             p_end = p1_m if last else p0 + frac * (p1_m - p0)
-            ga_dot = _substep_start(tstate, t_lo, t_hi, last, frac)
+            h = dt / n_sub
+            gh = (GAMMA_ROS2_RESOLVED if resolved else GAMMA_ROS2) * h
+            ga_dot = _substep_start(tstate, tstart[m], tstart[m + 1], last, frac)
             ft = k * (mstate[m, S_GP] * (p1_m - p0) - ga_dot) * inv_dt  # d(K G)/dt at fixed (L, V)
+            _i, _k1v, _k1l, l2, _v2 = _ros2_stage1(
+                h, gh, ft, k * mstate[m, S_G], k * mstate[m, S_GL], k * mstate[m, S_GV], mstate[m, S_L],
+                mstate[m, S_V],
+            )  # fmt: skip
+            ustate[m, X_ML_FT] = ft
+            ustate[m, X_ML_XSE2] = _se_argument(p_end, l2, m, mpar)
+        # (b)
+        if not prime:
+            _stage_lanes(ustate, m_lo, m_hi)
+        # (c) the second stage and the end point
+        for m in range(m_lo, m_hi):
+            if ustate[m, X_ML_PRE] == 0.0:
+                continue
+            l_s = mstate[m, S_L]
+            v_s = mstate[m, S_V]
+            if prime:
+                l_new = l_s
+                v_new = v_s
+                d_l = 0.0
+                d_v = 0.0
+                stage_on = False
+                p_end = mstate[m, S_PPREV]
+            else:
+                n_sub = int(ustate[m, X_ML_NSUB])
+                resolved = schemes[m] == SCHEME_ROS2_RESOLVED or schemes[m] == SCHEME_AUTO_RESOLVED
+                k = mpar[m, M_K]
+                p0 = mstate[m, S_PPREV]
+                p1_m = path[n, m]
+                last = j == n_sub - 1
+                frac = (j + 1.0) / n_sub
+                p_end = p1_m if last else p0 + frac * (p1_m - p0)
+                h = dt / n_sub
+                gh = (GAMMA_ROS2_RESOLVED if resolved else GAMMA_ROS2) * h
+                ft = ustate[m, X_ML_FT]
+                jl = k * mstate[m, S_GL]
+                jv = k * mstate[m, S_GV]
+                inv_det, k1v, k1l, l2, v2 = _ros2_stage1(h, gh, ft, k * mstate[m, S_G], jl, jv, l_s, v_s)
+                l_new, v_new, d_l, d_v, stage_on = _ros2_stage2(
+                    h, gh, ft, jl, l_s, v_s, v_s > 0.0, inv_det, k1v, k1l, l2, v2, ustate[m, X_ML_SP2], m,
+                    mpar, mstate, tpar, tstate, tstart[m], tstart[m + 1],
+                )  # fmt: skip
+            ustate[m, X_ML_L] = l_new
+            ustate[m, X_ML_V] = v_new
+            ustate[m, X_ML_DL] = d_l
+            ustate[m, X_ML_DV] = d_v
+            ustate[m, X_ML_ON] = 1.0 if stage_on else 0.0
+            ustate[m, X_ML_XSE] = _se_argument(p_end, l_new, m, mpar)
+            ustate[m, X_ML_X1] = (l_new / mpar[m, M_LMAX] - mpar[m, M_LR1]) / mpar[m, M_K1]
+            for ti in range(tstart[m], tstart[m + 1]):
+                ustate[ti, X_TL_L] = l_new
+        # (d) lanes of muscles without a sub-step j hold stale but finite values (computed, not used)
+        _end_lanes(ustate, m_lo, m_hi, tstart[m_lo], tstart[m_hi])
+        # (e)
+        for m in range(m_lo, m_hi):
+            if ustate[m, X_ML_PRE] == 0.0:
+                continue
+            n_sub = int(ustate[m, X_ML_NSUB])
+            last = j == n_sub - 1
+            resolved = schemes[m] == SCHEME_ROS2_RESOLVED or schemes[m] == SCHEME_AUTO_RESOLVED
+            t_lo = tstart[m]
+            t_hi = tstart[m + 1]
+            k = mpar[m, M_K]
+            l0 = mpar[m, M_L0]
+            l0t = mpar[m, M_L0T]
+            eta = mpar[m, M_ETA]
+            lmax = mpar[m, M_LMAX]
+            c1 = mpar[m, M_C1]
+            k1 = mpar[m, M_K1]
+            lr1 = mpar[m, M_LR1]
+            c2 = mpar[m, M_C2]
+            k2 = mpar[m, M_K2]
+            lr2 = mpar[m, M_LR2]
+            ct = mpar[m, M_CT]
+            kt = mpar[m, M_KT]
+            p0 = mstate[m, S_PPREV]
+            if prime:
+                p1_m = p0
+                p_end = p0
+                ft = 0.0
+            else:
+                p1_m = path[n, m]
+                frac = (j + 1.0) / n_sub
+                p_end = p1_m if last else p0 + frac * (p1_m - p0)
+                ft = ustate[m, X_ML_FT]
+            h = dt / n_sub
+            gh = (GAMMA_ROS2_RESOLVED if resolved else GAMMA_ROS2) * h
+            l_s = mstate[m, S_L]  # the sub-step's start (the caches refer to it)
+            v_s = mstate[m, S_V]
             k_g_n = k * mstate[m, S_G]
             jl = k * mstate[m, S_GL]
             jv = k * mstate[m, S_GV]
-            l_s = l_new
-            v_s = v_new
             lengthening = v_s > 0.0
-            d_l = 0.0
-            d_v = 0.0
-            stage_on = False
+            clipped = ustate[m, X_ML_CLIP] != 0.0  # F_CE clipped at 0 at the sub-step's start
+            l_new = l_s
+            v_new = v_s
+            f_se = 0.0
+            f_se_lt = 0.0
+            raw = 0.0
+            clipped_end = clipped
             for attempt in range(2):
-                # the first attempt of a one-sub-step muscle was staged in pass (1), its transcendentals
-                # evaluated in passes (2)-(3)
-                lanes = pre and attempt == 0
-                if lanes:
+                if attempt == 0:  # the lanes' end point
                     l_new = ustate[m, X_ML_L]
                     v_new = ustate[m, X_ML_V]
                     d_l = ustate[m, X_ML_DL]
@@ -692,12 +715,11 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
                     lg = ustate[m, X_ML_LG]
                     sp1 = ustate[m, X_ML_SP1]
                     lg1 = ustate[m, X_ML_LG1]
-                else:
-                    if not prime:
-                        l_new, v_new, d_l, d_v, stage_on = _ros2_stages_call(
-                            h, gh, ft, k_g_n, jl, jv, l_s, v_s, lengthening, p_end, m, mpar, mstate, tpar,
-                            tstate, t_lo, t_hi,
-                        )  # fmt: skip
+                else:  # redone (below): in place
+                    l_new, v_new, d_l, d_v, stage_on = _ros2_stages_call(
+                        h, gh, ft, k_g_n, jl, jv, l_s, v_s, lengthening, p_end, m, mpar, mstate, tpar, tstate,
+                        t_lo, t_hi,
+                    )  # fmt: skip
                     sp, lg, sp1, lg1 = _end_softplus_call(
                         _se_argument(p_end, l_new, m, mpar), (l_new / lmax - lr1) / k1
                     )
@@ -715,7 +737,7 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
                 raw_v = eta
                 p2, p2_l = _fpe2_pair(l_new, c2, k2, lr2)
                 for ti in range(t_lo, t_hi):
-                    if lanes:
+                    if attempt == 0:
                         f_l = ustate[ti, X_TL_FL]
                         f_l_l = ustate[ti, X_TL_FLL]
                     else:
@@ -770,37 +792,38 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
                         lengthening = not lengthening
                     continue
                 if not prime:
-                    err_l += abs(d_l)
-                    err_v += abs(d_v)
+                    mstate[m, S_ERR_L] += abs(d_l)
+                    mstate[m, S_ERR_V] += abs(d_v)
                 break
-            clipped = clipped_end
-        for ti in range(t_lo, t_hi):
-            tstate[ti, Y_A] = tstate[ti, Y_ANEW]
-        if prime:
-            continue
-        mstate[m, S_L] = l_new
-        mstate[m, S_V] = v_new
-        # yield (spec 1.1 item 9): the exact decay over the step towards the mean of the targets at V_n and
-        # V_new (second order in dt; with the target of V_n alone, a first-order lag of Y, and so of Af,
-        # behind a changing velocity); the target at V_new is the next step's Y_TARGET; the units' copies
-        # (reported, and overwritten by the next step's prediction before its Af) get the state
-        for ti in range(t_lo, t_hi):
-            if tpar[ti, T_YIELD_ON] != 0.0:
-                target_new = _yield_target(v_new, tpar[ti, T_CY], tpar[ti, T_VY])
-                eh = tstate[ti, Y_EHALF]
-                y_t = 0.5 * (tstate[ti, Y_TARGET] + target_new)
-                tstate[ti, Y_YIELD] = y_t + (tstate[ti, Y_YIELD] - y_t) * (eh * eh)
-                tstate[ti, Y_TARGET] = target_new
-        for ku in range(ustart[m], ustart[m + 1]):
-            ustate[ku, X_YIELD] = tstate[utype[ku], Y_YIELD]  # the state (Af above used the V_n decay)
-        mstate[m, S_UPREV] = u1
-        mstate[m, S_PPREV] = p1_m
-        mstate[m, S_STIMPREV] = s1_pps
-        mstate[m, S_FORCE_F0] = f_se
-        mstate[m, S_FSE_LT] = f_se_lt
-        mstate[m, S_FCE_F0] = raw
-        mstate[m, S_ERR_L] = err_l
-        mstate[m, S_ERR_V] = err_v
+            ustate[m, X_ML_CLIP] = 1.0 if clipped_end else 0.0
+            if prime:
+                for ti in range(t_lo, t_hi):
+                    tstate[ti, Y_A] = tstate[ti, Y_ANEW]
+                continue
+            mstate[m, S_V] = v_new  # (S_L = l_new above) the next sub-step's start
+            if not last:
+                continue
+            for ti in range(t_lo, t_hi):
+                tstate[ti, Y_A] = tstate[ti, Y_ANEW]
+            # yield (spec 1.1 item 9): the exact decay over the step towards the mean of the targets at V_n
+            # and V_new (second order in dt; with the target of V_n alone, a first-order lag of Y, and so of
+            # Af, behind a changing velocity); the target at V_new is the next step's Y_TARGET; the units'
+            # copies (reported, and overwritten by the next step's prediction before its Af) get the state
+            for ti in range(t_lo, t_hi):
+                if tpar[ti, T_YIELD_ON] != 0.0:
+                    target_new = _yield_target(v_new, tpar[ti, T_CY], tpar[ti, T_VY])
+                    eh = tstate[ti, Y_EHALF]
+                    y_t = 0.5 * (tstate[ti, Y_TARGET] + target_new)
+                    tstate[ti, Y_YIELD] = y_t + (tstate[ti, Y_YIELD] - y_t) * (eh * eh)
+                    tstate[ti, Y_TARGET] = target_new
+            for ku in range(ustart[m], ustart[m + 1]):
+                ustate[ku, X_YIELD] = tstate[utype[ku], Y_YIELD]  # the state (Af above used the V_n decay)
+            mstate[m, S_UPREV] = act[n, m]
+            mstate[m, S_PPREV] = p1_m
+            mstate[m, S_STIMPREV] = stim[n, m]
+            mstate[m, S_FORCE_F0] = f_se
+            mstate[m, S_FSE_LT] = f_se_lt
+            mstate[m, S_FCE_F0] = raw
 
 
 @jit
