@@ -241,7 +241,6 @@ from .ros2 import _end_softplus_call as _end_softplus_call
 from .ros2 import _ros2_stage1 as _ros2_stage1
 from .ros2 import _ros2_stage2 as _ros2_stage2
 from .ros2 import _ros2_stages as _ros2_stages
-from .ros2 import _ros2_stages_call as _ros2_stages_call
 from .ros2 import _ros2_step as _ros2_step
 from .ros2 import _se_argument as _se_argument
 from .ros2 import _stage_lanes as _stage_lanes

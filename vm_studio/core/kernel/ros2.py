@@ -172,8 +172,10 @@ from .units_exp import (
     _af_vectorised,
 )
 
-# Speed layout: helpers called inside the unit and mechanics loops take and return scalars only; the
-# two unit phases take the arrays once per step (docs/numerics.md, "Speed layout of the ros2 step").
+# Speed layout (docs/numerics.md, "Speed layout of the ros2 step"): the helpers called inside the unit
+# loops take and return scalars only; the unit phases and the lanes' loops take the arrays once per
+# step; the inlined mechanics helpers that take arrays (_substep_start, _ros2_stage2, _se_argument) are
+# given the step's arguments, which the entry points pass as unowned views (no reference counting).
 
 
 @jit_inline
@@ -271,10 +273,12 @@ def _ros2_stage2(
 def _se_argument(p_m: float, l_l0: float, m: int, mpar: NDArray[np.float64]) -> float:
     """FSE's softplus argument (LT - LrT) / kT at path p_m (m) and fascicle length l_l0 (L0) of muscle m
     (spec 1.1 item 1, LT = (P - L L0) / L0T)."""
-    return ((p_m - l_l0 * mpar[m, M_L0]) / mpar[m, M_L0T] - mpar[m, M_LRT]) / mpar[m, M_KT]
+    return ((p_m - l_l0 * mpar[m, M_L0]) / mpar[m, M_L0T] - mpar[m, M_LRT]) / mpar[m, M_KT]  # type: ignore[no-any-return]  # an element of a float64 array is typed Any
 
 
-@jit_inline
+# A redone attempt (pass (e) of _ros2_step) evaluates its stages and end point in place through these
+# compiled functions, each a call: rare, and the step's code stays smaller than with them inlined.
+@jit
 def _ros2_stages(
     h: float,
     gh: float,
@@ -302,34 +306,6 @@ def _ros2_stages(
         h, gh, ft, jl, l_s, v_s, lengthening, inv_det, k1v, k1l, l2, v2, sp2, m, mpar, mstate, tpar, tstate,
         t_lo, t_hi,
     )  # fmt: skip
-
-
-# The rare paths of pass (4) (a redone attempt, mechanics sub-steps, priming) call these compiled
-# functions instead of inlining them a second time: the step's code stays smaller.
-@jit
-def _ros2_stages_call(
-    h: float,
-    gh: float,
-    ft: float,
-    k_g_n: float,
-    jl: float,
-    jv: float,
-    l_s: float,
-    v_s: float,
-    lengthening: bool,
-    p_end: float,
-    m: int,
-    mpar: NDArray[np.float64],
-    mstate: NDArray[np.float64],
-    tpar: NDArray[np.float64],
-    tstate: NDArray[np.float64],
-    t_lo: int,
-    t_hi: int,
-) -> tuple[float, float, float, float, bool]:
-    """:func:`_ros2_stages` as a call."""
-    return _ros2_stages(
-        h, gh, ft, k_g_n, jl, jv, l_s, v_s, lengthening, p_end, m, mpar, mstate, tpar, tstate, t_lo, t_hi
-    )
 
 
 @jit
@@ -422,9 +398,10 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
     muscle whatever its scheme ("sdirk2" muscles use S_GL / S_GV for their first sub-step count).
 
     One compiled function per batch step on purpose (measured): the unit phases run over all units of
-    the batch in vectorisable loops, and every helper inside the loops takes and returns scalars only;
-    array-taking helpers cost reference-count atomics per call, 42 % of the step time when they were
-    used (docs/numerics.md, speed layout of the "ros2" step)."""
+    the batch in vectorisable loops, and every helper inside the unit loops takes and returns scalars
+    only (array-taking helpers there cost reference-count atomics per call, 42 % of the step time when
+    they were used); the mechanics' exp and log run in vectorised loops over the lanes, muscle and
+    type rows of ustate (docs/numerics.md, speed layout of the "ros2" step)."""
     inv_dt = 1.0 / dt
     if not prime:
         # Motor units in phases over ALL units of the batch, so that the loops vectorise: (1) per muscle,
@@ -716,7 +693,7 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
                     sp1 = ustate[m, X_ML_SP1]
                     lg1 = ustate[m, X_ML_LG1]
                 else:  # redone (below): in place
-                    l_new, v_new, d_l, d_v, stage_on = _ros2_stages_call(
+                    l_new, v_new, d_l, d_v, stage_on = _ros2_stages(
                         h, gh, ft, k_g_n, jl, jv, l_s, v_s, lengthening, p_end, m, mpar, mstate, tpar, tstate,
                         t_lo, t_hi,
                     )  # fmt: skip
