@@ -562,12 +562,18 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
         if n_sub > n_rounds:
             n_rounds = n_sub
     for j in range(n_rounds):
-        # (a) the first stage; muscles without a sub-step j keep their lanes' values (ignored)
+        # (a) the first stage; muscles without a sub-step j keep their lanes' values (ignored); the
+        # round's lanes span the muscles r_lo..r_hi-1 from the first to the last that take part
+        r_lo = m_hi
+        r_hi = m_lo
         for m in range(m_lo, m_hi):
             n_sub = int(ustate[m, X_ML_NSUB])
             ustate[m, X_ML_PRE] = 1.0 if j < n_sub else 0.0
             if j >= n_sub:
                 continue
+            if m < r_lo:
+                r_lo = m
+            r_hi = m + 1
             if prime:  # the caches at A_t = Y_A (= Y_ANEW, pass 1)
                 _substep_start(tstate, tstart[m], tstart[m + 1], True, 1.0)
                 continue
@@ -590,9 +596,9 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
             ustate[m, X_ML_XSE2] = _se_argument(p_end, l2, m, mpar)
         # (b)
         if not prime:
-            _stage_lanes(ustate, m_lo, m_hi)
+            _stage_lanes(ustate, r_lo, r_hi)
         # (c) the second stage and the end point
-        for m in range(m_lo, m_hi):
+        for m in range(r_lo, r_hi):
             if ustate[m, X_ML_PRE] == 0.0:
                 continue
             l_s = mstate[m, S_L]
@@ -633,9 +639,10 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
             for ti in range(tstart[m], tstart[m + 1]):
                 ustate[ti, X_TL_L] = l_new
         # (d) lanes of muscles without a sub-step j hold stale but finite values (computed, not used)
-        _end_lanes(ustate, m_lo, m_hi, tstart[m_lo], tstart[m_hi])
+        if r_lo < r_hi:
+            _end_lanes(ustate, r_lo, r_hi, tstart[r_lo], tstart[r_hi])
         # (e)
-        for m in range(m_lo, m_hi):
+        for m in range(r_lo, r_hi):
             if ustate[m, X_ML_PRE] == 0.0:
                 continue
             n_sub = int(ustate[m, X_ML_NSUB])
