@@ -50,6 +50,7 @@ from .constants import GAMMA_ROS2 as GAMMA_ROS2
 from .constants import GAMMA_ROS2_RESOLVED as GAMMA_ROS2_RESOLVED
 from .constants import IMPLAUSIBLE_FACTOR as IMPLAUSIBLE_FACTOR
 from .constants import IMPLAUSIBLE_G_F0 as IMPLAUSIBLE_G_F0
+from .constants import LANES_MIN_MUSCLES as LANES_MIN_MUSCLES
 from .constants import MECH_MAX_SUBSTEPS as MECH_MAX_SUBSTEPS
 from .constants import MECH_OMEGA_H as MECH_OMEGA_H
 from .constants import MECH_ZETA_MAX as MECH_ZETA_MAX

@@ -102,3 +102,8 @@ AUTO_TOL_STEP_S = 1e-3
 #: the step (:func:`_implausible`).
 IMPLAUSIBLE_FACTOR = 10.0
 IMPLAUSIBLE_G_F0 = 2.0
+
+#: Mechanics sub-steps go through the lanes of the "ros2" step (ros2._ros2_step) while at least this many
+#: muscles take the next one; fewer finish their step in place (the same bits). The lanes' loops run
+#: 4 lanes x 2 interleaved (AVX2, _jit.py's interleave option): below 8 muscles they run scalar.
+LANES_MIN_MUSCLES = 8

@@ -30,6 +30,7 @@ from .common import (
 from .constants import (
     GAMMA_ROS2,
     GAMMA_ROS2_RESOLVED,
+    LANES_MIN_MUSCLES,
     MECH_ZETA_MAX,
     ROS2_OMEGA_H,
     ROS2_RESOLVED_OMEGA_H,
@@ -561,14 +562,20 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
         mstate[m, S_ERR_V] = 0.0
         if n_sub > n_rounds:
             n_rounds = n_sub
-    for j in range(n_rounds):
+    j = 0
+    while j < n_rounds:
         # (a) the first stage; muscles without a sub-step j keep their lanes' values (ignored); the
-        # round's lanes span the muscles r_lo..r_hi-1 from the first to the last that take part
+        # round's lanes span the muscles r_lo..r_hi-1 from the first to the last that take part. Fewer
+        # than LANES_MIN_MUSCLES with a sub-step after this one: (e) advances them to their step's end
+        # in place (the same bits), and this is the last round.
         r_lo = m_hi
         r_hi = m_lo
+        n_next = 0
         for m in range(m_lo, m_hi):
             n_sub = int(ustate[m, X_ML_NSUB])
             ustate[m, X_ML_PRE] = 1.0 if j < n_sub else 0.0
+            if n_sub > j + 1:
+                n_next += 1
             if j >= n_sub:
                 continue
             if m < r_lo:
@@ -646,7 +653,6 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
             if ustate[m, X_ML_PRE] == 0.0:
                 continue
             n_sub = int(ustate[m, X_ML_NSUB])
-            last = j == n_sub - 1
             resolved = schemes[m] == SCHEME_ROS2_RESOLVED or schemes[m] == SCHEME_AUTO_RESOLVED
             t_lo = tstart[m]
             t_hi = tstart[m + 1]
@@ -664,150 +670,168 @@ def _ros2_step(  # noqa: C901, PLR0915 - one compiled function per batch step, m
             ct = mpar[m, M_CT]
             kt = mpar[m, M_KT]
             p0 = mstate[m, S_PPREV]
-            if prime:
-                p1_m = p0
-                p_end = p0
-                ft = 0.0
-            else:
-                p1_m = path[n, m]
-                frac = (j + 1.0) / n_sub
-                p_end = p1_m if last else p0 + frac * (p1_m - p0)
-                ft = ustate[m, X_ML_FT]
-            h = dt / n_sub
-            gh = (GAMMA_ROS2_RESOLVED if resolved else GAMMA_ROS2) * h
-            l_s = mstate[m, S_L]  # the sub-step's start (the caches refer to it)
-            v_s = mstate[m, S_V]
-            k_g_n = k * mstate[m, S_G]
-            jl = k * mstate[m, S_GL]
-            jv = k * mstate[m, S_GV]
-            lengthening = v_s > 0.0
-            clipped = ustate[m, X_ML_CLIP] != 0.0  # F_CE clipped at 0 at the sub-step's start
-            l_new = l_s
-            v_new = v_s
-            f_se = 0.0
-            f_se_lt = 0.0
-            raw = 0.0
-            clipped_end = clipped
-            for attempt in range(2):
-                if attempt == 0:  # the lanes' end point
-                    l_new = ustate[m, X_ML_L]
-                    v_new = ustate[m, X_ML_V]
-                    d_l = ustate[m, X_ML_DL]
-                    d_v = ustate[m, X_ML_DV]
-                    stage_on = ustate[m, X_ML_ON] != 0.0
-                    sp = ustate[m, X_ML_SP]
-                    lg = ustate[m, X_ML_LG]
-                    sp1 = ustate[m, X_ML_SP1]
-                    lg1 = ustate[m, X_ML_LG1]
-                else:  # redone (below): in place
-                    l_new, v_new, d_l, d_v, stage_on = _ros2_stages(
-                        h, gh, ft, k_g_n, jl, jv, l_s, v_s, lengthening, p_end, m, mpar, mstate, tpar, tstate,
-                        t_lo, t_hi,
-                    )  # fmt: skip
-                    sp, lg, sp1, lg1 = _end_softplus_call(
-                        _se_argument(p_end, l_new, m, mpar), (l_new / lmax - lr1) / k1
-                    )
-                # G = FSE - FCE and its partials at the new state (path p_end, A_t = Y_ASUB); caches the
-                # Taylor data of FPE1 (elastic part) and FL, and dFCE/dA_t = FL FV + FPE2 (0 if FCE clipped)
-                f_se = ct * kt * sp
-                f_se_lt = ct * lg
-                raw = c1 * k1 * sp1
-                raw_l = c1 * lg1 / lmax
-                mstate[m, S_P1] = raw
-                mstate[m, S_P1L] = raw_l
-                mstate[m, S_P1LL] = raw_l * (1.0 - lg1) / (k1 * lmax)
-                mstate[m, S_L] = l_new  # the Taylor data refer to this length
-                raw += eta * v_new
-                raw_v = eta
-                p2, p2_l = _fpe2_pair(l_new, c2, k2, lr2)
-                for ti in range(t_lo, t_hi):
-                    if attempt == 0:
-                        f_l = ustate[ti, X_TL_FL]
-                        f_l_l = ustate[ti, X_TL_FLL]
-                    else:
-                        f_l, f_l_l = _vfl_pair_call(
-                            l_new, tpar[ti, T_OMEGA], tpar[ti, T_BETA], tpar[ti, T_RHO]
+            jj = j
+            while True:
+                last = jj == n_sub - 1
+                in_lanes = jj == j
+                if prime:
+                    p1_m = p0
+                    p_end = p0
+                    ft = 0.0
+                else:
+                    p1_m = path[n, m]
+                    frac = (jj + 1.0) / n_sub
+                    p_end = p1_m if last else p0 + frac * (p1_m - p0)
+                    if in_lanes:
+                        ft = ustate[m, X_ML_FT]
+                    else:  # a sub-step after the last round, in place (pass (a)'s arithmetic)
+                        ga_dot = _substep_start(tstate, t_lo, t_hi, last, frac)
+                        ft = k * (mstate[m, S_GP] * (p1_m - p0) - ga_dot) * inv_dt
+                h = dt / n_sub
+                gh = (GAMMA_ROS2_RESOLVED if resolved else GAMMA_ROS2) * h
+                l_s = mstate[m, S_L]  # the sub-step's start (the caches refer to it)
+                v_s = mstate[m, S_V]
+                k_g_n = k * mstate[m, S_G]
+                jl = k * mstate[m, S_GL]
+                jv = k * mstate[m, S_GV]
+                lengthening = v_s > 0.0
+                clipped = ustate[m, X_ML_CLIP] != 0.0  # F_CE clipped at 0 at the sub-step's start
+                l_new = l_s
+                v_new = v_s
+                f_se = 0.0
+                f_se_lt = 0.0
+                raw = 0.0
+                clipped_end = clipped
+                for attempt in range(2):
+                    if attempt == 0 and in_lanes:  # the lanes' end point
+                        l_new = ustate[m, X_ML_L]
+                        v_new = ustate[m, X_ML_V]
+                        d_l = ustate[m, X_ML_DL]
+                        d_v = ustate[m, X_ML_DV]
+                        stage_on = ustate[m, X_ML_ON] != 0.0
+                        sp = ustate[m, X_ML_SP]
+                        lg = ustate[m, X_ML_LG]
+                        sp1 = ustate[m, X_ML_SP1]
+                        lg1 = ustate[m, X_ML_LG1]
+                    else:  # redone (below): in place
+                        l_new, v_new, d_l, d_v, stage_on = _ros2_stages(
+                            h, gh, ft, k_g_n, jl, jv, l_s, v_s, lengthening, p_end, m, mpar, mstate, tpar,
+                            tstate, t_lo, t_hi,
+                        )  # fmt: skip
+                        sp, lg, sp1, lg1 = _end_softplus_call(
+                            _se_argument(p_end, l_new, m, mpar), (l_new / lmax - lr1) / k1
                         )
-                    f_v, f_v_v, f_v_l = _fv_slopes(
-                        v_new, l_new, tpar[ti, T_VMAX], tpar[ti, T_CV0], tpar[ti, T_CV1], tpar[ti, T_AV0],
-                        tpar[ti, T_AV1], tpar[ti, T_AV2], tpar[ti, T_BV],
-                    )  # fmt: skip
-                    ga = f_l * f_v + p2
-                    tstate[ti, Y_GA] = ga
-                    tstate[ti, Y_FL] = f_l
-                    tstate[ti, Y_FLL] = f_l_l
-                    a = tstate[ti, Y_ASUB]
-                    raw += a * ga
-                    raw_l += a * (f_l_l * f_v + f_l * f_v_l + p2_l)
-                    raw_v += a * f_l * f_v_v
-                # the Jacobian with the CE's force unclipped (for a sub-step where the CE engages, below)
-                jl_on = k * (-f_se_lt * l0 / l0t - raw_l)
-                jv_on = -k * raw_v
-                clipped_end = raw < 0.0
-                if clipped_end:  # F_CE = max(0, ...) (spec 1.2)
-                    raw = 0.0
-                    raw_l = 0.0
-                    raw_v = 0.0
+                    # G = FSE - FCE and its partials at the new state (path p_end, A_t = Y_ASUB); caches the
+                    # Taylor data of FPE1 (elastic part) and FL, and dFCE/dA_t = FL FV + FPE2 (0 if FCE
+                    # clipped)
+                    f_se = ct * kt * sp
+                    f_se_lt = ct * lg
+                    raw = c1 * k1 * sp1
+                    raw_l = c1 * lg1 / lmax
+                    mstate[m, S_P1] = raw
+                    mstate[m, S_P1L] = raw_l
+                    mstate[m, S_P1LL] = raw_l * (1.0 - lg1) / (k1 * lmax)
+                    mstate[m, S_L] = l_new  # the Taylor data refer to this length
+                    raw += eta * v_new
+                    raw_v = eta
+                    p2, p2_l = _fpe2_pair(l_new, c2, k2, lr2)
                     for ti in range(t_lo, t_hi):
-                        tstate[ti, Y_GA] = 0.0
-                mstate[m, S_G] = f_se - raw
-                mstate[m, S_GL] = -f_se_lt * l0 / l0t - raw_l
-                mstate[m, S_GV] = -raw_v
-                mstate[m, S_GP] = f_se_lt / l0t
-                fv_switch = (v_new > 0.0) != lengthening
-                engages = clipped and stage_on
-                if not prime and attempt == 0 and (fv_switch or engages):
-                    # The FV branch switched inside the sub-step (the FV slope jumps up to ~2x at V = 0): it
-                    # is redone on the end point's branch with the Jacobian of the tentative end point (the
-                    # start J of the other branch can underestimate the stiffness beyond what ROS2
-                    # tolerates). Rare: a few steps per path reversal; local error O(h^2) there.
-                    # A sub-step that starts with F_CE clipped and meets it positive at its second stage
-                    # (the CE engages) is redone with the Jacobian of the unclipped CE at the tentative end:
-                    # the start's J has none of the CE's damping K dG/dV, which the stage then meets
-                    # explicitly, in effect (a fascicle shortening onto an FV-limited CE force of ~0 with
-                    # h K |dG/dV| >> 1 chattered across the clip). ROS2 is of order 2 for any W.
-                    if engages:
-                        jl = jl_on
-                        jv = jv_on
-                    else:
-                        jl = k * mstate[m, S_GL]
-                        jv = k * mstate[m, S_GV]
-                    if fv_switch:
-                        lengthening = not lengthening
+                        if attempt == 0 and in_lanes:
+                            f_l = ustate[ti, X_TL_FL]
+                            f_l_l = ustate[ti, X_TL_FLL]
+                        else:
+                            f_l, f_l_l = _vfl_pair_call(
+                                l_new, tpar[ti, T_OMEGA], tpar[ti, T_BETA], tpar[ti, T_RHO]
+                            )
+                        f_v, f_v_v, f_v_l = _fv_slopes(
+                            v_new, l_new, tpar[ti, T_VMAX], tpar[ti, T_CV0], tpar[ti, T_CV1], tpar[ti, T_AV0],
+                            tpar[ti, T_AV1], tpar[ti, T_AV2], tpar[ti, T_BV],
+                        )  # fmt: skip
+                        ga = f_l * f_v + p2
+                        tstate[ti, Y_GA] = ga
+                        tstate[ti, Y_FL] = f_l
+                        tstate[ti, Y_FLL] = f_l_l
+                        a = tstate[ti, Y_ASUB]
+                        raw += a * ga
+                        raw_l += a * (f_l_l * f_v + f_l * f_v_l + p2_l)
+                        raw_v += a * f_l * f_v_v
+                    # the Jacobian with the CE's force unclipped (for a sub-step where the CE engages, below)
+                    jl_on = k * (-f_se_lt * l0 / l0t - raw_l)
+                    jv_on = -k * raw_v
+                    clipped_end = raw < 0.0
+                    if clipped_end:  # F_CE = max(0, ...) (spec 1.2)
+                        raw = 0.0
+                        raw_l = 0.0
+                        raw_v = 0.0
+                        for ti in range(t_lo, t_hi):
+                            tstate[ti, Y_GA] = 0.0
+                    mstate[m, S_G] = f_se - raw
+                    mstate[m, S_GL] = -f_se_lt * l0 / l0t - raw_l
+                    mstate[m, S_GV] = -raw_v
+                    mstate[m, S_GP] = f_se_lt / l0t
+                    fv_switch = (v_new > 0.0) != lengthening
+                    engages = clipped and stage_on
+                    if not prime and attempt == 0 and (fv_switch or engages):
+                        # The FV branch switched inside the sub-step (the FV slope jumps up to ~2x at V = 0):
+                        # it is redone on the end point's branch with the Jacobian of the tentative end point
+                        # (the start J of the other branch can underestimate the stiffness beyond what ROS2
+                        # tolerates). Rare: a few steps per path reversal; local error O(h^2) there. A
+                        # sub-step that starts with F_CE clipped and meets it positive at its second stage
+                        # (the CE engages) is redone with the Jacobian of the unclipped CE at the tentative
+                        # end: the start's J has none of the CE's damping K dG/dV, which the stage then meets
+                        # explicitly, in effect (a fascicle shortening onto an FV-limited CE force of ~0 with
+                        # h K |dG/dV| >> 1 chattered across the clip). ROS2 is of order 2 for any W.
+                        if engages:
+                            jl = jl_on
+                            jv = jv_on
+                        else:
+                            jl = k * mstate[m, S_GL]
+                            jv = k * mstate[m, S_GV]
+                        if fv_switch:
+                            lengthening = not lengthening
+                        continue
+                    if not prime:
+                        mstate[m, S_ERR_L] += abs(d_l)
+                        mstate[m, S_ERR_V] += abs(d_v)
+                    break
+                ustate[m, X_ML_CLIP] = 1.0 if clipped_end else 0.0
+                if prime:
+                    for ti in range(t_lo, t_hi):
+                        tstate[ti, Y_A] = tstate[ti, Y_ANEW]
+                    break
+                mstate[m, S_V] = v_new  # (S_L = l_new above) the next sub-step's start
+                if not last:
+                    if n_next >= LANES_MIN_MUSCLES:
+                        break  # the next sub-step in the next round
+                    jj += 1
                     continue
-                if not prime:
-                    mstate[m, S_ERR_L] += abs(d_l)
-                    mstate[m, S_ERR_V] += abs(d_v)
-                break
-            ustate[m, X_ML_CLIP] = 1.0 if clipped_end else 0.0
-            if prime:
                 for ti in range(t_lo, t_hi):
                     tstate[ti, Y_A] = tstate[ti, Y_ANEW]
-                continue
-            mstate[m, S_V] = v_new  # (S_L = l_new above) the next sub-step's start
-            if not last:
-                continue
-            for ti in range(t_lo, t_hi):
-                tstate[ti, Y_A] = tstate[ti, Y_ANEW]
-            # yield (spec 1.1 item 9): the exact decay over the step towards the mean of the targets at V_n
-            # and V_new (second order in dt; with the target of V_n alone, a first-order lag of Y, and so of
-            # Af, behind a changing velocity); the target at V_new is the next step's Y_TARGET; the units'
-            # copies (reported, and overwritten by the next step's prediction before its Af) get the state
-            for ti in range(t_lo, t_hi):
-                if tpar[ti, T_YIELD_ON] != 0.0:
-                    target_new = _yield_target(v_new, tpar[ti, T_CY], tpar[ti, T_VY])
-                    eh = tstate[ti, Y_EHALF]
-                    y_t = 0.5 * (tstate[ti, Y_TARGET] + target_new)
-                    tstate[ti, Y_YIELD] = y_t + (tstate[ti, Y_YIELD] - y_t) * (eh * eh)
-                    tstate[ti, Y_TARGET] = target_new
-            for ku in range(ustart[m], ustart[m + 1]):
-                ustate[ku, X_YIELD] = tstate[utype[ku], Y_YIELD]  # the state (Af above used the V_n decay)
-            mstate[m, S_UPREV] = act[n, m]
-            mstate[m, S_PPREV] = p1_m
-            mstate[m, S_STIMPREV] = stim[n, m]
-            mstate[m, S_FORCE_F0] = f_se
-            mstate[m, S_FSE_LT] = f_se_lt
-            mstate[m, S_FCE_F0] = raw
+                # yield (spec 1.1 item 9): the exact decay over the step towards the mean of the targets at
+                # V_n and V_new (second order in dt; with the target of V_n alone, a first-order lag of Y, and
+                # so of Af, behind a changing velocity); the target at V_new is the next step's Y_TARGET; the
+                # units' copies (reported, and overwritten by the next step's prediction before its Af) get
+                # the state
+                for ti in range(t_lo, t_hi):
+                    if tpar[ti, T_YIELD_ON] != 0.0:
+                        target_new = _yield_target(v_new, tpar[ti, T_CY], tpar[ti, T_VY])
+                        eh = tstate[ti, Y_EHALF]
+                        y_t = 0.5 * (tstate[ti, Y_TARGET] + target_new)
+                        tstate[ti, Y_YIELD] = y_t + (tstate[ti, Y_YIELD] - y_t) * (eh * eh)
+                        tstate[ti, Y_TARGET] = target_new
+                for ku in range(ustart[m], ustart[m + 1]):
+                    # the state (Af above used the V_n decay)
+                    ustate[ku, X_YIELD] = tstate[utype[ku], Y_YIELD]
+                mstate[m, S_UPREV] = act[n, m]
+                mstate[m, S_PPREV] = p1_m
+                mstate[m, S_STIMPREV] = stim[n, m]
+                mstate[m, S_FORCE_F0] = f_se
+                mstate[m, S_FSE_LT] = f_se_lt
+                mstate[m, S_FCE_F0] = raw
+                break
+        if n_next < LANES_MIN_MUSCLES:
+            break
+        j += 1
 
 
 @jit
