@@ -150,7 +150,7 @@ class MuscleBatch:
         Fixed-step schemes, fast but not accurate under slack-tendon transients: "ros2" = exponential
         motor-unit update + linearly implicit Rosenbrock mechanics; "ros2_resolved" = the same with
         gamma = 1 - 1/sqrt 2 and the mechanics always resolved by sub-steps; "sdirk2" = RK4 motor units +
-        Newton-iterated SDIRK2 mechanics (~5x slower than "ros2"). :attr:`muscle_schemes` tells which.
+        Newton-iterated SDIRK2 mechanics (~9x slower than "ros2"). :attr:`muscle_schemes` tells which.
 
     Notes
     -----
