@@ -323,7 +323,9 @@ def _vfl_pair_call(l_l0: float, omega: float, beta: float, rho: float) -> tuple[
     return _vfl_pair(l_l0, omega, beta, rho)
 
 
-@jit_inline
+# Compiled as its own function, not inlined: called once per round; inlined, the lanes' vectorised
+# exp/log made the kernel's cold compile 145 s instead of 108 s (benchmarks/compile_time.py).
+@jit
 def _stage_lanes(ustate: NDArray[np.float64], m_lo: int, m_hi: int) -> None:
     """The second stage's FSE softplus of the lanes (see :func:`_ros2_step`): X_ML_SP2 from X_ML_XSE2
     for the muscle rows m_lo..m_hi-1, in a loop over contiguous columns that vectorises."""
@@ -335,7 +337,9 @@ def _stage_lanes(ustate: NDArray[np.float64], m_lo: int, m_hi: int) -> None:
         c_sp[j] = sp
 
 
-@jit_inline
+# Compiled as its own function, not inlined: called once per round; inlined, the lanes' vectorised
+# exp/log made the kernel's cold compile 145 s instead of 108 s (benchmarks/compile_time.py).
+@jit
 def _end_lanes(ustate: NDArray[np.float64], m_lo: int, m_hi: int, ty_lo: int, ty_hi: int) -> None:
     """The end-point transcendentals of the lanes (see :func:`_ros2_step`): softplus and logistic of
     X_ML_XSE and X_ML_X1 for the muscle rows m_lo..m_hi-1, FL and its slope at X_TL_L for the type rows
