@@ -33,7 +33,6 @@ from .common import _exp_neg as _exp_neg
 from .common import _exp_neg_taylor as _exp_neg_taylor
 from .common import _f_env as _f_env
 from .common import _logistic as _logistic
-from .common import _softplus as _softplus
 from .common import _stop_fascicle as _stop_fascicle
 from .common import _stopped as _stopped
 from .common import _ueff_rk4 as _ueff_rk4

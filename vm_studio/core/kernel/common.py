@@ -1,4 +1,4 @@
-"""Scalar helpers shared by the schemes: the fascicle's hard stop, firing envelope, softplus, exp(-r), the
+"""Scalar helpers shared by the schemes: the fascicle's hard stop, firing envelope, logistic, exp(-r), the
 continuous-mode activation filter.
 """
 
@@ -79,14 +79,6 @@ def _logistic(x: float) -> float:
         return 1.0 / (1.0 + math.exp(-x))
     e = math.exp(x)
     return e / (1.0 + e)
-
-
-@jit_inline
-def _softplus(x: float) -> float:
-    """softplus(x) = ln(1 + e^x), as elements.softplus (same operations)."""
-    if x > 0.0:
-        return x + math.log1p(math.exp(-x))
-    return math.log1p(math.exp(x))
 
 
 @jit_inline
